@@ -1,0 +1,3 @@
+//! The `beliefcomp` command line.
+
+fn main() {}

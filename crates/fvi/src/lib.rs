@@ -1,0 +1,2 @@
+//! Averagers and fitted value iteration (Gordon 1995) for continuous-state
+//! MDPs with finitely many actions. Nothing here knows about beliefs.

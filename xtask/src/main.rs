@@ -1,0 +1,3 @@
+//! `cargo xtask reproduce toy|wean|longwood|people`.
+
+fn main() {}
