@@ -3,3 +3,13 @@
 //! The filter works through the small [`FilterModel`] trait, which a tabular
 //! POMDP implements directly and a structured model (a known robot pose beside
 //! a hidden person) implements without tables.
+
+mod collect;
+mod error;
+pub mod filter;
+mod model;
+mod tabular;
+
+pub use collect::{BeliefSet, Controller, collect_beliefs};
+pub use error::FilterError;
+pub use model::{FilterModel, GenerativeModel, Outcome};

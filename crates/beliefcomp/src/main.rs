@@ -1,3 +1,48 @@
-//! The `beliefcomp` command line.
+//! The `beliefcomp` command line: check, convert, compress and solve POMDPs
+//! in Cassandra's `.pomdp` format (or saved models) and belief data in CSV.
 
-fn main() {}
+mod check;
+mod compress;
+mod convert;
+mod solve;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Planning under uncertainty by belief compression (Roy, Gordon & Thrun 2005).
+#[derive(Parser, Debug)]
+#[command(name = "beliefcomp", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Parse and validate a .pomdp / .pomdp.gz file or a saved model, and summarise it.
+    Check(check::CheckArgs),
+    /// Convert between the .pomdp format and the saved-model format.
+    Convert(convert::ConvertArgs),
+    /// Compress distributions from a CSV file with PCA or E-PCA.
+    Compress(compress::CompressArgs),
+    /// Collect beliefs, compress, build the belief MDP, solve it and evaluate the policy.
+    Solve(solve::SolveArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Check(args) => check::run(args),
+        Command::Convert(args) => convert::run(args),
+        Command::Compress(args) => compress::run(args),
+        Command::Solve(args) => solve::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

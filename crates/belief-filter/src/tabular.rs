@@ -1,0 +1,79 @@
+//! The tabular POMDP seen through the filter's model traits.
+
+use pomdp_model::Pomdp;
+use rand::RngCore;
+
+use crate::{FilterModel, GenerativeModel, Outcome};
+
+impl FilterModel for Pomdp {
+    type Visible = ();
+
+    fn n_hidden(&self) -> usize {
+        self.n_states()
+    }
+    fn n_actions(&self) -> usize {
+        Pomdp::n_actions(self)
+    }
+    fn n_observations(&self) -> usize {
+        Pomdp::n_observations(self)
+    }
+    fn next_visible(&self, _: &(), _: usize) {}
+
+    fn predict(&self, _: &(), belief: &[f64], action: usize, out: &mut [f64]) {
+        self.transition(action).left_mul_into(belief, out);
+    }
+
+    fn observation_likelihoods(&self, _: &(), predicted: &[f64], action: usize, out: &mut [f64]) {
+        self.observation(action).left_mul_into(predicted, out);
+    }
+
+    fn condition(&self, _: &(), predicted: &[f64], action: usize, z: usize, out: &mut [f64]) {
+        let o = self.observation(action);
+        for (s, (&p, slot)) in predicted.iter().zip(out.iter_mut()).enumerate() {
+            *slot = if p == 0.0 { 0.0 } else { p * o.get(s, z) };
+        }
+    }
+}
+
+impl GenerativeModel for Pomdp {
+    fn discount(&self) -> f64 {
+        Pomdp::discount(self)
+    }
+
+    fn initial(&self) -> ((), Vec<f64>) {
+        ((), self.initial_belief().to_vec())
+    }
+
+    fn sample_initial(&self, mut rng: &mut dyn RngCore) -> ((), usize) {
+        ((), self.sample_initial_state(&mut rng))
+    }
+
+    fn step(&self, _: &(), hidden: usize, action: usize, mut rng: &mut dyn RngCore) -> Outcome<()> {
+        let step = self.sample(hidden, action, &mut rng);
+        Outcome {
+            visible: (),
+            hidden: step.next_state,
+            observation: step.observation,
+            reward: step.reward,
+            reset: self.resets(hidden, action),
+        }
+    }
+
+    fn expected_reward(&self, _: &(), belief: &[f64], action: usize) -> f64 {
+        belief
+            .iter()
+            .enumerate()
+            .filter(|&(_, &p)| p != 0.0)
+            .map(|(s, &p)| p * self.reward(s, action))
+            .sum()
+    }
+
+    fn reset_probability(&self, _: &(), belief: &[f64], action: usize) -> f64 {
+        belief
+            .iter()
+            .enumerate()
+            .filter(|&(s, &p)| p != 0.0 && self.resets(s, action))
+            .map(|(_, &p)| p)
+            .sum()
+    }
+}
