@@ -1,6 +1,10 @@
 //! Continuous-state MDPs with finitely many actions, as fitted value
 //! iteration sees them.
 
+use crate::FviError;
+use crate::averager::check_point;
+use crate::tabular::{check_probability, check_reward, check_terminal, check_total};
+
 /// What one action does from one point: its expected reward and the
 /// distribution of what follows.
 ///
@@ -31,4 +35,26 @@ pub trait ContinuousMdp: Sync {
 
     /// Reward and successor distribution of `action` taken at `x`.
     fn action_model(&self, x: &[f64], action: usize) -> Result<ActionModel, Self::Error>;
+}
+
+impl ActionModel {
+    /// Checks that this is a reward plus a distribution over successors of
+    /// `dim` coordinates and the terminal outcome, summing to 1 within
+    /// `tolerance`; `location` names the point and action in the error.
+    pub(crate) fn check(
+        &self,
+        dim: usize,
+        tolerance: f64,
+        location: &impl Fn() -> String,
+    ) -> Result<(), FviError> {
+        check_reward(self.reward, location)?;
+        check_terminal(self.terminal_probability, location)?;
+        let mut total = self.terminal_probability;
+        for (k, (p, next)) in self.successors.iter().enumerate() {
+            check_probability(*p, location)?;
+            check_point(next, dim, || format!("successor {k} at {}", location()))?;
+            total += p;
+        }
+        check_total(total, tolerance, location)
+    }
 }

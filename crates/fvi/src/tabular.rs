@@ -1,0 +1,281 @@
+//! The sparse tabular MDP (T̃*, R̃*) over the support points (section 6).
+
+use crate::FviError;
+use crate::grid::MAX_POINTS;
+
+/// How far a row's probabilities plus its terminal probability may be from 1.
+pub const ROW_TOLERANCE: f64 = 1e-9;
+
+/// One `(state, action)` row given to [`TabularMdp::new`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TabularRow {
+    /// R̃*(b̃*_i, a), eq. 31-32.
+    pub reward: f64,
+    /// `(j, T̃*(b̃*_i, a, b̃*_j))` pairs (eq. 36 summed over observations);
+    /// duplicate `j` are added together.
+    pub transitions: Vec<(usize, f64)>,
+    /// Probability that the episode ends (value zero afterwards).
+    pub terminal_probability: f64,
+}
+
+/// A finite MDP stored sparsely: for every state `i` and action `a` a
+/// reward R̃*(i, a), a sparse row T̃*(i, a, ·) and a terminal probability,
+/// with `Σ_j T̃*(i, a, j) + terminal = 1`.
+///
+/// Rows are numbered `i * n_actions + a`; within a row the columns are
+/// increasing and distinct.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TabularMdp {
+    n_states: usize,
+    n_actions: usize,
+    rewards: Vec<f64>,
+    terminal: Vec<f64>,
+    row_ptr: Vec<usize>,
+    cols: Vec<u32>,
+    probs: Vec<f64>,
+}
+
+impl TabularMdp {
+    /// Builds a tabular MDP from `n_states * n_actions` rows, in the order
+    /// `(state 0, action 0), (state 0, action 1), …`.
+    ///
+    /// # Errors
+    /// No states or actions, a wrong number of rows, a column out of range,
+    /// a negative or non-finite probability or reward, a terminal
+    /// probability outside [0, 1], or a row whose total is not 1 within
+    /// [`ROW_TOLERANCE`].
+    pub fn new(n_states: usize, n_actions: usize, rows: Vec<TabularRow>) -> Result<Self, FviError> {
+        if n_states == 0 {
+            return Err(FviError::EmptyPointSet);
+        }
+        if n_states > MAX_POINTS {
+            return Err(FviError::TooManyPoints {
+                what: "the tabular MDP".to_string(),
+                limit: MAX_POINTS,
+            });
+        }
+        if n_actions == 0 {
+            return Err(FviError::NoActions);
+        }
+        if Some(rows.len()) != n_states.checked_mul(n_actions) {
+            return Err(FviError::Size(format!(
+                "{} rows given for {n_states} states and {n_actions} actions (expected one per pair)",
+                rows.len()
+            )));
+        }
+        let mut assembler = RowAssembler::with_capacity(rows.len(), 0);
+        for (r, mut row) in rows.into_iter().enumerate() {
+            let location = || format!("state {}, action {}", r / n_actions, r % n_actions);
+            check_reward(row.reward, &location)?;
+            check_terminal(row.terminal_probability, &location)?;
+            let mut total = row.terminal_probability;
+            for &(j, p) in &row.transitions {
+                if j >= n_states {
+                    return Err(FviError::InvalidTransition {
+                        location: location(),
+                        reason: format!("column {j} is out of range for {n_states} states"),
+                    });
+                }
+                check_probability(p, &location)?;
+                total += p;
+            }
+            check_total(total, ROW_TOLERANCE, &location)?;
+            assembler.push(row.reward, &mut row.transitions, row.terminal_probability);
+        }
+        Ok(assembler.finish(n_states, n_actions))
+    }
+
+    /// Number of states (support points).
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    /// Number of actions.
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+
+    /// Number of stored transition entries.
+    pub fn nnz(&self) -> usize {
+        self.probs.len()
+    }
+
+    /// R̃*(i, a).
+    pub fn reward(&self, state: usize, action: usize) -> f64 {
+        self.rewards[self.row(state, action)]
+    }
+
+    /// The probability that the episode ends after `action` in `state`.
+    pub fn terminal_probability(&self, state: usize, action: usize) -> f64 {
+        self.terminal[self.row(state, action)]
+    }
+
+    /// The non-zero entries `(j, T̃*(i, a, j))` of a row, by increasing `j`.
+    pub fn transitions(&self, state: usize, action: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let r = self.row(state, action);
+        let range = self.row_ptr[r]..self.row_ptr[r + 1];
+        self.cols[range.clone()]
+            .iter()
+            .zip(&self.probs[range])
+            .map(|(&j, &p)| (j as usize, p))
+    }
+
+    /// `max_{i,a} |R̃*(i, a)|`.
+    pub fn max_abs_reward(&self) -> f64 {
+        self.rewards.iter().fold(0.0, |m, r| m.max(r.abs()))
+    }
+
+    /// `Σ_j T̃*(i, a, j) V(j)` over the row's entries in column order.
+    pub(crate) fn expected_next(&self, row: usize, values: &[f64]) -> f64 {
+        let range = self.row_ptr[row]..self.row_ptr[row + 1];
+        self.cols[range.clone()]
+            .iter()
+            .zip(&self.probs[range])
+            .map(|(&j, &p)| p * values[j as usize])
+            .sum()
+    }
+
+    /// Row index of `(state, action)`, panicking with a clear message when out of range.
+    pub(crate) fn row(&self, state: usize, action: usize) -> usize {
+        assert!(
+            state < self.n_states && action < self.n_actions,
+            "(state {state}, action {action}) is outside {} states × {} actions",
+            self.n_states,
+            self.n_actions
+        );
+        state * self.n_actions + action
+    }
+
+    /// The columns of a row.
+    pub(crate) fn row_columns(&self, row: usize) -> &[u32] {
+        &self.cols[self.row_ptr[row]..self.row_ptr[row + 1]]
+    }
+
+    /// The rewards, by row.
+    pub(crate) fn rewards(&self) -> &[f64] {
+        &self.rewards
+    }
+
+    /// The terminal probabilities, by row.
+    pub(crate) fn terminals(&self) -> &[f64] {
+        &self.terminal
+    }
+}
+
+/// Accumulates rows into the CSR arrays of a [`TabularMdp`].
+pub(crate) struct RowAssembler {
+    rewards: Vec<f64>,
+    terminal: Vec<f64>,
+    row_ptr: Vec<usize>,
+    cols: Vec<u32>,
+    probs: Vec<f64>,
+}
+
+impl RowAssembler {
+    pub(crate) fn with_capacity(rows: usize, nnz: usize) -> Self {
+        let mut row_ptr = Vec::with_capacity(rows + 1);
+        row_ptr.push(0);
+        Self {
+            rewards: Vec::with_capacity(rows),
+            terminal: Vec::with_capacity(rows),
+            row_ptr,
+            cols: Vec::with_capacity(nnz),
+            probs: Vec::with_capacity(nnz),
+        }
+    }
+
+    /// Appends a row: sorts `entries` by column (stably, so equal columns
+    /// are added in the order given), merges duplicates, drops zeros.
+    pub(crate) fn push(&mut self, reward: f64, entries: &mut [(usize, f64)], terminal: f64) {
+        entries.sort_by_key(|e| e.0);
+        let mut k = 0;
+        while k < entries.len() {
+            let j = entries[k].0;
+            let mut p = 0.0;
+            while k < entries.len() && entries[k].0 == j {
+                p += entries[k].1;
+                k += 1;
+            }
+            if p > 0.0 {
+                self.cols.push(j as u32);
+                self.probs.push(p);
+            }
+        }
+        self.rewards.push(reward);
+        self.terminal.push(terminal);
+        self.row_ptr.push(self.cols.len());
+    }
+
+    /// Appends rows already in CSR form (another assembler's output).
+    pub(crate) fn append(&mut self, other: RowAssembler) {
+        let base = self.cols.len();
+        self.rewards.extend(other.rewards);
+        self.terminal.extend(other.terminal);
+        self.row_ptr.extend(other.row_ptr[1..].iter().map(|&p| p + base));
+        self.cols.extend(other.cols);
+        self.probs.extend(other.probs);
+    }
+
+    pub(crate) fn finish(self, n_states: usize, n_actions: usize) -> TabularMdp {
+        debug_assert_eq!(self.rewards.len(), n_states * n_actions);
+        TabularMdp {
+            n_states,
+            n_actions,
+            rewards: self.rewards,
+            terminal: self.terminal,
+            row_ptr: self.row_ptr,
+            cols: self.cols,
+            probs: self.probs,
+        }
+    }
+}
+
+pub(crate) fn check_reward(reward: f64, location: &impl Fn() -> String) -> Result<(), FviError> {
+    if reward.is_finite() {
+        Ok(())
+    } else {
+        Err(FviError::InvalidTransition {
+            location: location(),
+            reason: format!("reward {reward} is not a finite number"),
+        })
+    }
+}
+
+pub(crate) fn check_terminal(p: f64, location: &impl Fn() -> String) -> Result<(), FviError> {
+    if (0.0..=1.0).contains(&p) {
+        Ok(())
+    } else {
+        Err(FviError::InvalidTransition {
+            location: location(),
+            reason: format!("terminal probability {p} is outside [0, 1]"),
+        })
+    }
+}
+
+pub(crate) fn check_probability(p: f64, location: &impl Fn() -> String) -> Result<(), FviError> {
+    if p.is_finite() && p >= 0.0 {
+        Ok(())
+    } else {
+        Err(FviError::InvalidTransition {
+            location: location(),
+            reason: format!("transition probability {p} is negative or not finite"),
+        })
+    }
+}
+
+pub(crate) fn check_total(
+    total: f64,
+    tolerance: f64,
+    location: &impl Fn() -> String,
+) -> Result<(), FviError> {
+    if (total - 1.0).abs() <= tolerance {
+        Ok(())
+    } else {
+        Err(FviError::InvalidTransition {
+            location: location(),
+            reason: format!(
+                "probabilities plus terminal probability sum to {total}, not 1 (tolerance {tolerance})"
+            ),
+        })
+    }
+}
