@@ -28,9 +28,12 @@ impl FilterModel for Pomdp {
     }
 
     fn condition(&self, _: &(), predicted: &[f64], action: usize, z: usize, out: &mut [f64]) {
-        let o = self.observation(action);
-        for (s, (&p, slot)) in predicted.iter().zip(out.iter_mut()).enumerate() {
-            *slot = if p == 0.0 { 0.0 } else { p * o.get(s, z) };
+        // Row z of the transposed observation matrix lists the states that can emit z.
+        out.fill(0.0);
+        let (states, likelihoods) = self.observation_by_z(action).row(z);
+        for (&s, &o) in states.iter().zip(likelihoods) {
+            let s = s as usize;
+            out[s] = predicted[s] * o;
         }
     }
 }

@@ -56,6 +56,10 @@ pub enum ModelError {
         /// What is wrong.
         message: String,
     },
+    /// A model that cannot be written in the requested format (e.g. a name
+    /// the `.pomdp` grammar cannot express).
+    #[error("cannot write the model: {0}")]
+    Write(String),
     /// An I/O failure, with the path involved.
     #[error("{path}: {source}")]
     Io {

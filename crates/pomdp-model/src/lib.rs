@@ -7,9 +7,44 @@
 //! format, or from a saved model.
 
 mod error;
+pub mod format;
+mod io;
 mod model;
+pub mod saved;
 mod sparse;
 
 pub use error::ModelError;
 pub use model::{DEFAULT_TOLERANCE, Pomdp, PomdpBuilder, Space, Step};
 pub use sparse::CsrMatrix;
+
+use std::io::Read;
+use std::path::Path;
+
+/// Loads a model from a `.pomdp` file, a `.pomdp.gz` file or a saved model,
+/// recognised by their first bytes (the saved-model header, the gzip magic,
+/// or else text).
+pub fn load(path: impl AsRef<Path>) -> Result<Pomdp, ModelError> {
+    let path = path.as_ref();
+    let mut head = [0u8; saved::MAGIC.len()];
+    let mut file = io::open(path)?;
+    let n = read_prefix(&mut file, &mut head).map_err(|e| io::io_error(path, e))?;
+    if saved::is_saved_model(&head[..n]) {
+        saved::load(path)
+    } else {
+        format::read_pomdp_file(path)
+    }
+}
+
+/// Reads up to `buf.len()` bytes, fewer only at the end of the input.
+fn read_prefix(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}

@@ -78,6 +78,8 @@ pub struct Pomdp {
     pub(crate) data: PomdpData,
     /// `resets[s * |A| + a]`: T(·|s,a) is the initial belief.
     resets: Vec<bool>,
+    /// Per action, the transpose of the observation matrix (|Z| × |S|).
+    observations_by_z: Vec<CsrMatrix>,
 }
 
 /// The raw content of a POMDP, before validation. Also the saved-model payload.
@@ -137,6 +139,13 @@ impl Pomdp {
     /// O(·|·,a) as an |S| × |Z| CSR matrix (row s', column z).
     pub fn observation(&self, action: usize) -> &CsrMatrix {
         &self.data.observation_model[action]
+    }
+    /// O(z|·,a) as a |Z| × |S| CSR matrix: row z lists the next states s'
+    /// that can emit z and their likelihoods (the transpose of
+    /// [`Pomdp::observation`], kept so that conditioning a belief on z, the
+    /// numerator of eq. 35, touches only those states).
+    pub fn observation_by_z(&self, action: usize) -> &CsrMatrix {
+        &self.observations_by_z[action]
     }
     /// Expected immediate reward R(s,a).
     pub fn reward(&self, state: usize, action: usize) -> f64 {
@@ -327,7 +336,12 @@ impl Pomdp {
                 resets[s * na + a] = row_equals_dense(&data.transitions[a], s, &data.initial_belief);
             }
         }
-        Ok(Self { data, resets })
+        let observations_by_z = data.observation_model.iter().map(CsrMatrix::transpose).collect();
+        Ok(Self {
+            data,
+            resets,
+            observations_by_z,
+        })
     }
 }
 

@@ -90,6 +90,26 @@ impl CsrMatrix {
         Self::from_triplets(n_rows, n_cols, triplets)
     }
 
+    /// A matrix from CSR arrays that the caller guarantees are well formed
+    /// (increasing columns per row, no explicit zeros).
+    pub(crate) fn from_parts(
+        n_rows: usize,
+        n_cols: usize,
+        indptr: Vec<usize>,
+        indices: Vec<u32>,
+        values: Vec<f64>,
+    ) -> Self {
+        let m = Self {
+            n_rows,
+            n_cols,
+            indptr,
+            indices,
+            values,
+        };
+        debug_assert!(m.check_structure().is_ok());
+        m
+    }
+
     /// The `n × n` identity matrix.
     pub fn identity(n: usize) -> Self {
         Self {

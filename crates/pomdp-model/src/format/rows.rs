@@ -1,0 +1,195 @@
+//! Sparse accumulation of T or O statements with the format's override rule
+//! (a later statement overwrites what an earlier one wrote).
+//!
+//! Every row keeps a *base* (what the last whole-row statement wrote: zero,
+//! a constant, or a shared sparse vector) and the single entries written
+//! since. Wildcards therefore cost one small record per row touched, never a
+//! dense |S| × |S| table.
+
+use std::rc::Rc;
+
+use crate::CsrMatrix;
+
+/// What the last whole-row write left in a row.
+#[derive(Debug, Clone)]
+enum Base {
+    Zero,
+    /// Every column holds this (non-zero) value (`uniform`, or `*` in the last position).
+    Constant(f64),
+    /// Non-zero `(column, value)` pairs in increasing column order, shared
+    /// between the rows a wildcard statement wrote.
+    Sparse(Rc<[(u32, f64)]>),
+}
+
+/// One row being accumulated.
+#[derive(Debug, Clone)]
+struct RowAcc {
+    base: Base,
+    /// Single entries written after the base, in file order.
+    entries: Vec<(u32, f64)>,
+    /// Where the row was last written (0 when never).
+    line: u32,
+    column: u32,
+}
+
+/// Where a row was last written, for error messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Origin {
+    /// 1-based line, 0 when no statement wrote the row.
+    pub(crate) line: usize,
+    /// 1-based column.
+    pub(crate) column: usize,
+}
+
+/// The rows of one matrix per action (`n_actions` matrices of `n_rows` × `n_cols`).
+#[derive(Debug)]
+pub(crate) struct RowTable {
+    n_rows: usize,
+    n_cols: usize,
+    rows: Vec<RowAcc>,
+}
+
+impl RowTable {
+    /// All rows zero and never written.
+    pub(crate) fn new(n_actions: usize, n_rows: usize, n_cols: usize) -> Self {
+        let empty = RowAcc {
+            base: Base::Zero,
+            entries: Vec::new(),
+            line: 0,
+            column: 0,
+        };
+        Self {
+            n_rows,
+            n_cols,
+            rows: vec![empty; n_actions * n_rows],
+        }
+    }
+
+    fn row_mut(&mut self, action: usize, row: usize, origin: Origin) -> &mut RowAcc {
+        let acc = &mut self.rows[action * self.n_rows + row];
+        acc.line = origin.line as u32;
+        acc.column = origin.column as u32;
+        acc
+    }
+
+    /// Overwrites one entry.
+    pub(crate) fn set_entry(&mut self, action: usize, row: usize, col: usize, value: f64, origin: Origin) {
+        let acc = self.row_mut(action, row, origin);
+        if value == 0.0 && matches!(acc.base, Base::Zero) && acc.entries.is_empty() {
+            return;
+        }
+        acc.entries.push((col as u32, value));
+    }
+
+    /// Overwrites a whole row with a constant.
+    pub(crate) fn set_constant(&mut self, action: usize, row: usize, value: f64, origin: Origin) {
+        let acc = self.row_mut(action, row, origin);
+        acc.base = if value == 0.0 {
+            Base::Zero
+        } else {
+            Base::Constant(value)
+        };
+        acc.entries.clear();
+    }
+
+    /// Overwrites a whole row with a sparse vector (non-zero pairs in increasing column order).
+    pub(crate) fn set_sparse(&mut self, action: usize, row: usize, values: &Rc<[(u32, f64)]>, origin: Origin) {
+        let acc = self.row_mut(action, row, origin);
+        acc.base = Base::Sparse(Rc::clone(values));
+        acc.entries.clear();
+    }
+
+    /// Where row `row` of `action` was last written.
+    pub(crate) fn origin(&self, action: usize, row: usize) -> Origin {
+        let acc = &self.rows[action * self.n_rows + row];
+        Origin {
+            line: acc.line as usize,
+            column: acc.column as usize,
+        }
+    }
+
+    /// The final matrix of `action`: base merged with the later entries, zeros dropped.
+    pub(crate) fn matrix(&self, action: usize) -> CsrMatrix {
+        let mut indptr = Vec::with_capacity(self.n_rows + 1);
+        indptr.push(0);
+        let mut indices = Vec::new();
+        let mut values = Vec::new();
+        let mut overrides: Vec<(u32, f64)> = Vec::new();
+        for acc in &self.rows[action * self.n_rows..(action + 1) * self.n_rows] {
+            overrides.clear();
+            overrides.extend_from_slice(&acc.entries);
+            // Stable sort keeps file order within a column; keep the last write.
+            overrides.sort_by_key(|&(c, _)| c);
+            overrides.reverse();
+            overrides.dedup_by_key(|&mut (c, _)| c);
+            overrides.reverse();
+            let n_cols = self.n_cols as u32;
+            let base: Box<dyn Iterator<Item = (u32, f64)> + '_> = match &acc.base {
+                Base::Zero => Box::new(std::iter::empty()),
+                Base::Constant(v) => Box::new((0..n_cols).map(move |c| (c, *v))),
+                Base::Sparse(pairs) => Box::new(pairs.iter().copied()),
+            };
+            merge_into(base, &overrides, &mut indices, &mut values);
+            indptr.push(indices.len());
+        }
+        CsrMatrix::from_parts(self.n_rows, self.n_cols, indptr, indices, values)
+    }
+}
+
+/// Merges a sorted base row with sorted, deduplicated overrides (which win),
+/// appending the non-zero results.
+fn merge_into(
+    base: impl Iterator<Item = (u32, f64)>,
+    overrides: &[(u32, f64)],
+    indices: &mut Vec<u32>,
+    values: &mut Vec<f64>,
+) {
+    let mut push = |(c, v): (u32, f64)| {
+        if v != 0.0 {
+            indices.push(c);
+            values.push(v);
+        }
+    };
+    let mut over = overrides.iter().copied().peekable();
+    for (c, v) in base {
+        while let Some(&(oc, _)) = over.peek() {
+            if oc >= c {
+                break;
+            }
+            push(over.next().expect("peeked"));
+        }
+        match over.peek() {
+            Some(&(oc, ov)) if oc == c => {
+                push((oc, ov));
+                over.next();
+            }
+            _ => push((c, v)),
+        }
+    }
+    over.for_each(push);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const AT: Origin = Origin { line: 1, column: 1 };
+
+    #[test]
+    fn later_writes_override_bases_and_entries() {
+        let mut t = RowTable::new(1, 3, 3);
+        t.set_constant(0, 0, 0.25, AT);
+        t.set_entry(0, 0, 1, 0.5, AT);
+        t.set_entry(0, 0, 2, 0.0, AT);
+        let shared: Rc<[(u32, f64)]> = vec![(0, 0.4), (2, 0.6)].into();
+        t.set_entry(0, 1, 1, 0.9, AT);
+        t.set_sparse(0, 1, &shared, AT);
+        t.set_entry(0, 1, 1, 0.1, AT);
+        t.set_entry(0, 2, 2, 0.3, AT);
+        t.set_entry(0, 2, 2, 0.7, AT);
+        let m = t.matrix(0);
+        assert_eq!(m.row(0), (&[0u32, 1][..], &[0.25, 0.5][..]));
+        assert_eq!(m.row(1), (&[0u32, 1, 2][..], &[0.4, 0.1, 0.6][..]));
+        assert_eq!(m.row(2), (&[2u32][..], &[0.7][..]));
+    }
+}

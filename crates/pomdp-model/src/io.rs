@@ -1,0 +1,52 @@
+//! File helpers shared by the readers and writers: opening with the path in
+//! the error, and atomic writes (a temporary file beside the target, then a
+//! rename, so a reader never sees a half-written file).
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use crate::ModelError;
+
+/// Opens `path` for reading.
+pub(crate) fn open(path: &Path) -> Result<File, ModelError> {
+    File::open(path).map_err(|source| io_error(path, source))
+}
+
+/// An I/O error naming `path`.
+pub(crate) fn io_error(path: &Path, source: std::io::Error) -> ModelError {
+    ModelError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Whether the file name ends in `.gz`.
+pub(crate) fn wants_gzip(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz"))
+}
+
+/// Runs `write` on a temporary file next to `path`, syncs it and renames it
+/// over `path`. On failure the temporary file is removed and `path` is untouched.
+pub(crate) fn atomic_write(
+    path: &Path,
+    write: impl FnOnce(&File) -> Result<(), ModelError>,
+) -> Result<(), ModelError> {
+    let tmp = temporary_path(path);
+    let result = File::create(&tmp)
+        .map_err(|source| io_error(&tmp, source))
+        .and_then(|file| {
+            write(&file)?;
+            file.sync_all().map_err(|source| io_error(&tmp, source))
+        })
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|source| io_error(path, source)));
+    if result.is_err() {
+        // Best effort: the temporary file may not exist.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn temporary_path(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
