@@ -27,6 +27,7 @@ mod render;
 use anyhow::{Context, Result, bail, ensure};
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -106,7 +107,8 @@ impl Series {
         self
     }
 
-    /// The same data drawn in another style.
+    /// The same data drawn in another style (e.g. a dashed profile for a
+    /// reconstruction: `Series::profile(..).with_style(SeriesStyle::Dashed)`).
     pub fn with_style(mut self, style: SeriesStyle) -> Self {
         self.style = style;
         self
@@ -362,7 +364,9 @@ fn write_atomically(target: &Path, write: impl FnOnce(&Path) -> Result<()>) -> R
         .extension()
         .map(|e| e.to_string_lossy())
         .unwrap_or_default();
-    let tmp = target.with_file_name(format!(".{name}.{}.tmp.{ext}", std::process::id()));
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let unique = NEXT.fetch_add(1, Ordering::Relaxed);
+    let tmp = target.with_file_name(format!(".{name}.{}-{unique}.tmp.{ext}", std::process::id()));
     let result = write(&tmp).and_then(|()| {
         fs::rename(&tmp, target)
             .with_context(|| format!("cannot move {} onto {}", tmp.display(), target.display()))
@@ -560,6 +564,27 @@ mod tests {
             .validate()
             .unwrap_err();
         assert!(err.to_string().contains("finite"), "{err}");
+    }
+
+    #[test]
+    fn failed_write_leaves_no_files() {
+        let dir = temp_dir("atomic");
+        let target = dir.join("figure.png");
+        let err = write_atomically(&target, |tmp| {
+            fs::write(tmp, b"half a figure")?;
+            bail!("renderer failed")
+        })
+        .unwrap_err();
+        assert_eq!(err.to_string(), "renderer failed");
+        assert_eq!(
+            fs::read_dir(&dir).unwrap().count(),
+            0,
+            "temp file left behind"
+        );
+        write_atomically(&target, |tmp| Ok(fs::write(tmp, b"whole")?)).unwrap();
+        assert_eq!(fs::read(&target).unwrap(), b"whole");
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

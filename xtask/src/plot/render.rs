@@ -105,6 +105,9 @@ const PANEL_MARGIN: u32 = 18;
 const X_LABEL_AREA: u32 = 70;
 const Y_LABEL_AREA: u32 = 100;
 
+/// Light grid lines between two labelled ones, at most.
+const LIGHT_LINES: usize = 4;
+
 /// Legend box padding and the width left for each entry's glyph.
 const LEGEND_MARGIN: u32 = 14;
 const LEGEND_GLYPH_AREA: u32 = 36;
@@ -202,6 +205,7 @@ where
         .y_label_formatter(y_ticks)
         .label_style(font(TICK_FONT))
         .axis_desc_style(font(AXIS_FONT))
+        .max_light_lines(LIGHT_LINES)
         .bold_line_style(RGBColor(215, 215, 215))
         .light_line_style(RGBColor(240, 240, 240))
         .axis_style(BLACK.stroke_width(1))
