@@ -4,7 +4,7 @@
 
 use anyhow::{Result, anyhow};
 use plotters::style::FontStyle;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 /// Environment variable naming a TrueType font to use instead of the
@@ -36,17 +36,22 @@ pub(super) fn ensure_registered() -> Result<()> {
     REGISTERED
         .get_or_init(|| {
             let (path, bytes) = load_first(&candidate_paths()).map_err(|e| e.to_string())?;
-            // plotters keeps a `&'static` reference to the font; this runs once.
-            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-            plotters::style::register_font(FAMILY, FontStyle::Normal, bytes).map_err(|_| {
-                format!(
-                    "{} is not a TrueType/OpenType font plotters can read",
-                    path.display()
-                )
-            })
+            register(&path, bytes)
         })
         .clone()
         .map_err(|message| anyhow!(message))
+}
+
+/// Registers the font file contents `bytes` (read from `path`) as [`FAMILY`].
+fn register(path: &Path, bytes: Vec<u8>) -> Result<(), String> {
+    // plotters keeps a `&'static` reference to the font; this runs once per process.
+    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+    plotters::style::register_font(FAMILY, FontStyle::Normal, bytes).map_err(|_| {
+        format!(
+            "{} is not a TrueType/OpenType font plotters can read; point {FONT_ENV} at a .ttf file",
+            path.display()
+        )
+    })
 }
 
 /// The font paths to try: `$BELIEFCOMP_PLOT_FONT` if set, then [`CANDIDATES`].
@@ -88,6 +93,15 @@ mod tests {
         assert!(err.contains("/nonexistent/a/Font.ttf"), "{err}");
         assert!(err.contains("/nonexistent/b/Other.ttf"), "{err}");
         assert!(err.contains(FONT_ENV), "{err}");
+    }
+
+    #[test]
+    fn a_file_that_is_not_a_font_is_refused() {
+        let err = register(Path::new("/tmp/garbage.ttf"), b"not a font".to_vec()).unwrap_err();
+        assert!(
+            err.contains("/tmp/garbage.ttf") && err.contains("not a TrueType"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -526,6 +526,67 @@ mod tests {
         assert_eq!(parts[0][1], (2.0, 1.0));
     }
 
+    /// Every pair of points from a grid around and inside the axes: the
+    /// clipped piece lies inside, on the original segment, keeps endpoints
+    /// that were inside, and is `None` only for segments that miss the box.
+    fn check_clipping_sweep(a: Axes, xs: &[f64], ys: &[f64]) {
+        let grid: Vec<(f64, f64)> = xs
+            .iter()
+            .flat_map(|&x| ys.iter().map(move |&y| (x, y)))
+            .collect();
+        let plot = |p: (f64, f64)| (p.0, a.ty(p.1));
+        let (ylo, yhi) = (a.ty(a.y.0), a.ty(a.y.1));
+        let inside = |(x, ty): (f64, f64), tol: f64| {
+            x >= a.x.0 - tol && x <= a.x.1 + tol && ty >= ylo - tol && ty <= yhi + tol
+        };
+        for &p in &grid {
+            for &q in &grid {
+                let (pp, qq) = (plot(p), plot(q));
+                match a.clip_segment(p, q) {
+                    Some(piece) => {
+                        for end in [piece.start, piece.end] {
+                            let e = plot(end);
+                            assert!(inside(e, 1e-9), "{p:?}-{q:?} gave {end:?} outside");
+                            let cross = (qq.0 - pp.0) * (e.1 - pp.1) - (qq.1 - pp.1) * (e.0 - pp.0);
+                            assert!(cross.abs() < 1e-9, "{end:?} is off {p:?}-{q:?}");
+                        }
+                        assert_eq!(piece.start == p, !piece.start_cut, "{p:?}-{q:?}");
+                        assert_eq!(piece.end == q, !piece.end_cut, "{p:?}-{q:?}");
+                        if inside(pp, 0.0) {
+                            assert_eq!(piece.start, p);
+                        }
+                        if inside(qq, 0.0) {
+                            assert_eq!(piece.end, q);
+                        }
+                    }
+                    None => {
+                        for k in 0..=200 {
+                            let t = f64::from(k) / 200.0;
+                            let m = (pp.0 + t * (qq.0 - pp.0), pp.1 + t * (qq.1 - pp.1));
+                            assert!(!inside(m, -1e-9), "{p:?}-{q:?} crosses the box at {m:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn clipping_sweep_linear() {
+        let a = axes((0.0, 4.0), (-1.0, 1.0), false);
+        check_clipping_sweep(a, &[-2.0, 0.0, 1.5, 4.0, 6.0], &[-3.0, -1.0, 0.2, 1.0, 2.5]);
+    }
+
+    #[test]
+    fn clipping_sweep_log() {
+        let a = axes((0.0, 4.0), (1e-2, 1.0), true);
+        check_clipping_sweep(
+            a,
+            &[-2.0, 0.0, 1.5, 4.0, 6.0],
+            &[1e-5, 1e-2, 0.1, 1.0, 30.0],
+        );
+    }
+
     #[test]
     fn error_bars_clamp_and_mark_cuts() {
         let log = axes((0.0, 10.0), (1e-3, 1.0), true);
