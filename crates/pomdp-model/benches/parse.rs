@@ -32,7 +32,9 @@ fn parse(c: &mut Criterion) {
     group.bench_function("read text from memory", |b| {
         b.iter(|| format::read_pomdp_str(&text).expect("valid text"))
     });
-    group.bench_function("write text", |b| b.iter(|| format::to_pomdp_string(&model).expect("writable")));
+    group.bench_function("write text", |b| {
+        b.iter(|| format::to_pomdp_string(&model).expect("writable"))
+    });
     group.finish();
 }
 

@@ -7,7 +7,9 @@ pub enum ModelError {
     #[error("size mismatch: {0}")]
     Size(String),
     /// A transition or observation row that is not a probability distribution.
-    #[error("{kind} row for action {action}, {row_kind} {row} sums to {sum} (expected 1 within {tolerance})")]
+    #[error(
+        "{kind} row for action {action}, {row_kind} {row} sums to {sum} (expected 1 within {tolerance})"
+    )]
     RowSum {
         /// `"transition"` or `"observation"`.
         kind: &'static str,

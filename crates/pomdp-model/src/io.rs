@@ -22,7 +22,8 @@ pub(crate) fn io_error(path: &Path, source: std::io::Error) -> ModelError {
 
 /// Whether the file name ends in `.gz`.
 pub(crate) fn wants_gzip(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz"))
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"))
 }
 
 /// Runs `write` on a temporary file next to `path`, syncs it and renames it
@@ -47,6 +48,9 @@ pub(crate) fn atomic_write(
 }
 
 fn temporary_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }

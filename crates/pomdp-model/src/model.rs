@@ -333,10 +333,15 @@ impl Pomdp {
         let mut resets = vec![false; ns * na];
         for a in 0..na {
             for s in 0..ns {
-                resets[s * na + a] = row_equals_dense(&data.transitions[a], s, &data.initial_belief);
+                resets[s * na + a] =
+                    row_equals_dense(&data.transitions[a], s, &data.initial_belief);
             }
         }
-        let observations_by_z = data.observation_model.iter().map(CsrMatrix::transpose).collect();
+        let observations_by_z = data
+            .observation_model
+            .iter()
+            .map(CsrMatrix::transpose)
+            .collect();
         Ok(Self {
             data,
             resets,
@@ -359,7 +364,11 @@ fn row_equals_dense(m: &CsrMatrix, row: usize, dense: &[f64]) -> bool {
 /// non-negative, every T(·|s,a) and O(·|s',a) row sums to 1 within
 /// `tolerance`, γ ∈ [0, 1] and b₀ is a distribution.
 pub(crate) fn validate(data: &PomdpData, tolerance: f64) -> Result<(), ModelError> {
-    let (ns, na, nz) = (data.states.len(), data.actions.len(), data.observations.len());
+    let (ns, na, nz) = (
+        data.states.len(),
+        data.actions.len(),
+        data.observations.len(),
+    );
     if ns == 0 || na == 0 || nz == 0 {
         return Err(ModelError::Size(format!(
             "a POMDP needs at least one state, action and observation (got {ns}, {na}, {nz})"
@@ -394,9 +403,8 @@ pub(crate) fn validate(data: &PomdpData, tolerance: f64) -> Result<(), ModelErro
                     m.n_cols()
                 )));
             }
-            m.check_structure().map_err(|msg| {
-                ModelError::Size(format!("{kind} matrix for action {a}: {msg}"))
-            })?;
+            m.check_structure()
+                .map_err(|msg| ModelError::Size(format!("{kind} matrix for action {a}: {msg}")))?;
             for (s, _, vals) in m.rows() {
                 if let Some(&v) = vals.iter().find(|v| !v.is_finite() || **v < 0.0) {
                     return Err(ModelError::InvalidValue {
@@ -408,7 +416,8 @@ pub(crate) fn validate(data: &PomdpData, tolerance: f64) -> Result<(), ModelErro
                         value: v,
                     });
                 }
-                let sum: f64 = vals.iter().sum();
+                // `+ 0.0` turns the empty sum -0.0 into 0.
+                let sum = vals.iter().sum::<f64>() + 0.0;
                 if (sum - 1.0).abs() > tolerance {
                     return Err(ModelError::RowSum {
                         kind,

@@ -53,7 +53,10 @@ pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Pomdp, ModelError> {
         ));
     }
     if bytes.len() < HEADER_LEN {
-        return Err(fail(format!("truncated: {} bytes, shorter than the header", bytes.len())));
+        return Err(fail(format!(
+            "truncated: {} bytes, shorter than the header",
+            bytes.len()
+        )));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
     if version != FORMAT_VERSION {
@@ -66,14 +69,22 @@ pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Pomdp, ModelError> {
     if payload.len() as u64 != declared {
         return Err(fail(format!(
             "{}: the header announces {declared} bytes of model, the file holds {}",
-            if (payload.len() as u64) < declared { "truncated" } else { "trailing data" },
+            if (payload.len() as u64) < declared {
+                "truncated"
+            } else {
+                "trailing data"
+            },
             payload.len()
         )));
     }
-    let (data, used): (PomdpData, usize) = bincode::serde::decode_from_slice(payload, bincode::config::standard())
-        .map_err(|e| fail(format!("corrupt model data: {e}")))?;
+    let (data, used): (PomdpData, usize) =
+        bincode::serde::decode_from_slice(payload, bincode::config::standard())
+            .map_err(|e| fail(format!("corrupt model data: {e}")))?;
     if used != payload.len() {
-        return Err(fail(format!("{} bytes left over after the model", payload.len() - used)));
+        return Err(fail(format!(
+            "{} bytes left over after the model",
+            payload.len() - used
+        )));
     }
     Pomdp::from_data(data, DEFAULT_TOLERANCE).map_err(|e| fail(format!("invalid model: {e}")))
 }

@@ -163,8 +163,16 @@ impl CsrMatrix {
     ///
     /// This is the belief prediction of eq. 34 when `M` is a transition matrix.
     pub fn left_mul_into(&self, x: &[f64], out: &mut [f64]) {
-        assert_eq!(x.len(), self.n_rows, "left_mul_into: x has the wrong length");
-        assert_eq!(out.len(), self.n_cols, "left_mul_into: out has the wrong length");
+        assert_eq!(
+            x.len(),
+            self.n_rows,
+            "left_mul_into: x has the wrong length"
+        );
+        assert_eq!(
+            out.len(),
+            self.n_cols,
+            "left_mul_into: out has the wrong length"
+        );
         out.fill(0.0);
         for (i, &xi) in x.iter().enumerate() {
             if xi == 0.0 {
@@ -237,8 +245,9 @@ mod tests {
 
     #[test]
     fn later_triplets_override_and_zeros_are_dropped() {
-        let m = CsrMatrix::from_triplets(2, 3, [(0, 1, 0.5), (1, 2, 1.0), (0, 1, 0.25), (1, 0, 0.0)])
-            .unwrap();
+        let m =
+            CsrMatrix::from_triplets(2, 3, [(0, 1, 0.5), (1, 2, 1.0), (0, 1, 0.25), (1, 0, 0.0)])
+                .unwrap();
         assert_eq!(m.get(0, 1), 0.25);
         assert_eq!(m.get(1, 0), 0.0);
         assert_eq!(m.nnz(), 2);

@@ -23,7 +23,11 @@ fn folder() -> PathBuf {
 }
 
 fn is_pomdp_file(path: &Path) -> bool {
-    let name = path.file_name().unwrap_or_default().to_string_lossy().to_ascii_lowercase();
+    let name = path
+        .file_name()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .to_ascii_lowercase();
     name.ends_with(".pomdp") || name.ends_with(".pomdp.gz")
 }
 
@@ -81,10 +85,14 @@ fn every_shared_benchmark_parses_validates_and_round_trips() {
         );
         assert_eq!(counts, expected, "{name}: counts");
         let written = format::to_pomdp_string(&model).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let back = format::read_pomdp_str(&written).unwrap_or_else(|e| panic!("{name} (rewritten): {e}"));
+        let back =
+            format::read_pomdp_str(&written).unwrap_or_else(|e| panic!("{name} (rewritten): {e}"));
         assert!(back == model, "{name}: write-read round trip differs");
         let restored = saved::from_bytes(&saved::to_bytes(&model), "memory").unwrap();
         assert!(restored == model, "{name}: saved-model round trip differs");
-        println!("{name}: {} states, {} actions, {} observations: ok", counts.0, counts.1, counts.2);
+        println!(
+            "{name}: {} states, {} actions, {} observations: ok",
+            counts.0, counts.1, counts.2
+        );
     }
 }

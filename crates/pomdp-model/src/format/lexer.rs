@@ -54,7 +54,11 @@ impl Keyword {
 
     /// The word as written in a file.
     pub(crate) fn as_str(self) -> &'static str {
-        Self::ALL.iter().find(|(_, k)| *k == self).map(|&(w, _)| w).unwrap_or("?")
+        Self::ALL
+            .iter()
+            .find(|(_, k)| *k == self)
+            .map(|&(w, _)| w)
+            .unwrap_or("?")
     }
 }
 
@@ -282,7 +286,10 @@ impl<R: BufRead> Lexer<R> {
         if self.text == "." {
             return Err(self.malformed(line, column));
         }
-        let value: f64 = self.text.parse().map_err(|_| self.malformed(line, column))?;
+        let value: f64 = self
+            .text
+            .parse()
+            .map_err(|_| self.malformed(line, column))?;
         if !value.is_finite() {
             return Err(self.error_at(
                 line,
@@ -394,7 +401,13 @@ mod tests {
 
     #[test]
     fn malformed_numbers_and_characters_are_errors_with_position() {
-        for (text, col) in [("T 1x", 3), ("  1e+", 3), ("0.5.5", 1), ("a ; b", 3), ("1e999", 1)] {
+        for (text, col) in [
+            ("T 1x", 3),
+            ("  1e+", 3),
+            ("0.5.5", 1),
+            ("a ; b", 3),
+            ("1e999", 1),
+        ] {
             match tokens(text) {
                 Err(ModelError::Parse { line, column, .. }) => {
                     assert_eq!((line, column), (1, col), "{text}");

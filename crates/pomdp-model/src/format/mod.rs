@@ -89,7 +89,10 @@ pub fn write_pomdp_file(model: &Pomdp, path: impl AsRef<Path>) -> Result<(), Mod
     let name = path.display().to_string();
     atomic_write(path, |file| {
         if wants_gzip(path) {
-            let mut gz = flate2::write::GzEncoder::new(std::io::BufWriter::new(file), flate2::Compression::default());
+            let mut gz = flate2::write::GzEncoder::new(
+                std::io::BufWriter::new(file),
+                flate2::Compression::default(),
+            );
             writer::write(model, &mut gz, &name)?;
             gz.finish()
                 .and_then(|mut w| w.flush())

@@ -63,13 +63,24 @@ impl Preamble {
             let Tok::Keyword(k) = tok else { break };
             if !matches!(
                 k,
-                Keyword::Discount | Keyword::Values | Keyword::States | Keyword::Actions | Keyword::Observations
+                Keyword::Discount
+                    | Keyword::Values
+                    | Keyword::States
+                    | Keyword::Actions
+                    | Keyword::Observations
             ) {
                 break;
             }
             lex.next_token()?;
             expect_colon(lex, &format!("'{}'", k.as_str()))?;
-            let twice = || lex_error(lex, line, column, format!("'{}:' is declared twice", k.as_str()));
+            let twice = || {
+                lex_error(
+                    lex,
+                    line,
+                    column,
+                    format!("'{}:' is declared twice", k.as_str()),
+                )
+            };
             match k {
                 Keyword::Discount => {
                     if pre.discount.is_some() {
@@ -78,7 +89,11 @@ impl Preamble {
                     let t = lex.peek()?.clone();
                     let d = signed_number(lex, "the discount")?;
                     if !(0.0..=1.0).contains(&d) {
-                        return Err(lex.error_at(t.line, t.column, format!("the discount {d} is outside [0, 1]")));
+                        return Err(lex.error_at(
+                            t.line,
+                            t.column,
+                            format!("the discount {d} is outside [0, 1]"),
+                        ));
                     }
                     pre.discount = Some(d);
                 }
@@ -94,7 +109,9 @@ impl Preamble {
                             return Err(lex.error_at(
                                 t.line,
                                 t.column,
-                                format!("expected 'reward' or 'cost' after 'values:', found {other}"),
+                                format!(
+                                    "expected 'reward' or 'cost' after 'values:', found {other}"
+                                ),
                             ));
                         }
                     });
@@ -128,14 +145,20 @@ fn declare<R: BufRead>(lex: &mut Lexer<R>, kind: Kind) -> Result<Declared, Model
             _ => Err(lex.error_at(
                 t.line,
                 t.column,
-                format!("the number of {}s must be between 1 and {}", kind.word(), u32::MAX),
+                format!(
+                    "the number of {}s must be between 1 and {}",
+                    kind.word(),
+                    u32::MAX
+                ),
             )),
         },
         Tok::Name(first) => {
             let mut names = vec![first];
             while let Tok::Name(_) = &lex.peek()?.tok {
                 let t = lex.next_token()?;
-                let Tok::Name(n) = t.tok else { unreachable!("peeked a name") };
+                let Tok::Name(n) = t.tok else {
+                    unreachable!("peeked a name")
+                };
                 if names.contains(&n) {
                     return Err(lex.error_at(
                         t.line,
@@ -145,7 +168,11 @@ fn declare<R: BufRead>(lex: &mut Lexer<R>, kind: Kind) -> Result<Declared, Model
                 }
                 names.push(n);
             }
-            let index = names.iter().enumerate().map(|(i, n)| (n.clone(), i)).collect();
+            let index = names
+                .iter()
+                .enumerate()
+                .map(|(i, n)| (n.clone(), i))
+                .collect();
             Ok(Declared {
                 space: Space::named(names),
                 index,
@@ -154,12 +181,20 @@ fn declare<R: BufRead>(lex: &mut Lexer<R>, kind: Kind) -> Result<Declared, Model
         other => Err(lex.error_at(
             t.line,
             t.column,
-            format!("expected a count or a list of {} names, found {other}", kind.word()),
+            format!(
+                "expected a count or a list of {} names, found {other}",
+                kind.word()
+            ),
         )),
     }
 }
 
-fn lex_error<R: BufRead>(lex: &Lexer<R>, line: usize, column: usize, message: String) -> ModelError {
+fn lex_error<R: BufRead>(
+    lex: &Lexer<R>,
+    line: usize,
+    column: usize,
+    message: String,
+) -> ModelError {
     lex.error_at(line, column, message)
 }
 
@@ -168,7 +203,11 @@ fn expect_colon<R: BufRead>(lex: &mut Lexer<R>, after: &str) -> Result<(), Model
     if t.tok == Tok::Colon {
         Ok(())
     } else {
-        Err(lex.error_at(t.line, t.column, format!("expected ':' after {after}, found {}", t.tok)))
+        Err(lex.error_at(
+            t.line,
+            t.column,
+            format!("expected ':' after {after}, found {}", t.tok),
+        ))
     }
 }
 
@@ -184,7 +223,11 @@ fn signed_number<R: BufRead>(lex: &mut Lexer<R>, what: &str) -> Result<f64, Mode
     }
     match t.tok {
         Tok::Int(_, v) | Tok::Float(v) => Ok(sign * v),
-        other => Err(lex.error_at(t.line, t.column, format!("expected a number for {what}, found {other}"))),
+        other => Err(lex.error_at(
+            t.line,
+            t.column,
+            format!("expected a number for {what}, found {other}"),
+        )),
     }
 }
 
@@ -204,7 +247,10 @@ fn probability<R: BufRead>(lex: &mut Lexer<R>, what: &str) -> Result<f64, ModelE
 
 /// Whether the next token starts a (possibly signed) number.
 fn at_number<R: BufRead>(lex: &mut Lexer<R>) -> Result<bool, ModelError> {
-    Ok(matches!(lex.peek()?.tok, Tok::Int(..) | Tok::Float(_) | Tok::Minus | Tok::Plus))
+    Ok(matches!(
+        lex.peek()?.tok,
+        Tok::Int(..) | Tok::Float(_) | Tok::Minus | Tok::Plus
+    ))
 }
 
 /// Errors when a list of `n` numbers for `what` is followed by yet another number.
@@ -235,7 +281,10 @@ fn numbers<R: BufRead>(
             return Err(lex.error_at(
                 t.line,
                 t.column,
-                format!("{what} takes {n} numbers, found only {i} before {}", t.tok),
+                format!(
+                    "expected a number but found {}: {what} takes {n} numbers, {i} given",
+                    t.tok
+                ),
             ));
         }
         let v = if signed {
@@ -294,7 +343,11 @@ impl<'l, R: BufRead> Body<'l, R> {
             space: Space::numbered(1),
             index: HashMap::new(),
         });
-        let (ns, na, nz) = (states.space.len(), actions.space.len(), observations.space.len());
+        let (ns, na, nz) = (
+            states.space.len(),
+            actions.space.len(),
+            observations.space.len(),
+        );
         let mut observation_table = RowTable::new(na, ns, nz);
         if mdp {
             for a in 0..na {
@@ -368,12 +421,18 @@ impl<'l, R: BufRead> Body<'l, R> {
                     } else {
                         format!(" (the {}s are numbered 0 to {})", kind.word(), n - 1)
                     };
-                    Err(self.error(&t, format!("{} '{name}' is not declared{hint}", kind.word())))
+                    Err(self.error(
+                        &t,
+                        format!("{} '{name}' is not declared{hint}", kind.word()),
+                    ))
                 }
             },
             other => Err(self.error(
                 &t,
-                format!("expected {} (a name, an index or '*'), found {other}", article(kind)),
+                format!(
+                    "expected {} (a name, an index or '*'), found {other}",
+                    article(kind)
+                ),
             )),
         }
     }
@@ -401,7 +460,9 @@ impl<'l, R: BufRead> Body<'l, R> {
                     }
                     _ => {
                         let mut start = vec![0.0; ns];
-                        numbers(self.lex, ns, false, "the start distribution", |i, v| start[i] = v)?;
+                        numbers(self.lex, ns, false, "the start distribution", |i, v| {
+                            start[i] = v
+                        })?;
                         let sum: f64 = start.iter().sum();
                         if (sum - 1.0).abs() > DEFAULT_TOLERANCE {
                             return Err(self.error(
@@ -419,14 +480,20 @@ impl<'l, R: BufRead> Body<'l, R> {
                 expect_colon(self.lex, &format!("'start {}'", k.as_str()))?;
                 let mut listed = vec![false; ns];
                 let mut any = false;
-                while matches!(self.lex.peek()?.tok, Tok::Name(_) | Tok::Int(..) | Tok::Star) {
+                while matches!(
+                    self.lex.peek()?.tok,
+                    Tok::Name(_) | Tok::Int(..) | Tok::Star
+                ) {
                     let at = self.lex.peek()?.clone();
                     match self.pattern(Kind::State)? {
                         Pattern::One(s) => listed[s] = true,
                         Pattern::All => {
                             return Err(self.error(
                                 &at,
-                                format!("'*' is not supported in 'start {}:': list the states", k.as_str()),
+                                format!(
+                                    "'*' is not supported in 'start {}:': list the states",
+                                    k.as_str()
+                                ),
                             ));
                         }
                     }
@@ -434,15 +501,27 @@ impl<'l, R: BufRead> Body<'l, R> {
                 }
                 if !any {
                     let at = self.lex.peek()?.clone();
-                    return Err(self.error(&at, format!("expected at least one state after 'start {}:', found {}", k.as_str(), at.tok)));
+                    return Err(self.error(
+                        &at,
+                        format!(
+                            "expected at least one state after 'start {}:', found {}",
+                            k.as_str(),
+                            at.tok
+                        ),
+                    ));
                 }
                 let keep = k == Keyword::Include;
                 let support = listed.iter().filter(|&&l| l == keep).count();
                 if support == 0 {
-                    return Err(self.error(&start_tok, "'start exclude:' excludes every state".into()));
+                    return Err(
+                        self.error(&start_tok, "'start exclude:' excludes every state".into())
+                    );
                 }
                 let p = 1.0 / support as f64;
-                self.start = listed.iter().map(|&l| if l == keep { p } else { 0.0 }).collect();
+                self.start = listed
+                    .iter()
+                    .map(|&l| if l == keep { p } else { 0.0 })
+                    .collect();
             }
             ref other => {
                 return Err(self.error(
@@ -464,7 +543,8 @@ impl<'l, R: BufRead> Body<'l, R> {
                 Tok::Keyword(Keyword::O) if self.mdp => {
                     return Err(self.error(
                         &t,
-                        "an O: statement needs an 'observations:' declaration in the preamble".into(),
+                        "an O: statement needs an 'observations:' declaration in the preamble"
+                            .into(),
                     ));
                 }
                 Tok::Keyword(Keyword::O) => self.probabilities(Table::Observation)?,
@@ -492,7 +572,10 @@ impl<'l, R: BufRead> Body<'l, R> {
                     ));
                 }
                 other => {
-                    return Err(self.error(&t, format!("expected a T:, O: or R: statement, found {other}")));
+                    return Err(self.error(
+                        &t,
+                        format!("expected a T:, O: or R: statement, found {other}"),
+                    ));
                 }
             }
         }
@@ -658,7 +741,8 @@ impl<'l, R: BufRead> Body<'l, R> {
                     no_more_numbers(self.lex, 1, "a single R: entry")?;
                     RewardStatement::single(action, state, next_state, observation, sign * v)
                 } else {
-                    let values = self.reward_values(nz, sign, "an R: row (one value per observation)")?;
+                    let values =
+                        self.reward_values(nz, sign, "an R: row (one value per observation)")?;
                     RewardStatement {
                         action,
                         state,
@@ -720,20 +804,31 @@ impl<'l, R: BufRead> Body<'l, R> {
         let end = self.lex.peek()?.clone();
         let na = self.actions.space.len();
         let transitions: Vec<CsrMatrix> = (0..na).map(|a| self.transitions.matrix(a)).collect();
-        let observation_model: Vec<CsrMatrix> = (0..na).map(|a| self.observation_table.matrix(a)).collect();
+        let observation_model: Vec<CsrMatrix> =
+            (0..na).map(|a| self.observation_table.matrix(a)).collect();
         for (letter, kind, row_kind, table, mats) in [
             ("T", "transition", "state", &self.transitions, &transitions),
-            ("O", "observation", "next state", &self.observation_table, &observation_model),
+            (
+                "O",
+                "observation",
+                "next state",
+                &self.observation_table,
+                &observation_model,
+            ),
         ] {
             for (a, m) in mats.iter().enumerate() {
                 for (s, _, vals) in m.rows() {
-                    let sum: f64 = vals.iter().sum();
+                    let sum = vals.iter().sum::<f64>() + 0.0;
                     if (sum - 1.0).abs() <= DEFAULT_TOLERANCE {
                         continue;
                     }
                     let origin = table.origin(a, s);
                     let (line, column, note) = if origin.line == 0 {
-                        (end.line, end.column, format!("; no {letter}: statement sets this row"))
+                        (
+                            end.line,
+                            end.column,
+                            format!("; no {letter}: statement sets this row"),
+                        )
                     } else {
                         (origin.line, origin.column, String::new())
                     };

@@ -53,7 +53,13 @@ pub(crate) struct RewardStatement {
 
 impl RewardStatement {
     /// A single value for every combination the patterns match.
-    pub(crate) fn single(action: Pattern, state: Pattern, next_state: Pattern, observation: Pattern, value: f64) -> Self {
+    pub(crate) fn single(
+        action: Pattern,
+        state: Pattern,
+        next_state: Pattern,
+        observation: Pattern,
+        value: f64,
+    ) -> Self {
         Self {
             action,
             state,
@@ -108,7 +114,11 @@ impl RewardStatements {
     /// When one statement decides r for every reachable (s', o) of (s, a), and its
     /// value does not depend on them, R(s,a) is that value exactly (Σ T·O = 1 for
     /// a valid model); otherwise it is the sum Σ T·O·r.
-    pub(crate) fn expected(&self, transitions: &[CsrMatrix], observations: &[CsrMatrix]) -> Vec<f64> {
+    pub(crate) fn expected(
+        &self,
+        transitions: &[CsrMatrix],
+        observations: &[CsrMatrix],
+    ) -> Vec<f64> {
         let na = transitions.len();
         let ns = transitions.first().map_or(0, CsrMatrix::n_rows);
         let mut rewards = vec![0.0; ns * na];
@@ -129,7 +139,8 @@ impl RewardStatements {
                     continue;
                 }
                 candidates.sort_unstable_by(|x, y| y.cmp(x));
-                rewards[s * na + a] = self.reduce(s, &candidates, &transitions[a], &observations[a]);
+                rewards[s * na + a] =
+                    self.reduce(s, &candidates, &transitions[a], &observations[a]);
             }
         }
         rewards

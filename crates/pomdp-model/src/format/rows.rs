@@ -73,7 +73,14 @@ impl RowTable {
     }
 
     /// Overwrites one entry.
-    pub(crate) fn set_entry(&mut self, action: usize, row: usize, col: usize, value: f64, origin: Origin) {
+    pub(crate) fn set_entry(
+        &mut self,
+        action: usize,
+        row: usize,
+        col: usize,
+        value: f64,
+        origin: Origin,
+    ) {
         let acc = self.row_mut(action, row, origin);
         if value == 0.0 && matches!(acc.base, Base::Zero) && acc.entries.is_empty() {
             return;
@@ -93,7 +100,13 @@ impl RowTable {
     }
 
     /// Overwrites a whole row with a sparse vector (non-zero pairs in increasing column order).
-    pub(crate) fn set_sparse(&mut self, action: usize, row: usize, values: &Rc<[(u32, f64)]>, origin: Origin) {
+    pub(crate) fn set_sparse(
+        &mut self,
+        action: usize,
+        row: usize,
+        values: &Rc<[(u32, f64)]>,
+        origin: Origin,
+    ) {
         let acc = self.row_mut(action, row, origin);
         acc.base = Base::Sparse(Rc::clone(values));
         acc.entries.clear();

@@ -57,7 +57,11 @@ fn write_all<W: Write>(model: &Pomdp, out: &mut W) -> std::io::Result<()> {
         for (s, cols, vals) in model.observation(a).rows() {
             let sn = label(states, s);
             for (&c, &v) in cols.iter().zip(vals) {
-                writeln!(out, "O: {an} : {sn} : {} {v:?}", label(observations, c as usize))?;
+                writeln!(
+                    out,
+                    "O: {an} : {sn} : {} {v:?}",
+                    label(observations, c as usize)
+                )?;
             }
         }
         for s in 0..model.n_states() {
@@ -78,7 +82,11 @@ fn declare<W: Write>(out: &mut W, keyword: &str, space: &Space) -> std::io::Resu
 }
 
 fn number<W: Write>(out: &mut W, v: f64) -> std::io::Result<()> {
-    if v == 0.0 { write!(out, "0") } else { write!(out, "{v:?}") }
+    if v == 0.0 {
+        write!(out, "0")
+    } else {
+        write!(out, "{v:?}")
+    }
 }
 
 fn label(space: &Space, i: usize) -> std::borrow::Cow<'_, str> {
