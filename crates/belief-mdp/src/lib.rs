@@ -1,3 +1,30 @@
 //! The compressed belief space as a continuous MDP for fitted value iteration
 //! (Table 2), the online controller that filters the true belief and acts on
 //! its compression, and honest evaluation by simulation.
+//!
+//! - [`BeliefMdp`] implements [`fvi::ContinuousMdp`]: points are compressed
+//!   beliefs b̃, rewards eq. 32, transitions eq. 34-36 then compression.
+//! - [`IdentityCompressor`] plans on the belief's own coordinates (tiny |S|).
+//! - [`support`] builds the support points B̃* (eq. 29); [`support_averager`]
+//!   puts an fvi averager over them and [`solve`] builds (T̃*, R̃*) and runs
+//!   value iteration (Table 2, steps 2-4).
+//! - [`CompressedController`] acts on exact beliefs by lookahead on V.
+//! - [`evaluate`] runs seeded, parallel, thread-count-independent trials.
+//! - [`MdpGreedyExplorer`] is the default belief-collection controller.
+
+mod controller;
+mod error;
+mod evaluate;
+mod explore;
+mod identity;
+mod model;
+mod plan;
+pub mod support;
+
+pub use controller::CompressedController;
+pub use error::BeliefMdpError;
+pub use evaluate::{Evaluation, EvaluationSettings, Trial, evaluate, run_trial, trial_rng};
+pub use explore::MdpGreedyExplorer;
+pub use identity::IdentityCompressor;
+pub use model::{BeliefMdp, BeliefTransition, Successor};
+pub use plan::{Plan, PlanSettings, SupportAverager, estimated_bytes, solve, support_averager};

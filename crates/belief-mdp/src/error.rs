@@ -1,0 +1,45 @@
+//! The error type of this crate.
+
+use belief_filter::FilterError;
+use epca::EpcaError;
+
+/// What can go wrong building, solving, running or evaluating a belief MDP.
+#[derive(Debug, thiserror::Error)]
+pub enum BeliefMdpError {
+    /// The Bayes filter refused a belief, action or observation.
+    #[error("belief filter: {0}")]
+    Filter(#[from] FilterError),
+    /// The compressor could not project or reconstruct a belief.
+    #[error("compressor: {0}")]
+    Compression(#[from] EpcaError),
+    /// The compressor returned coordinates that are not finite numbers.
+    #[error("the compressor projected a belief to non-finite coordinates {0:?}")]
+    NonFiniteCoordinates(Vec<f64>),
+    /// Building the tabular MDP, solving it or querying the averager failed.
+    #[error("fitted value iteration: {0}")]
+    Fvi(#[from] fvi::FviError),
+    /// Pieces that do not fit together (a compressor for another state
+    /// count, values for another number of support points, ...).
+    #[error("size mismatch: {0}")]
+    Size(String),
+    /// A setting outside its valid range, with the rule it breaks.
+    #[error("invalid setting: {0}")]
+    Settings(String),
+    /// During evaluation the simulator produced an observation that the
+    /// exact filter gives probability zero (a model whose simulation and
+    /// filter disagree, or a belief that lost the true state to rounding).
+    #[error(
+        "trial {trial}, step {step}: observation {observation} after action {action} \
+         has probability zero under the filtered belief"
+    )]
+    ImpossibleObservation {
+        /// The trial index.
+        trial: usize,
+        /// The step within the trial.
+        step: usize,
+        /// The action taken.
+        action: usize,
+        /// The observation simulated.
+        observation: usize,
+    },
+}

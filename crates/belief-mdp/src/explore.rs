@@ -1,0 +1,113 @@
+//! The default controller for collecting sample beliefs.
+
+use belief_filter::Controller;
+use pomdp_model::Pomdp;
+use rand::{Rng, RngCore};
+
+use crate::BeliefMdpError;
+
+/// Discount used for the fully observable heuristic when the model has γ = 1
+/// (an undiscounted MDP value need not exist).
+const HEURISTIC_DISCOUNT: f64 = 0.99;
+
+/// Belief collection's default controller: with probability `epsilon` a
+/// uniformly random action, otherwise the fully observable MDP's greedy
+/// action at the belief's most likely state (the maximum-likelihood
+/// heuristic of section 7; ties go to the lowest state and action).
+///
+/// The MDP's Q(s,a) is found by value iteration on the underlying MDP with
+/// the model's discount (0.99 when γ = 1), transitions that reset the problem
+/// counting as terminal. The random actions spread the sample beyond the
+/// heuristic's own path, the greedy ones reach the beliefs a goal-directed
+/// policy sees.
+#[derive(Debug, Clone)]
+pub struct MdpGreedyExplorer {
+    greedy: Vec<usize>,
+    n_actions: usize,
+    epsilon: f64,
+}
+
+impl MdpGreedyExplorer {
+    /// Solves the underlying MDP of `model` and explores with `epsilon` ∈ [0, 1].
+    pub fn new(model: &Pomdp, epsilon: f64) -> Result<Self, BeliefMdpError> {
+        if !(0.0..=1.0).contains(&epsilon) {
+            return Err(BeliefMdpError::Settings(format!(
+                "the exploration probability must lie in [0, 1], got {epsilon}"
+            )));
+        }
+        let q = mdp_q_values(model, 10_000, 1e-9);
+        let na = model.n_actions();
+        let greedy = q
+            .chunks(na)
+            .map(|row| {
+                row.iter()
+                    .enumerate()
+                    .fold((0, f64::NEG_INFINITY), |(ba, bq), (a, &v)| {
+                        if v > bq { (a, v) } else { (ba, bq) }
+                    })
+                    .0
+            })
+            .collect();
+        Ok(Self {
+            greedy,
+            n_actions: na,
+            epsilon,
+        })
+    }
+
+    /// The MDP-greedy action of each state.
+    pub fn greedy_actions(&self) -> &[usize] {
+        &self.greedy
+    }
+}
+
+/// Q(s,a) of the fully observable MDP at `s * |A| + a`, by value iteration
+/// until the max-norm change is below `tolerance` or `max_iterations`.
+fn mdp_q_values(model: &Pomdp, max_iterations: usize, tolerance: f64) -> Vec<f64> {
+    let (ns, na) = (model.n_states(), model.n_actions());
+    let gamma = model.discount().min(HEURISTIC_DISCOUNT);
+    let mut v = vec![0.0; ns];
+    let mut q = vec![0.0; ns * na];
+    for _ in 0..max_iterations {
+        for s in 0..ns {
+            for a in 0..na {
+                let future = if model.resets(s, a) {
+                    0.0
+                } else {
+                    let (cols, vals) = model.transition(a).row(s);
+                    cols.iter().zip(vals).map(|(&c, &p)| p * v[c as usize]).sum()
+                };
+                q[s * na + a] = model.reward(s, a) + gamma * future;
+            }
+        }
+        let mut change: f64 = 0.0;
+        for s in 0..ns {
+            let best = q[s * na..(s + 1) * na]
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max);
+            change = change.max((best - v[s]).abs());
+            v[s] = best;
+        }
+        if change < tolerance {
+            break;
+        }
+    }
+    q
+}
+
+impl Controller<()> for MdpGreedyExplorer {
+    fn act(&mut self, _visible: &(), belief: &[f64], rng: &mut dyn RngCore) -> usize {
+        if rng.random::<f64>() < self.epsilon {
+            return rng.random_range(0..self.n_actions);
+        }
+        let likely = belief
+            .iter()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |(bs, bp), (s, &p)| {
+                if p > bp { (s, p) } else { (bs, bp) }
+            })
+            .0;
+        self.greedy[likely]
+    }
+}

@@ -1,0 +1,287 @@
+//! The compressed belief space seen as a continuous MDP (Table 2, steps 2-3).
+
+use belief_filter::{GenerativeModel, filter};
+use epca::Compressor;
+use fvi::{ActionModel, ContinuousMdp};
+
+use crate::BeliefMdpError;
+
+/// Below this, a reset probability is treated as zero; within this of one,
+/// as one (the belief-wide test needs no per-state probing then).
+const RESET_EPS: f64 = 1e-12;
+
+/// One successor of a belief under an action.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Successor<V> {
+    /// Its probability: `p(z|b_a)` scaled by the probability of not
+    /// resetting (eq. 36), or the reset probability itself.
+    pub probability: f64,
+    /// The observation that leads here; `None` for the reset successor.
+    pub observation: Option<usize>,
+    /// The visible part reached.
+    pub visible: V,
+    /// The compressed posterior b̃' (eq. 35, then eq. 26).
+    pub coordinates: Vec<f64>,
+}
+
+/// Everything one action does to one belief, in compressed coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeliefTransition<V> {
+    /// Eq. 32: `Σ_s R(s,a) b(s)`.
+    pub reward: f64,
+    /// Probability that the episode ends (a reset when γ = 1).
+    pub terminal_probability: f64,
+    /// The successors; their probabilities and `terminal_probability` sum to one.
+    pub successors: Vec<Successor<V>>,
+}
+
+/// The low-dimensional belief MDP of section 6: points are compressed
+/// beliefs b̃, rewards are eq. 32 on the reconstruction, and transitions are
+/// eq. 34-36 followed by compression.
+///
+/// **Resets.** A model step may restart the problem (Tiger's door, the toy's
+/// declare-goal). With γ = 1 (the paper's setting) a reset ends the episode:
+/// its probability becomes the [`ActionModel::terminal_probability`], worth
+/// zero afterwards. With γ < 1 the problem goes on from the initial belief, so
+/// the reset mass leads to the compressed initial belief b̃₀, whatever is
+/// observed; this is exactly what the simulator and the evaluation do after a
+/// reset. The non-resetting part of the belief is filtered as usual.
+///
+/// **Visible part.** The filter's model may have a fully observed part
+/// (`Visible`). [`BeliefMdp::transition`] handles any `Visible`; the
+/// [`ContinuousMdp`] view, whose points are coordinate vectors only, exists
+/// for `Visible = ()`. A model with a visible part (the people problem's
+/// robot pose) would append an encoding of the pose to the coordinates and
+/// decode it in `action_model`, or plan one belief MDP per visible value.
+#[derive(Debug)]
+pub struct BeliefMdp<'a, M: GenerativeModel, C> {
+    model: &'a M,
+    compressor: &'a C,
+    initial_visible: M::Visible,
+    initial_coordinates: Vec<f64>,
+}
+
+impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
+    /// The belief MDP of `model` as seen through `compressor`, which must be
+    /// fitted to distributions over the model's hidden states.
+    pub fn new(model: &'a M, compressor: &'a C) -> Result<Self, BeliefMdpError> {
+        if compressor.dim() != model.n_hidden() {
+            return Err(BeliefMdpError::Size(format!(
+                "the compressor works on distributions over {} states, the model has {} hidden states",
+                compressor.dim(),
+                model.n_hidden()
+            )));
+        }
+        let (initial_visible, b0) = model.initial();
+        let mut mdp = Self {
+            model,
+            compressor,
+            initial_visible,
+            initial_coordinates: Vec::new(),
+        };
+        mdp.initial_coordinates = mdp.compress(&b0, None)?;
+        Ok(mdp)
+    }
+
+    /// The model.
+    pub fn model(&self) -> &'a M {
+        self.model
+    }
+
+    /// The compressor.
+    pub fn compressor(&self) -> &'a C {
+        self.compressor
+    }
+
+    /// b̃₀, the compressed initial belief.
+    pub fn initial_coordinates(&self) -> &[f64] {
+        &self.initial_coordinates
+    }
+
+    /// Eq. 28: the belief that coordinates stand for.
+    pub fn reconstruct(&self, coordinates: &[f64]) -> Result<Vec<f64>, BeliefMdpError> {
+        Ok(self.compressor.reconstruct(coordinates)?)
+    }
+
+    /// Compresses a belief, warm-started from `warm_start` when given.
+    /// Non-finite coordinates are an error.
+    pub fn compress(
+        &self,
+        belief: &[f64],
+        warm_start: Option<&[f64]>,
+    ) -> Result<Vec<f64>, BeliefMdpError> {
+        let x = self.compressor.project(belief, warm_start)?;
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(x)
+        } else {
+            Err(BeliefMdpError::NonFiniteCoordinates(x))
+        }
+    }
+
+    /// What `action` does to the (full) belief `belief` with visible part
+    /// `visible`: eq. 32 for the reward, eq. 34 to predict, eq. 36 for each
+    /// `p(z|b_a)`, eq. 35 and compression for each observation of non-zero
+    /// probability. Observations of probability zero are skipped, never
+    /// divided by; the kept likelihoods are renormalised so that the row is a
+    /// distribution to rounding. Projections are warm-started from
+    /// `warm_start` (the parent's coordinates).
+    pub fn transition(
+        &self,
+        visible: &M::Visible,
+        belief: &[f64],
+        warm_start: Option<&[f64]>,
+        action: usize,
+    ) -> Result<BeliefTransition<M::Visible>, BeliefMdpError> {
+        let model = self.model;
+        if action >= model.n_actions() {
+            return Err(BeliefMdpError::Size(format!(
+                "action {action} out of range (the model has {})",
+                model.n_actions()
+            )));
+        }
+        if belief.len() != model.n_hidden() {
+            return Err(BeliefMdpError::Size(format!(
+                "belief of {} entries for a model with {} hidden states",
+                belief.len(),
+                model.n_hidden()
+            )));
+        }
+        let reward = model.expected_reward(visible, belief, action);
+        let reset = model
+            .reset_probability(visible, belief, action)
+            .clamp(0.0, 1.0);
+        let mut successors = Vec::new();
+        let mut terminal_probability = 0.0;
+        if reset < 1.0 - RESET_EPS {
+            let staying = if reset <= RESET_EPS {
+                belief.to_vec()
+            } else {
+                self.non_resetting_part(visible, belief, action)
+            };
+            let stay_mass = if reset <= RESET_EPS { 1.0 } else { 1.0 - reset };
+            self.filter_successors(
+                visible,
+                &staying,
+                stay_mass,
+                warm_start,
+                action,
+                &mut successors,
+            )?;
+        }
+        if reset > RESET_EPS || successors.is_empty() {
+            // All mass resets when nothing else is left (including rounding).
+            let mass = if successors.is_empty() { 1.0 } else { reset };
+            if model.discount() >= 1.0 {
+                terminal_probability = mass;
+            } else {
+                successors.push(Successor {
+                    probability: mass,
+                    observation: None,
+                    visible: self.initial_visible.clone(),
+                    coordinates: self.initial_coordinates.clone(),
+                });
+            }
+        }
+        Ok(BeliefTransition {
+            reward,
+            terminal_probability,
+            successors,
+        })
+    }
+
+    /// The belief restricted to the states where `action` does not reset,
+    /// renormalised. The model tells reset probabilities only for whole
+    /// beliefs, so each state of the support is probed with a point mass
+    /// (O(support × |S|) for a tabular model; only mixed beliefs pay this).
+    fn non_resetting_part(&self, visible: &M::Visible, belief: &[f64], action: usize) -> Vec<f64> {
+        let mut unit = vec![0.0; belief.len()];
+        let mut out = vec![0.0; belief.len()];
+        for (s, &p) in belief.iter().enumerate() {
+            if p > 0.0 {
+                unit[s] = 1.0;
+                if self.model.reset_probability(visible, &unit, action) < 0.5 {
+                    out[s] = p;
+                }
+                unit[s] = 0.0;
+            }
+        }
+        let total: f64 = out.iter().sum();
+        out.iter_mut().for_each(|p| *p /= total);
+        out
+    }
+
+    /// Eq. 34-36 on a belief that does not reset, each successor's
+    /// probability scaled by `mass`.
+    fn filter_successors(
+        &self,
+        visible: &M::Visible,
+        belief: &[f64],
+        mass: f64,
+        warm_start: Option<&[f64]>,
+        action: usize,
+        out: &mut Vec<Successor<M::Visible>>,
+    ) -> Result<(), BeliefMdpError> {
+        let model = self.model;
+        let predicted = filter::predict(model, visible, belief, action)?;
+        let next_visible = model.next_visible(visible, action);
+        let likelihoods = filter::observation_likelihoods(model, &next_visible, &predicted, action)?;
+        let total: f64 = likelihoods.iter().filter(|p| p.is_finite() && **p > 0.0).sum();
+        let first = out.len();
+        let mut kept = 0.0;
+        for (z, &p) in likelihoods.iter().enumerate() {
+            if !(p > 0.0 && p.is_finite()) {
+                continue;
+            }
+            let posterior = match filter::update(model, &next_visible, &predicted, action, z) {
+                Ok(posterior) => posterior,
+                // p(z|b_a) > 0 but the numerator underflowed: as good as zero.
+                Err(belief_filter::FilterError::ImpossibleObservation { .. }) => continue,
+                Err(e) => return Err(e.into()),
+            };
+            kept += p;
+            out.push(Successor {
+                probability: mass * p / total,
+                observation: Some(z),
+                visible: next_visible.clone(),
+                coordinates: self.compress(&posterior, warm_start)?,
+            });
+        }
+        if kept < total {
+            let scale = total / kept;
+            out[first..].iter_mut().for_each(|s| s.probability *= scale);
+        }
+        Ok(())
+    }
+}
+
+impl<M, C> ContinuousMdp for BeliefMdp<'_, M, C>
+where
+    M: GenerativeModel<Visible = ()>,
+    C: Compressor,
+{
+    type Error = BeliefMdpError;
+
+    fn dim(&self) -> usize {
+        self.compressor.n_bases()
+    }
+
+    fn n_actions(&self) -> usize {
+        self.model.n_actions()
+    }
+
+    /// Table 2, steps 2-3 for one point: reconstruct b from b̃ (eq. 28), then
+    /// [`BeliefMdp::transition`] warm-started from b̃.
+    fn action_model(&self, x: &[f64], action: usize) -> Result<ActionModel, BeliefMdpError> {
+        let belief = self.reconstruct(x)?;
+        let t = self.transition(&(), &belief, Some(x), action)?;
+        Ok(ActionModel {
+            reward: t.reward,
+            successors: t
+                .successors
+                .into_iter()
+                .map(|s| (s.probability, s.coordinates))
+                .collect(),
+            terminal_probability: t.terminal_probability,
+        })
+    }
+}

@@ -1,0 +1,252 @@
+//! From compressed training beliefs to a solved belief MDP: support points
+//! and averager, the tabular MDP (T̃*, R̃*) and value iteration (Table 2).
+
+use std::time::Instant;
+
+use belief_filter::GenerativeModel;
+use epca::Compressor;
+use fvi::{
+    Averager, BuildParams, GridAverager, GridMode, KnnAverager, KnnWeighting, StopReason,
+    TabularMdp, ViParams, ViSolution, build_tabular, value_iteration,
+};
+
+use crate::support::{self, BoundingBox, SupportKind};
+use crate::{BeliefMdp, BeliefMdpError};
+
+/// The averager over the support points B̃*: a regular grid, or k nearest
+/// neighbours over an arbitrary point set.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SupportAverager {
+    /// A regular grid over the bounding box of the training coordinates.
+    Grid(GridAverager),
+    /// k-nearest-neighbour over training points (and grid nodes).
+    Knn(KnnAverager),
+}
+
+impl Averager for SupportAverager {
+    fn n_points(&self) -> usize {
+        match self {
+            Self::Grid(g) => g.n_points(),
+            Self::Knn(k) => k.n_points(),
+        }
+    }
+
+    fn dim(&self) -> usize {
+        match self {
+            Self::Grid(g) => g.dim(),
+            Self::Knn(k) => k.dim(),
+        }
+    }
+
+    fn point(&self, i: usize) -> &[f64] {
+        match self {
+            Self::Grid(g) => g.point(i),
+            Self::Knn(k) => k.point(i),
+        }
+    }
+
+    fn weights(&self, x: &[f64], out: &mut Vec<(usize, f64)>) {
+        match self {
+            Self::Grid(g) => g.weights(x, out),
+            Self::Knn(k) => k.weights(x, out),
+        }
+    }
+
+    fn nearest_point(&self, x: &[f64]) -> usize {
+        match self {
+            Self::Grid(g) => g.nearest_point(x),
+            Self::Knn(k) => k.nearest_point(x),
+        }
+    }
+}
+
+impl SupportAverager {
+    /// The support points, one vector each.
+    pub fn points(&self) -> Vec<Vec<f64>> {
+        (0..self.n_points()).map(|i| self.point(i).to_vec()).collect()
+    }
+
+    /// The most averager weights one successor can spread over (for memory
+    /// estimates): 1 for a cell grid, 2^d for a multilinear grid over d
+    /// non-degenerate axes, k for k nearest neighbours.
+    pub fn max_weights(&self) -> usize {
+        match self {
+            Self::Grid(g) if g.mode() == GridMode::Cell => 1,
+            Self::Grid(g) => 1 << g.counts().iter().filter(|&&c| c > 1).count().min(30),
+            Self::Knn(k) => k.k(),
+        }
+    }
+}
+
+/// How to choose B̃* and solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanSettings {
+    /// Where the support points come from.
+    pub support: SupportKind,
+    /// The size budget: a grid has at most this many nodes, and at most this
+    /// many distinct training points are used (evenly spread over them).
+    pub n_points: usize,
+    /// Grid weighting (the paper's cell representative, or multilinear).
+    pub grid_mode: GridMode,
+    /// k of the k-nearest-neighbour averager used for training-point supports.
+    pub neighbours: usize,
+    /// Value iteration stops at this max-norm Bellman residual.
+    pub tolerance: f64,
+    /// ... or after this many backups.
+    pub max_iterations: usize,
+}
+
+impl PlanSettings {
+    /// A multilinear grid of at most `n_points` nodes, 1-NN for point sets,
+    /// residual 1e-9, at most 100,000 backups.
+    pub fn new(support: SupportKind, n_points: usize) -> Self {
+        Self {
+            support,
+            n_points,
+            grid_mode: GridMode::Multilinear,
+            neighbours: 1,
+            tolerance: 1e-9,
+            max_iterations: 100_000,
+        }
+    }
+}
+
+/// A solved belief MDP.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The averager over the support points.
+    pub averager: SupportAverager,
+    /// The tabular MDP (T̃*, R̃*) over the support points.
+    pub tabular: TabularMdp,
+    /// V at the support points and how value iteration went.
+    pub solution: ViSolution,
+    /// Wall-clock seconds spent building the tabular MDP.
+    pub build_seconds: f64,
+    /// Wall-clock seconds spent in value iteration.
+    pub solve_seconds: f64,
+}
+
+impl Plan {
+    /// V at the support points.
+    pub fn values(&self) -> &[f64] {
+        &self.solution.values
+    }
+
+    /// V at any point, through the averager.
+    pub fn value_at(&self, x: &[f64]) -> Result<f64, BeliefMdpError> {
+        Ok(self.averager.try_interpolate(x, &self.solution.values)?)
+    }
+
+    /// Whether value iteration certified that the values diverge (γ = 1).
+    pub fn is_unbounded(&self) -> bool {
+        matches!(self.solution.info.stop, StopReason::Unbounded { .. })
+    }
+}
+
+/// Builds the averager over B̃* from the compressed training beliefs and
+/// b̃₀ (both are inside the grid's bounding box; b̃₀ is added to point sets).
+pub fn support_averager(
+    training: &[Vec<f64>],
+    initial: &[f64],
+    settings: &PlanSettings,
+) -> Result<SupportAverager, BeliefMdpError> {
+    if settings.n_points == 0 {
+        return Err(BeliefMdpError::Settings(
+            "at least one support point is needed".into(),
+        ));
+    }
+    let mut all: Vec<Vec<f64>> = training.to_vec();
+    all.push(initial.to_vec());
+    let bounds = BoundingBox::of_points(&all)?;
+    let grid = || -> Result<Vec<usize>, BeliefMdpError> {
+        support::grid_counts(&bounds, settings.n_points)
+    };
+    let spread = |points: Vec<Vec<f64>>| -> Vec<Vec<f64>> {
+        let distinct = support::deduplicate(points);
+        let n = distinct.len();
+        if n <= settings.n_points {
+            distinct
+        } else {
+            (0..settings.n_points)
+                .map(|i| distinct[i * n / settings.n_points].clone())
+                .collect()
+        }
+    };
+    let knn = |points: Vec<Vec<f64>>| -> Result<SupportAverager, BeliefMdpError> {
+        let k = settings.neighbours.min(points.len());
+        Ok(SupportAverager::Knn(KnnAverager::new(
+            &points,
+            k,
+            KnnWeighting::Uniform,
+        )?))
+    };
+    match settings.support {
+        SupportKind::Grid => {
+            let counts = grid()?;
+            Ok(SupportAverager::Grid(GridAverager::new(
+                &bounds.lower,
+                &bounds.upper,
+                &counts,
+                settings.grid_mode,
+            )?))
+        }
+        SupportKind::Training => {
+            let mut points = spread(training.to_vec());
+            points.push(initial.to_vec());
+            knn(support::deduplicate(points))
+        }
+        SupportKind::Both => {
+            let mut points = support::grid_points(&bounds, &grid()?);
+            points.extend(spread(training.to_vec()));
+            points.push(initial.to_vec());
+            knn(support::deduplicate(points))
+        }
+    }
+}
+
+/// An upper bound on the bytes the tabular MDP over `n_points` support
+/// points takes: `n_points · |A|` rows of at most `(|Z| + 1) · weights`
+/// entries of 12 bytes (a `u32` column and an `f64`), plus per-row
+/// bookkeeping, plus the training beliefs (`samples · |S|` doubles).
+pub fn estimated_bytes(
+    n_states: usize,
+    n_actions: usize,
+    n_observations: usize,
+    n_points: usize,
+    weights_per_successor: usize,
+    samples: usize,
+) -> u128 {
+    let rows = n_points as u128 * n_actions as u128;
+    let entries = rows * (n_observations as u128 + 1) * weights_per_successor as u128;
+    entries * 12 + rows * 24 + samples as u128 * n_states as u128 * 8
+}
+
+/// Table 2 steps 2-4 on the given support: builds (T̃*, R̃*) with fvi's
+/// builder (in parallel, deterministic) and runs value iteration (eq. 30)
+/// with the model's discount.
+pub fn solve<M, C>(
+    mdp: &BeliefMdp<'_, M, C>,
+    averager: SupportAverager,
+    settings: &PlanSettings,
+) -> Result<Plan, BeliefMdpError>
+where
+    M: GenerativeModel<Visible = ()>,
+    C: Compressor,
+{
+    let start = Instant::now();
+    let tabular = build_tabular(mdp, &averager, &BuildParams::default())?;
+    let build_seconds = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let params = ViParams::new(mdp.model().discount())
+        .tolerance(settings.tolerance)
+        .max_iterations(settings.max_iterations);
+    let solution = value_iteration(&tabular, &params)?;
+    let solve_seconds = start.elapsed().as_secs_f64();
+    Ok(Plan {
+        averager,
+        tabular,
+        solution,
+        build_seconds,
+        solve_seconds,
+    })
+}

@@ -1,0 +1,302 @@
+//! Oracle and invariant tests of the belief MDP on Tiger (Kaelbling,
+//! Littman & Cassandra 1998), whose optimal value at the uniform belief for
+//! γ = 0.95 is about 19.37 (the SARSOP bound).
+
+use belief_filter::{Controller, FilterModel, GenerativeModel, Outcome, collect_beliefs};
+use belief_mdp::support::SupportKind;
+use belief_mdp::{
+    BeliefMdp, BeliefMdpError, CompressedController, EvaluationSettings, IdentityCompressor,
+    MdpGreedyExplorer, PlanSettings, evaluate, solve, support_averager,
+};
+use fvi::{Averager, ContinuousMdp};
+use pomdp_model::{CsrMatrix, Pomdp, Space};
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const OPTIMUM: f64 = 19.37;
+const LISTEN: usize = 0;
+
+fn names(v: &[&str]) -> Space {
+    Space::named(v.iter().map(|s| s.to_string()).collect())
+}
+
+fn tiger(discount: f64) -> Pomdp {
+    let uniform = CsrMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]).unwrap();
+    let hear = CsrMatrix::from_rows(2, vec![vec![(0, 0.85), (1, 0.15)], vec![(0, 0.15), (1, 0.85)]])
+        .unwrap();
+    Pomdp::builder(
+        names(&["tiger-left", "tiger-right"]),
+        names(&["listen", "open-left", "open-right"]),
+        names(&["hear-left", "hear-right"]),
+    )
+    .discount(discount)
+    .transition(0, CsrMatrix::identity(2))
+    .transition(1, uniform.clone())
+    .transition(2, uniform.clone())
+    .observation(0, hear)
+    .observation(1, uniform.clone())
+    .observation(2, uniform)
+    .rewards(vec![-1.0, -100.0, 10.0, -1.0, 10.0, -100.0])
+    .build()
+    .unwrap()
+}
+
+fn training(model: &Pomdp) -> Vec<Vec<f64>> {
+    let mut explorer = MdpGreedyExplorer::new(model, 0.5).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let set = collect_beliefs(model, &mut explorer, 500, &mut rng).unwrap();
+    (0..set.len()).map(|j| set.belief(j)[..1].to_vec()).collect()
+}
+
+#[test]
+fn listening_splits_the_uniform_belief() {
+    let model = tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    let m = mdp.action_model(&[0.5], LISTEN).unwrap();
+    assert_eq!(m.reward, -1.0);
+    assert_eq!(m.terminal_probability, 0.0);
+    assert_eq!(m.successors.len(), 2);
+    for ((p, x), expected) in m.successors.iter().zip([0.85, 0.15]) {
+        assert!((p - 0.5).abs() < 1e-12);
+        assert!((x[0] - expected).abs() < 1e-12);
+    }
+    // Certain belief: listening keeps it certain, both observations possible.
+    let m = mdp.action_model(&[1.0], LISTEN).unwrap();
+    assert!((m.successors[0].0 - 0.85).abs() < 1e-12);
+    assert!((m.successors[0].1[0] - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn opening_resets_to_the_initial_belief_or_ends_the_episode() {
+    let discounted = tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&discounted, &c).unwrap();
+    let m = mdp.action_model(&[0.9], 1).unwrap();
+    assert!((m.reward - (0.9 * -100.0 + 0.1 * 10.0)).abs() < 1e-9);
+    assert_eq!(m.terminal_probability, 0.0);
+    assert_eq!(m.successors, vec![(1.0, vec![0.5])]);
+
+    let episodic = tiger(1.0);
+    let mdp = BeliefMdp::new(&episodic, &c).unwrap();
+    let m = mdp.action_model(&[0.9], 2).unwrap();
+    assert_eq!(m.terminal_probability, 1.0);
+    assert!(m.successors.is_empty());
+}
+
+#[test]
+fn zero_probability_observations_are_skipped() {
+    // A sensor that is certain: from a certain belief only one observation can occur.
+    let certain = CsrMatrix::identity(2);
+    let model = Pomdp::builder(Space::numbered(2), Space::numbered(1), Space::numbered(2))
+        .discount(0.9)
+        .observation(0, certain)
+        .build()
+        .unwrap();
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    let m = mdp.action_model(&[1.0], 0).unwrap();
+    assert_eq!(m.successors, vec![(1.0, vec![1.0])]);
+}
+
+#[test]
+fn compressor_for_another_model_is_refused() {
+    let model = tiger(0.95);
+    let c = IdentityCompressor::new(3).unwrap();
+    assert!(matches!(
+        BeliefMdp::new(&model, &c),
+        Err(BeliefMdpError::Size(_))
+    ));
+}
+
+#[test]
+fn tiger_oracle_value_policy_and_simulation() {
+    let model = tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    let settings = PlanSettings::new(SupportKind::Grid, 200);
+    let averager = support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
+    let plan = solve(&mdp, averager, &settings).unwrap();
+    assert!(plan.averager.n_points() >= 100);
+
+    // Every row of T̃* is a distribution (with the terminal probability).
+    for i in 0..plan.tabular.n_states() {
+        for a in 0..plan.tabular.n_actions() {
+            let total: f64 = plan.tabular.transitions(i, a).map(|(_, p)| p).sum::<f64>()
+                + plan.tabular.terminal_probability(i, a);
+            assert!((total - 1.0).abs() < 1e-9, "row ({i}, {a}) sums to {total}");
+        }
+    }
+
+    let v0 = plan.value_at(&[0.5]).unwrap();
+    assert!(
+        (v0 - OPTIMUM).abs() <= 0.02 * OPTIMUM,
+        "value at the uniform belief {v0}, optimum {OPTIMUM}"
+    );
+
+    let values = plan.values();
+    let mut controller = CompressedController::new(&mdp, &plan.averager, values).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    assert_eq!(controller.act(&(), &[0.5, 0.5], &mut rng), LISTEN);
+    // Confident enough: open the other door.
+    assert_eq!(controller.act(&(), &[0.99, 0.01], &mut rng), 2);
+
+    let eval = evaluate(
+        &model,
+        || CompressedController::new(&mdp, &plan.averager, values).unwrap(),
+        &EvaluationSettings {
+            trials: 10_000,
+            horizon: EvaluationSettings::default_horizon(0.95),
+            seed: 2026,
+        },
+    )
+    .unwrap();
+    let (lo, hi) = eval.ci95;
+    assert!(
+        (lo <= OPTIMUM && OPTIMUM <= hi) || lo > 17.0,
+        "mean {} CI [{lo}, {hi}]",
+        eval.mean
+    );
+    assert_eq!(eval.trials.len(), 10_000);
+}
+
+#[test]
+fn evaluation_does_not_depend_on_the_thread_count() {
+    let model = tiger(0.95);
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            evaluate(
+                &model,
+                || MdpGreedyExplorer::new(&model, 0.3).unwrap(),
+                &EvaluationSettings {
+                    trials: 300,
+                    horizon: 50,
+                    seed: 11,
+                },
+            )
+            .unwrap()
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one, two);
+    // Different seeds give different trials (the seed is really used).
+    let other = evaluate(
+        &model,
+        || MdpGreedyExplorer::new(&model, 0.3).unwrap(),
+        &EvaluationSettings {
+            trials: 300,
+            horizon: 50,
+            seed: 12,
+        },
+    )
+    .unwrap();
+    assert_ne!(one.trials, other.trials);
+}
+
+#[test]
+fn episodic_trials_end_at_the_reset() {
+    let model = tiger(1.0);
+    // Always opens a door at once: every trial is one step, reward +10 or -100.
+    let eval = evaluate(
+        &model,
+        || MdpGreedyExplorer::new(&model, 0.0).unwrap(),
+        &EvaluationSettings {
+            trials: 2000,
+            horizon: 10,
+            seed: 3,
+        },
+    )
+    .unwrap();
+    assert!(eval.trials.iter().all(|t| t.steps == 1 && t.ended));
+    assert!(eval.trials.iter().all(|t| t.reward == 10.0 || t.reward == -100.0));
+    // Half the time right: mean -45, well inside a wide CI.
+    assert!(eval.ci95.0 < -45.0 && -45.0 < eval.ci95.1, "{:?}", eval.ci95);
+}
+
+/// Tiger whose simulator reports an observation the filter deems impossible.
+struct LyingSensor(Pomdp);
+
+impl FilterModel for LyingSensor {
+    type Visible = ();
+    fn n_hidden(&self) -> usize {
+        self.0.n_hidden()
+    }
+    fn n_actions(&self) -> usize {
+        FilterModel::n_actions(&self.0)
+    }
+    fn n_observations(&self) -> usize {
+        FilterModel::n_observations(&self.0)
+    }
+    fn next_visible(&self, _: &(), _: usize) {}
+    fn predict(&self, v: &(), b: &[f64], a: usize, out: &mut [f64]) {
+        self.0.predict(v, b, a, out)
+    }
+    fn observation_likelihoods(&self, v: &(), p: &[f64], a: usize, out: &mut [f64]) {
+        self.0.observation_likelihoods(v, p, a, out)
+    }
+    fn condition(&self, v: &(), p: &[f64], a: usize, z: usize, out: &mut [f64]) {
+        self.0.condition(v, p, a, z, out)
+    }
+}
+
+impl GenerativeModel for LyingSensor {
+    fn discount(&self) -> f64 {
+        0.9
+    }
+    fn initial(&self) -> ((), Vec<f64>) {
+        self.0.initial()
+    }
+    fn sample_initial(&self, rng: &mut dyn RngCore) -> ((), usize) {
+        self.0.sample_initial(rng)
+    }
+    fn step(&self, v: &(), s: usize, a: usize, rng: &mut dyn RngCore) -> Outcome<()> {
+        let mut o = self.0.step(v, s, a, rng);
+        o.observation = 1; // the model below can only emit observation 0
+        o
+    }
+    fn expected_reward(&self, v: &(), b: &[f64], a: usize) -> f64 {
+        self.0.expected_reward(v, b, a)
+    }
+    fn reset_probability(&self, v: &(), b: &[f64], a: usize) -> f64 {
+        self.0.reset_probability(v, b, a)
+    }
+}
+
+struct Always(usize);
+impl Controller<()> for Always {
+    fn act(&mut self, _: &(), _: &[f64], _: &mut dyn RngCore) -> usize {
+        self.0
+    }
+}
+
+#[test]
+fn an_impossible_observation_is_an_error() {
+    let only_zero = CsrMatrix::from_rows(2, vec![vec![(0, 1.0)]; 2]).unwrap();
+    let inner = Pomdp::builder(Space::numbered(2), Space::numbered(1), Space::numbered(2))
+        .discount(0.9)
+        .observation(0, only_zero)
+        .build()
+        .unwrap();
+    let model = LyingSensor(inner);
+    let result = evaluate(
+        &model,
+        || Always(0),
+        &EvaluationSettings {
+            trials: 4,
+            horizon: 5,
+            seed: 0,
+        },
+    );
+    assert!(matches!(
+        result,
+        Err(BeliefMdpError::ImpossibleObservation {
+            step: 0,
+            observation: 1,
+            ..
+        })
+    ));
+}
