@@ -6,4 +6,69 @@ pub enum EpcaError {
     /// A vector or matrix of the wrong size.
     #[error("size mismatch: {0}")]
     Size(String),
+
+    /// The data matrix has no rows or no columns.
+    #[error("the data matrix is empty: it needs at least one row (state) and one column (distribution)")]
+    Empty,
+
+    /// An entry of the data is NaN or infinite.
+    #[error("entry (row {row}, column {column}) is {value}; every entry must be a finite number")]
+    NonFinite {
+        /// Row (state) index, from 0.
+        row: usize,
+        /// Column (distribution) index, from 0.
+        column: usize,
+        /// The offending value.
+        value: f64,
+    },
+
+    /// An entry of the data is negative.
+    #[error("entry (row {row}, column {column}) is negative ({value}); distributions and counts must be >= 0")]
+    Negative {
+        /// Row (state) index, from 0.
+        row: usize,
+        /// Column (distribution) index, from 0.
+        column: usize,
+        /// The offending value.
+        value: f64,
+    },
+
+    /// A column of the data sums to zero, so it is no distribution.
+    #[error("column {column} sums to zero; every distribution needs some positive mass")]
+    ZeroColumn {
+        /// Column (distribution) index, from 0.
+        column: usize,
+    },
+
+    /// A parameter is out of its allowed range (found by `check`).
+    #[error("invalid parameter `{name}`: {reason}")]
+    InvalidParameter {
+        /// The parameter's builder name.
+        name: &'static str,
+        /// Why the value is rejected and what is allowed.
+        reason: String,
+    },
+
+    /// More bases were asked for than the data allows.
+    #[error("{requested} bases requested, but at most {max} are possible here ({why})")]
+    TooManyBases {
+        /// Bases requested.
+        requested: usize,
+        /// Largest number allowed.
+        max: usize,
+        /// Which size limits it.
+        why: &'static str,
+    },
+
+    /// A dense decomposition (SVD or QR) did not converge.
+    #[error("the {0} did not converge; check the data for extreme values")]
+    Decomposition(&'static str),
+
+    /// Reading or writing a model file failed.
+    #[error("I/O error: {0}")]
+    Io(#[from] std::io::Error),
+
+    /// A model file is truncated, corrupted, of another format or of another kind.
+    #[error("not a valid model file: {0}")]
+    Format(String),
 }

@@ -1,0 +1,141 @@
+//! The input: a validated, column-major matrix whose columns are
+//! distributions (or counts).
+
+use crate::EpcaError;
+
+/// A borrowed |S| × n matrix B = [b_1 | … | b_n] (eq. 1), stored column-major:
+/// entry (i, j) is `values[j * n_rows + i]`.
+///
+/// Construction checks that every entry is finite and non-negative and that
+/// no column sums to zero; columns need not sum to one (counts are fine).
+#[derive(Debug, Clone, Copy)]
+pub struct Distributions<'a> {
+    values: &'a [f64],
+    n_rows: usize,
+    n_cols: usize,
+}
+
+impl<'a> Distributions<'a> {
+    /// Wraps `values` (column-major, `n_rows` entries per column) after
+    /// validating it.
+    pub fn new(values: &'a [f64], n_rows: usize) -> Result<Self, EpcaError> {
+        if n_rows == 0 || values.is_empty() {
+            return Err(EpcaError::Empty);
+        }
+        if values.len() % n_rows != 0 {
+            return Err(EpcaError::Size(format!(
+                "{} values do not fill whole columns of {n_rows} rows",
+                values.len()
+            )));
+        }
+        let n_cols = values.len() / n_rows;
+        for (column, col) in values.chunks_exact(n_rows).enumerate() {
+            validate_column(col, column)?;
+        }
+        Ok(Self {
+            values,
+            n_rows,
+            n_cols,
+        })
+    }
+
+    /// Number of rows |S| (the dimension of each distribution).
+    pub fn n_rows(&self) -> usize {
+        self.n_rows
+    }
+
+    /// Number of columns n (distributions).
+    pub fn n_cols(&self) -> usize {
+        self.n_cols
+    }
+
+    /// Column `j` (panics if `j >= n_cols()`, like slice indexing).
+    pub fn column(&self, j: usize) -> &'a [f64] {
+        &self.values[j * self.n_rows..(j + 1) * self.n_rows]
+    }
+
+    /// All entries, column-major.
+    pub fn values(&self) -> &'a [f64] {
+        self.values
+    }
+}
+
+/// Checks one distribution: finite, non-negative, positive total mass.
+/// Returns its sum.
+pub(crate) fn validate_column(col: &[f64], column: usize) -> Result<f64, EpcaError> {
+    let mut sum = 0.0;
+    for (row, &value) in col.iter().enumerate() {
+        if !value.is_finite() {
+            return Err(EpcaError::NonFinite { row, column, value });
+        }
+        if value < 0.0 {
+            return Err(EpcaError::Negative { row, column, value });
+        }
+        sum += value;
+    }
+    if sum <= 0.0 || !sum.is_finite() {
+        return Err(EpcaError::ZeroColumn { column });
+    }
+    Ok(sum)
+}
+
+/// Checks a single distribution given to `project`: right length and valid.
+pub(crate) fn validate_distribution(b: &[f64], dim: usize) -> Result<f64, EpcaError> {
+    if b.len() != dim {
+        return Err(EpcaError::Size(format!(
+            "the distribution has {} entries but the model has dimension {dim}",
+            b.len()
+        )));
+    }
+    validate_column(b, 0)
+}
+
+/// Checks the length and finiteness of a coordinate vector.
+pub(crate) fn validate_coordinates(c: &[f64], n_bases: usize) -> Result<(), EpcaError> {
+    if c.len() != n_bases {
+        return Err(EpcaError::Size(format!(
+            "{} coordinates given but the model has {n_bases} bases",
+            c.len()
+        )));
+    }
+    if let Some(bad) = c.iter().find(|v| !v.is_finite()) {
+        return Err(EpcaError::Size(format!(
+            "coordinates must be finite, found {bad}"
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn accepts_counts_and_reports_shape() {
+        let v = [1.0, 2.0, 0.0, 0.0, 0.5, 0.5];
+        let d = Distributions::new(&v, 3).unwrap();
+        assert_eq!((d.n_rows(), d.n_cols()), (3, 2));
+        assert_eq!(d.column(1), &[0.0, 0.5, 0.5]);
+    }
+
+    #[test]
+    fn rejects_each_error_class() {
+        assert!(matches!(Distributions::new(&[], 3), Err(EpcaError::Empty)));
+        assert!(matches!(
+            Distributions::new(&[1.0, 2.0], 3),
+            Err(EpcaError::Size(_))
+        ));
+        assert!(matches!(
+            Distributions::new(&[1.0, f64::NAN], 2),
+            Err(EpcaError::NonFinite { row: 1, column: 0, .. })
+        ));
+        assert!(matches!(
+            Distributions::new(&[1.0, 0.0, -0.1, 1.0], 2),
+            Err(EpcaError::Negative { row: 0, column: 1, .. })
+        ));
+        assert!(matches!(
+            Distributions::new(&[1.0, 0.0, 0.0, 0.0], 2),
+            Err(EpcaError::ZeroColumn { column: 1 })
+        ));
+    }
+}

@@ -1,0 +1,202 @@
+//! The outer loop of Table 1: random starts, sweeps (B̃ step, U step, and
+//! for the normalised link the offset step), stop criteria and the info.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::batched::{self, Sweep};
+use crate::family::Family;
+use crate::params::{EpcaValidParams, FitInfo, IterationReport, StopReason};
+use crate::problem::{Problem, State, half_ridge};
+use crate::unbatched;
+use crate::{Distributions, EpcaError, EpcaModel};
+
+/// Which implementation of a sweep to run.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Path {
+    Batched,
+    Unbatched,
+}
+
+impl<F: Family> EpcaValidParams<F> {
+    /// Fits E-PCA to `data` (Table 1) with the batched, parallel sweep.
+    pub fn fit(&self, data: Distributions<'_>) -> Result<EpcaModel<F>, EpcaError> {
+        self.fit_with_observer(data, |_| {})
+    }
+
+    /// Like [`EpcaValidParams::fit`], calling `observer` after every sweep.
+    pub fn fit_with_observer(
+        &self,
+        data: Distributions<'_>,
+        observer: impl FnMut(&IterationReport),
+    ) -> Result<EpcaModel<F>, EpcaError> {
+        run(self, data, observer, Path::Batched)
+    }
+
+    /// The straightforward implementation: one column of B̃ or row of U at a
+    /// time, sequential, scalar `exp`. Same steps as [`EpcaValidParams::fit`]
+    /// (up to rounding); it exists as a reference and a benchmark baseline.
+    pub fn fit_unbatched(
+        &self,
+        data: Distributions<'_>,
+        observer: impl FnMut(&IterationReport),
+    ) -> Result<EpcaModel<F>, EpcaError> {
+        run(self, data, observer, Path::Unbatched)
+    }
+}
+
+fn initial_state(rng: &mut ChaCha8Rng, d: usize, n: usize, l: usize, scale: f64, batched: bool) -> State {
+    let normal = Normal::new(0.0, scale).expect("scale was checked to be finite and > 0");
+    let u = (0..d * l).map(|_| normal.sample(rng)).collect();
+    let bt = (0..l * n).map(|_| normal.sample(rng)).collect();
+    State {
+        u,
+        bt,
+        offsets: vec![0.0; n],
+        means: if batched { vec![0.0; d * n] } else { Vec::new() },
+    }
+}
+
+/// One start; returns the final state, its objective history and stop reason.
+fn run_start<F: Family>(
+    params: &EpcaValidParams<F>,
+    p: &Problem,
+    mut st: State,
+    restart: usize,
+    path: Path,
+    observer: &mut dyn FnMut(&IterationReport),
+) -> (State, Vec<f64>, f64, StopReason) {
+    let s = Sweep {
+        l: params.n_bases(),
+        ridge: params.ridge(),
+        normalized: params.is_normalized(),
+    };
+    let ridge_of = |st: &State| half_ridge(&st.u, s.ridge) + half_ridge(&st.bt, s.ridge);
+    // Initial objective (and, for footnote 5, optimal initial offsets).
+    let mut objective = match path {
+        Path::Batched => {
+            let (value, sums) = batched::evaluate::<F>(p, &mut st, s);
+            if s.normalized {
+                value + batched::offset_step::<F>(p, &mut st, &sums)
+            } else {
+                value
+            }
+        }
+        Path::Unbatched => {
+            let mut value = ridge_of(&st);
+            if s.normalized {
+                unbatched::offset_step::<F>(p, &mut st, s);
+            }
+            value += unbatched_total::<F>(p, &st, s);
+            value
+        }
+    } + p.dual_constant;
+    let mut history = vec![objective];
+    let mut stop = StopReason::MaxIterations;
+    for iteration in 1..=params.max_iterations() {
+        let (columns, rows, mut value) = match path {
+            Path::Batched => {
+                let columns = batched::b_step::<F>(p, &mut st, s);
+                let u = batched::u_step::<F>(p, &mut st, s);
+                let mut value = u.row_total + half_ridge(&st.bt, s.ridge);
+                if s.normalized {
+                    value += batched::offset_step::<F>(p, &mut st, &u.col_sums);
+                }
+                (columns, u.backtracked, value)
+            }
+            Path::Unbatched => {
+                let columns = unbatched::b_step::<F>(p, &mut st, s);
+                let (row_total, rows) = unbatched::u_step::<F>(p, &mut st, s);
+                let mut value = row_total + half_ridge(&st.bt, s.ridge);
+                if s.normalized {
+                    value += unbatched::offset_step::<F>(p, &mut st, s);
+                }
+                (columns, rows, value)
+            }
+        };
+        value += p.dual_constant;
+        let divergence = value - ridge_of(&st);
+        observer(&IterationReport {
+            restart,
+            iteration,
+            objective: value,
+            divergence,
+            backtracked_columns: columns,
+            backtracked_rows: rows,
+        });
+        let previous = objective;
+        objective = value;
+        history.push(value);
+        if divergence <= params.min_loss() {
+            stop = StopReason::MinLoss;
+            break;
+        }
+        if (previous - value).abs() <= params.tolerance() * previous.abs() {
+            stop = StopReason::Converged;
+            break;
+        }
+    }
+    let divergence = objective - ridge_of(&st);
+    (st, history, divergence, stop)
+}
+
+/// Σ_j column objectives (without ridge on U) by the straightforward path.
+fn unbatched_total<F: Family>(p: &Problem, st: &State, s: Sweep) -> f64 {
+    let (d, l) = (p.d, s.l);
+    let mut total = 0.0;
+    for j in 0..p.n {
+        let b = p.data.column(j);
+        for i in 0..d {
+            let mut theta = st.offsets[j];
+            for a in 0..l {
+                theta += st.u[a * d + i] * st.bt[j * l + a];
+            }
+            total += F::potential(F::mean(theta)) - b[i] * theta;
+        }
+    }
+    total
+}
+
+fn run<F: Family>(
+    params: &EpcaValidParams<F>,
+    data: Distributions<'_>,
+    mut observer: impl FnMut(&IterationReport),
+    path: Path,
+) -> Result<EpcaModel<F>, EpcaError> {
+    let (d, n, l) = (data.n_rows(), data.n_cols(), params.n_bases());
+    if l > d {
+        return Err(EpcaError::TooManyBases {
+            requested: l,
+            max: d,
+            why: "no more bases than the dimension of the distributions",
+        });
+    }
+    let p = Problem::new::<F>(data);
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed());
+    let mut best: Option<(State, Vec<f64>, f64, StopReason, usize)> = None;
+    let mut finals = Vec::with_capacity(params.restarts());
+    for restart in 0..params.restarts() {
+        let st = initial_state(&mut rng, d, n, l, params.init_scale(), path == Path::Batched);
+        let (st, history, divergence, stop) = run_start(params, &p, st, restart, path, &mut observer);
+        let last = *history.last().expect("history starts with the initial objective");
+        finals.push(last);
+        let better = match &best {
+            None => true,
+            Some(b) => last < *b.1.last().expect("non-empty history"),
+        };
+        if better {
+            best = Some((st, history, divergence, stop, restart));
+        }
+    }
+    let (st, history, divergence, stop, best_restart) = best.expect("at least one restart ran");
+    let info = FitInfo {
+        iterations: history.len() - 1,
+        objective_history: history,
+        divergence,
+        stop,
+        restart_objectives: finals,
+        best_restart,
+    };
+    Ok(EpcaModel::from_fit(d, l, params.is_normalized(), params.ridge(), st.u, st.bt, st.offsets, info))
+}

@@ -1,0 +1,18 @@
+//! What the model-selection helper needs beyond [`Compressor`].
+
+use crate::{Compressor, EpcaError};
+
+/// A model fitted to training data: its training coordinates, and its
+/// reconstruction in log space (so KL(b ‖ r) never sees an underflowed 0).
+pub trait FittedModel: Compressor {
+    /// ln x for the model's *unnormalised* reconstruction x of coordinates
+    /// b̃ for a distribution of total mass `mass`: for the exponential link
+    /// x = e^{U b̃} (eq. 28); for the normalised link x = mass · e^{U b̃}/Σ e^{U b̃};
+    /// for PCA and the Gaussian family the footnote-4 shift (not rescaled)
+    /// floored at [`crate::RECONSTRUCTION_FLOOR`]. Subtracting the log-sum-exp
+    /// gives the log of [`Compressor::reconstruct`].
+    fn log_reconstruction(&self, coordinates: &[f64], mass: f64) -> Result<Vec<f64>, EpcaError>;
+
+    /// The fitted coordinates of the training data, l × n, column-major.
+    fn training_coordinates(&self) -> &[f64];
+}

@@ -1,0 +1,81 @@
+//! Model files: an 8-byte magic, a format version, the model kind, then the
+//! bincode 2 (serde) body. Anything else — a truncated file, another
+//! format, another kind of model — is an error.
+
+use std::io::{Read, Write};
+use std::path::Path;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use crate::EpcaError;
+
+/// First bytes of every model file.
+pub const MAGIC: &[u8; 8] = b"EPCAMODL";
+/// Version of the layout after the magic.
+pub const FORMAT_VERSION: u32 = 1;
+
+pub(crate) fn write_model<T: Serialize>(mut w: impl Write, kind: &str, body: &T) -> Result<(), EpcaError> {
+    w.write_all(MAGIC)?;
+    w.write_all(&FORMAT_VERSION.to_le_bytes())?;
+    let k = kind.as_bytes();
+    w.write_all(&[k.len() as u8])?;
+    w.write_all(k)?;
+    bincode::serde::encode_into_std_write(body, &mut w, bincode::config::standard())
+        .map_err(|e| EpcaError::Format(format!("encoding failed: {e}")))?;
+    w.flush()?;
+    Ok(())
+}
+
+fn read_exact(r: &mut impl Read, buf: &mut [u8], what: &str) -> Result<(), EpcaError> {
+    r.read_exact(buf).map_err(|e| match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => EpcaError::Format(format!("the file ends inside the {what}")),
+        _ => EpcaError::Io(e),
+    })
+}
+
+pub(crate) fn read_model<T: DeserializeOwned>(mut r: impl Read, kind: &str) -> Result<T, EpcaError> {
+    let mut magic = [0u8; 8];
+    read_exact(&mut r, &mut magic, "header")?;
+    if &magic != MAGIC {
+        return Err(EpcaError::Format("it does not start with the epca magic bytes".into()));
+    }
+    let mut version = [0u8; 4];
+    read_exact(&mut r, &mut version, "header")?;
+    let version = u32::from_le_bytes(version);
+    if version != FORMAT_VERSION {
+        return Err(EpcaError::Format(format!(
+            "format version {version}, but this build reads version {FORMAT_VERSION}"
+        )));
+    }
+    let mut len = [0u8; 1];
+    read_exact(&mut r, &mut len, "header")?;
+    let mut found = vec![0u8; len[0] as usize];
+    read_exact(&mut r, &mut found, "header")?;
+    if found != kind.as_bytes() {
+        return Err(EpcaError::Format(format!(
+            "it holds a `{}` model, not a `{kind}` model",
+            String::from_utf8_lossy(&found)
+        )));
+    }
+    bincode::serde::decode_from_std_read(&mut r, bincode::config::standard())
+        .map_err(|e| EpcaError::Format(format!("the body is truncated or corrupted ({e})")))
+}
+
+/// Writes through a temporary file and renames, so a crash never leaves a
+/// half-written model.
+pub(crate) fn save_file(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), EpcaError>,
+) -> Result<(), EpcaError> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    {
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        write(&mut w)?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}

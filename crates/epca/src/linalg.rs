@@ -1,0 +1,151 @@
+//! Small dense helpers: packed symmetric products (the row-wise Kronecker
+//! product of the issue, keeping only a ≤ b) and a guarded l × l Cholesky
+//! solve.
+
+/// Number of packed entries of a symmetric k × k matrix.
+pub(crate) fn packed_len(k: usize) -> usize {
+    k * (k + 1) / 2
+}
+
+/// Writes the packed row-wise Kronecker product of the `k` columns `cols`
+/// (each of length `rows`, column-major in `src` with stride `rows`) into
+/// `out` (`rows × packed_len(k)`, column-major): column (a, b), a ≤ b, is
+/// `src[:, a] ⊙ src[:, b]`. Then Kᵀ w packs Σ_i w_i x_i x_iᵀ.
+pub(crate) fn packed_kron_columns(src: &[f64], rows: usize, k: usize, out: &mut [f64]) {
+    let mut idx = 0;
+    for a in 0..k {
+        for b in a..k {
+            let (ca, cb) = (&src[a * rows..(a + 1) * rows], &src[b * rows..(b + 1) * rows]);
+            let dst = &mut out[idx * rows..(idx + 1) * rows];
+            for ((d, x), y) in dst.iter_mut().zip(ca).zip(cb) {
+                *d = x * y;
+            }
+            idx += 1;
+        }
+    }
+}
+
+/// Unpacks `packed` (order of [`packed_kron_columns`]) into the top-left
+/// k × k block of the row-major `dim × dim` matrix `h`.
+pub(crate) fn unpack_into(packed: &[f64], k: usize, h: &mut [f64], dim: usize) {
+    let mut idx = 0;
+    for a in 0..k {
+        for b in a..k {
+            h[a * dim + b] = packed[idx];
+            h[b * dim + a] = packed[idx];
+            idx += 1;
+        }
+    }
+}
+
+/// In-place Cholesky factorisation of the row-major n × n matrix `h`
+/// (lower triangle). Returns false if it is not numerically positive definite.
+fn cholesky(h: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = h[j * n + j];
+        for k in 0..j {
+            d -= h[j * n + k] * h[j * n + k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        h[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = h[i * n + j];
+            for k in 0..j {
+                s -= h[i * n + k] * h[j * n + k];
+            }
+            h[i * n + j] = s / d;
+        }
+    }
+    true
+}
+
+fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
+    for i in 0..n {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[i * n + k] * x[k];
+        }
+        x[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * x[k];
+        }
+        x[i] = s / l[i * n + i];
+    }
+}
+
+/// The Newton direction δ = −H⁻¹ g for a symmetric positive semi-definite
+/// row-major H. When H is numerically singular (the DESIGN note: huge D makes
+/// the 1e-5 ridge invisible) a growing multiple of its largest diagonal entry
+/// is added until the factorisation succeeds; any positive definite matrix
+/// gives a descent direction, and the caller's line search does the rest.
+/// Returns None when no finite direction is found.
+pub(crate) fn newton_direction(h: &[f64], n: usize, g: &[f64]) -> Option<Vec<f64>> {
+    let max_diag = (0..n).map(|i| h[i * n + i].abs()).fold(0.0, f64::max);
+    if !max_diag.is_finite() || g.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let mut work = vec![0.0; n * n];
+    for jitter in [0.0, 1e-14, 1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2, 1.0] {
+        work.copy_from_slice(h);
+        let shift = jitter * max_diag.max(f64::MIN_POSITIVE);
+        for i in 0..n {
+            work[i * n + i] += shift;
+        }
+        if cholesky(&mut work, n) {
+            let mut x: Vec<f64> = g.iter().map(|v| -v).collect();
+            cholesky_solve(&work, n, &mut x);
+            if x.iter().all(|v| v.is_finite()) {
+                return Some(x);
+            }
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_spd_and_regularises_singular_systems() {
+        let h = [4.0, 1.0, 1.0, 3.0];
+        let g = [1.0, 2.0];
+        let x = newton_direction(&h, 2, &g).unwrap();
+        // H x = -g
+        assert!((4.0 * x[0] + x[1] + 1.0).abs() < 1e-12);
+        assert!((x[0] + 3.0 * x[1] + 2.0).abs() < 1e-12);
+        // singular: still a descent direction
+        let s = [1.0, 1.0, 1.0, 1.0];
+        let y = newton_direction(&s, 2, &g).unwrap();
+        assert!(y[0] * g[0] + y[1] * g[1] < 0.0);
+        assert!(newton_direction(&[f64::NAN, 0.0, 0.0, 1.0], 2, &g).is_none());
+    }
+
+    #[test]
+    fn packed_kron_matches_outer_products() {
+        let rows = 3;
+        let src = [1.0, 2.0, 3.0, -1.0, 0.5, 2.0];
+        let mut k = vec![0.0; rows * packed_len(2)];
+        packed_kron_columns(&src, rows, 2, &mut k);
+        let w = [0.5, 1.0, 2.0];
+        let packed: Vec<f64> = (0..3)
+            .map(|c| (0..rows).map(|i| k[c * rows + i] * w[i]).sum())
+            .collect();
+        let mut h = vec![0.0; 4];
+        unpack_into(&packed, 2, &mut h, 2);
+        for a in 0..2 {
+            for b in 0..2 {
+                let want: f64 = (0..rows)
+                    .map(|i| w[i] * src[a * rows + i] * src[b * rows + i])
+                    .sum();
+                assert!((h[a * 2 + b] - want).abs() < 1e-12);
+            }
+        }
+    }
+}

@@ -1,0 +1,173 @@
+//! The data of one fit in the forms the sweeps need: sparse by column and
+//! by row (beliefs are mostly zeros), column masses and the constant Σ F*(b).
+
+use rayon::prelude::*;
+
+use crate::Distributions;
+use crate::family::Family;
+
+/// The data B of a fit, plus the state (U, B̃, offsets, f(U B̃ + 1cᵀ)).
+pub(crate) struct Problem<'a> {
+    pub data: Distributions<'a>,
+    pub d: usize,
+    pub n: usize,
+    /// m_j = Σ_i b_ij.
+    pub col_mass: Vec<f64>,
+    /// Σ_ij F*(b_ij), so the objective is the divergence itself.
+    pub dual_constant: f64,
+    csc_ptr: Vec<usize>,
+    csc_idx: Vec<usize>,
+    csc_val: Vec<f64>,
+    csr_ptr: Vec<usize>,
+    csr_idx: Vec<usize>,
+    csr_val: Vec<f64>,
+}
+
+impl<'a> Problem<'a> {
+    pub fn new<F: Family>(data: Distributions<'a>) -> Self {
+        let (d, n) = (data.n_rows(), data.n_cols());
+        let mut csc_ptr = Vec::with_capacity(n + 1);
+        let (mut csc_idx, mut csc_val) = (Vec::new(), Vec::new());
+        let mut row_counts = vec![0usize; d];
+        let mut col_mass = Vec::with_capacity(n);
+        let mut dual_constant = 0.0;
+        csc_ptr.push(0);
+        for j in 0..n {
+            let col = data.column(j);
+            let mut mass = 0.0;
+            let mut dual = 0.0;
+            for (i, &v) in col.iter().enumerate() {
+                dual += F::dual(v);
+                if v != 0.0 {
+                    csc_idx.push(i);
+                    csc_val.push(v);
+                    row_counts[i] += 1;
+                    mass += v;
+                }
+            }
+            dual_constant += dual;
+            col_mass.push(mass);
+            csc_ptr.push(csc_idx.len());
+        }
+        let mut csr_ptr = vec![0usize; d + 1];
+        for i in 0..d {
+            csr_ptr[i + 1] = csr_ptr[i] + row_counts[i];
+        }
+        let mut fill = csr_ptr.clone();
+        let mut csr_idx = vec![0usize; csc_idx.len()];
+        let mut csr_val = vec![0.0; csc_idx.len()];
+        for j in 0..n {
+            for k in csc_ptr[j]..csc_ptr[j + 1] {
+                let i = csc_idx[k];
+                csr_idx[fill[i]] = j;
+                csr_val[fill[i]] = csc_val[k];
+                fill[i] += 1;
+            }
+        }
+        Self {
+            data,
+            d,
+            n,
+            col_mass,
+            dual_constant,
+            csc_ptr,
+            csc_idx,
+            csc_val,
+            csr_ptr,
+            csr_idx,
+            csr_val,
+        }
+    }
+
+    /// Uᵀ B (l × n, column-major), from the sparse columns.
+    pub fn ut_b(&self, u: &[f64], l: usize) -> Vec<f64> {
+        let d = self.d;
+        let mut out = vec![0.0; l * self.n];
+        out.par_chunks_mut(l)
+            .enumerate()
+            .with_min_len(16)
+            .for_each(|(j, o)| {
+                for k in self.csc_ptr[j]..self.csc_ptr[j + 1] {
+                    let (i, v) = (self.csc_idx[k], self.csc_val[k]);
+                    for (a, oa) in o.iter_mut().enumerate() {
+                        *oa += v * u[a * d + i];
+                    }
+                }
+            });
+        out
+    }
+
+    /// B [B̃ᵀ | c] (d × (l+1), row-major), from the sparse rows.
+    pub fn b_bt_aug(&self, bt: &[f64], offsets: &[f64], l: usize) -> Vec<f64> {
+        let mut out = vec![0.0; (l + 1) * self.d];
+        out.par_chunks_mut(l + 1)
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(i, o)| {
+                for k in self.csr_ptr[i]..self.csr_ptr[i + 1] {
+                    let (j, v) = (self.csr_idx[k], self.csr_val[k]);
+                    for a in 0..l {
+                        o[a] += v * bt[j * l + a];
+                    }
+                    o[l] += v * offsets[j];
+                }
+            });
+        out
+    }
+}
+
+/// The iterate of a fit.
+#[derive(Clone)]
+pub(crate) struct State {
+    /// U, d × l column-major.
+    pub u: Vec<f64>,
+    /// B̃, l × n column-major.
+    pub bt: Vec<f64>,
+    /// Per-column offsets c (normalised link only; zero otherwise).
+    pub offsets: Vec<f64>,
+    /// f(U B̃ + 1cᵀ), d × n column-major (batched path only).
+    pub means: Vec<f64>,
+}
+
+/// (λ/2) ‖x‖².
+pub(crate) fn half_ridge(x: &[f64], ridge: f64) -> f64 {
+    0.5 * ridge * x.iter().map(|v| v * v).sum::<f64>()
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Backtracking line search on one convex block (the guard of eq. 26/27):
+/// tries x_old + t·δ for t = 2^-first, 2^-(first+1), … and accepts the first
+/// finite objective ≤ `baseline`. On failure it restores x_old (calling
+/// `eval` on it, so side effects such as stored means are consistent) and
+/// returns `None` as the step used. `eval` returns the block's penalised
+/// objective at its argument. Returns the final objective and the number of
+/// halvings of the accepted step.
+pub(crate) fn backtrack(
+    x: &mut [f64],
+    x_old: &[f64],
+    delta: &[f64],
+    first: i32,
+    baseline: f64,
+    mut eval: impl FnMut(&[f64]) -> f64,
+) -> (f64, Option<i32>) {
+    const MAX_HALVINGS: i32 = 30;
+    if delta.iter().all(|&v| v == 0.0) {
+        x.copy_from_slice(x_old);
+        return (eval(x), None);
+    }
+    for h in first..=MAX_HALVINGS {
+        let t = 0.5f64.powi(h);
+        for ((xi, &o), &di) in x.iter_mut().zip(x_old).zip(delta) {
+            *xi = o + t * di;
+        }
+        let value = eval(x);
+        if value <= baseline {
+            return (value, Some(h));
+        }
+    }
+    x.copy_from_slice(x_old);
+    (eval(x), None)
+}

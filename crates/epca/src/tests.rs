@@ -1,0 +1,1 @@
+//! Crate-level tests of the fit (see tests/ for the public-API tests).
