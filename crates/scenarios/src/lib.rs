@@ -1,2 +1,11 @@
 //! The paper's problems — toy, Wean Hall, Longwood, people-finding — built
 //! from configuration files, with their heuristic controllers and experiments.
+
+mod error;
+pub mod heuristics;
+pub mod mdp;
+pub mod toy;
+pub mod von_mises;
+
+pub use error::ScenarioError;
+pub use toy::{Toy, ToyConfig};

@@ -1,0 +1,29 @@
+//! The error type of this crate.
+
+/// What can go wrong building a scenario, solving a heuristic or running an experiment.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// A configuration value that cannot describe a valid problem.
+    #[error("invalid configuration: {0}")]
+    Config(String),
+    /// A configuration file that is not valid TOML for this scenario.
+    #[error("cannot parse the configuration: {0}")]
+    Parse(String),
+    /// The assembled POMDP failed validation.
+    #[error(transparent)]
+    Model(#[from] pomdp_model::ModelError),
+    /// The Bayes filter failed (an impossible observation or a size mismatch).
+    #[error(transparent)]
+    Filter(#[from] belief_filter::FilterError),
+    /// Value iteration did not converge within its iteration budget.
+    #[error(
+        "value iteration did not converge in {iterations} iterations (last change {residual:e}); \
+         with discount 1 every policy must reach a reset, so check that the goal is reachable"
+    )]
+    NotConverged {
+        /// Iterations run.
+        iterations: usize,
+        /// The max-norm change of the last sweep.
+        residual: f64,
+    },
+}
