@@ -119,7 +119,9 @@ pub(crate) fn check_values(values: &[f64], n_points: usize) -> Result<(), FviErr
         )));
     }
     if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(FviError::Size(format!("value {i} is {v}, not a finite number")));
+        return Err(FviError::Size(format!(
+            "value {i} is {v}, not a finite number"
+        )));
     }
     Ok(())
 }

@@ -71,28 +71,36 @@ impl TabularMdp {
         Ok(actions)
     }
 
-    /// Parallel backup writing the maximum and the (lowest) maximising action.
+    /// Parallel backup writing the maximum and the (lowest) maximising
+    /// action of every state; returns the residual `max_i |out[i] − values[i]|`.
     pub(crate) fn backup_unchecked(
         &self,
         gamma: f64,
         values: &[f64],
         out: &mut [f64],
         actions: &mut [usize],
-    ) {
-        out.par_iter_mut()
-            .zip(actions.par_iter_mut())
-            .with_min_len(MIN_STATES_PER_TASK)
+    ) -> f64 {
+        out.par_chunks_mut(MIN_STATES_PER_TASK)
+            .zip(actions.par_chunks_mut(MIN_STATES_PER_TASK))
             .enumerate()
-            .for_each(|(i, (v, act))| {
-                let mut best = (f64::NEG_INFINITY, 0);
-                for a in 0..self.n_actions() {
-                    let q = self.q_value(i, a, gamma, values);
-                    if q > best.0 {
-                        best = (q, a);
+            .map(|(c, (out, actions))| {
+                let first = c * MIN_STATES_PER_TASK;
+                let mut residual = 0.0f64;
+                for (k, (v, act)) in out.iter_mut().zip(actions).enumerate() {
+                    let i = first + k;
+                    let mut best = (f64::NEG_INFINITY, 0);
+                    for a in 0..self.n_actions() {
+                        let q = self.q_value(i, a, gamma, values);
+                        if q > best.0 {
+                            best = (q, a);
+                        }
                     }
+                    (*v, *act) = best;
+                    residual = residual.max((best.0 - values[i]).abs());
                 }
-                (*v, *act) = best;
-            });
+                residual
+            })
+            .reduce(|| 0.0, f64::max)
     }
 
     fn check_backup_input(&self, gamma: f64, values: &[f64]) -> Result<(), FviError> {

@@ -2,10 +2,10 @@
 
 use rayon::prelude::*;
 
+use crate::FviError;
 use crate::averager::Averager;
 use crate::mdp::ContinuousMdp;
 use crate::tabular::{ROW_TOLERANCE, RowAssembler, TabularMdp};
-use crate::FviError;
 
 /// Settings of [`build_tabular`].
 #[derive(Debug, Clone, PartialEq)]
@@ -45,7 +45,11 @@ impl Default for BuildParams {
 /// invalid: non-finite reward, negative or non-finite probability, terminal
 /// probability outside [0, 1], a successor of the wrong length or with a
 /// non-finite coordinate, or probabilities that do not sum to 1.
-pub fn build_tabular<M, A>(mdp: &M, averager: &A, params: &BuildParams) -> Result<TabularMdp, FviError>
+pub fn build_tabular<M, A>(
+    mdp: &M,
+    averager: &A,
+    params: &BuildParams,
+) -> Result<TabularMdp, FviError>
 where
     M: ContinuousMdp + ?Sized,
     A: Averager + ?Sized,

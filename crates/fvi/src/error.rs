@@ -58,7 +58,9 @@ pub enum FviError {
         limit: usize,
     },
     /// The MDP and the averager disagree on the number of coordinates.
-    #[error("the MDP has points of {mdp} coordinates but the averager's support points have {averager}")]
+    #[error(
+        "the MDP has points of {mdp} coordinates but the averager's support points have {averager}"
+    )]
     MdpDimension {
         /// `ContinuousMdp::dim()`.
         mdp: usize,

@@ -69,7 +69,10 @@ impl GridAverager {
         if dim == 0 {
             return Err(FviError::ZeroDimension);
         }
-        for (what, found) in [("the upper bound", upper.len()), ("the count list", counts.len())] {
+        for (what, found) in [
+            ("the upper bound", upper.len()),
+            ("the count list", counts.len()),
+        ] {
             if found != dim {
                 return Err(FviError::DimensionMismatch {
                     what: what.to_string(),
@@ -80,12 +83,13 @@ impl GridAverager {
         }
         let mut total: usize = 1;
         for (d, &count) in counts.iter().enumerate() {
-            total = total.checked_mul(count).filter(|&t| t <= MAX_POINTS).ok_or_else(|| {
-                FviError::TooManyPoints {
+            total = total
+                .checked_mul(count)
+                .filter(|&t| t <= MAX_POINTS)
+                .ok_or_else(|| FviError::TooManyPoints {
                     what: format!("a grid of {counts:?} nodes"),
                     limit: MAX_POINTS,
-                }
-            })?;
+                })?;
             check_axis(d, lower[d], upper[d], count)?;
         }
         total

@@ -5,7 +5,7 @@ use crate::averager::{assert_query, check_point, squared_distance};
 use crate::grid::MAX_POINTS;
 
 /// Points per leaf: below this a linear scan beats further splitting.
-const LEAF_SIZE: usize = 8;
+const LEAF_SIZE: usize = 16;
 
 /// Coordinates kept on the stack during a query up to this dimension.
 const STACK_DIM: usize = 32;
@@ -49,9 +49,12 @@ impl KdTree {
         if dim == 0 {
             return Err(FviError::ZeroDimension);
         }
-        if points.len() % dim != 0 {
+        if !points.len().is_multiple_of(dim) {
             return Err(FviError::DimensionMismatch {
-                what: "the flat coordinate list (its length modulo the dimension)".to_string(),
+                what: format!(
+                    "a flat list of {} numbers (its length modulo the dimension)",
+                    points.len()
+                ),
                 expected: 0,
                 found: points.len() % dim,
             });
@@ -129,14 +132,25 @@ impl KdTree {
             heap.resize(self.dim, 0.0);
             &mut heap
         };
-        let mut search = Search { tree: self, x, k, out };
+        let mut search = Search {
+            tree: self,
+            x,
+            k,
+            out,
+        };
         search.visit(0, 0.0, off);
     }
 }
 
 /// Builds the subtree over `order` (whose first element is at tree position
 /// `offset`), appending its nodes, and returns the subtree's root.
-fn build(dim: usize, points: &[f64], order: &mut [usize], offset: usize, nodes: &mut Vec<Node>) -> usize {
+fn build(
+    dim: usize,
+    points: &[f64],
+    order: &mut [usize],
+    offset: usize,
+    nodes: &mut Vec<Node>,
+) -> usize {
     let id = nodes.len();
     if order.len() <= LEAF_SIZE {
         nodes.push(Node::Leaf {
@@ -246,7 +260,11 @@ impl Search<'_> {
                 right,
             } => {
                 let diff = self.x[axis] - value;
-                let (near, far) = if diff < 0.0 { (left, right) } else { (right, left) };
+                let (near, far) = if diff < 0.0 {
+                    (left, right)
+                } else {
+                    (right, left)
+                };
                 self.visit(near, rd, off);
                 let old = off[axis];
                 let far_rd = rd - old * old + diff * diff;

@@ -111,7 +111,11 @@ impl TabularMdp {
     }
 
     /// The non-zero entries `(j, T̃*(i, a, j))` of a row, by increasing `j`.
-    pub fn transitions(&self, state: usize, action: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+    pub fn transitions(
+        &self,
+        state: usize,
+        action: usize,
+    ) -> impl Iterator<Item = (usize, f64)> + '_ {
         let r = self.row(state, action);
         let range = self.row_ptr[r]..self.row_ptr[r + 1];
         self.cols[range.clone()]
@@ -211,7 +215,8 @@ impl RowAssembler {
         let base = self.cols.len();
         self.rewards.extend(other.rewards);
         self.terminal.extend(other.terminal);
-        self.row_ptr.extend(other.row_ptr[1..].iter().map(|&p| p + base));
+        self.row_ptr
+            .extend(other.row_ptr[1..].iter().map(|&p| p + base));
         self.cols.extend(other.cols);
         self.probs.extend(other.probs);
     }

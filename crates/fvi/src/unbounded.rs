@@ -125,7 +125,13 @@ pub(crate) fn certify(
     while let Some(i) = work.pop() {
         if inside[i] && !closed(i, &inside) {
             inside[i] = false;
-            work.extend(preds.of(i).iter().map(|&p| p as usize).filter(|&p| inside[p]));
+            work.extend(
+                preds
+                    .of(i)
+                    .iter()
+                    .map(|&p| p as usize)
+                    .filter(|&p| inside[p]),
+            );
         }
     }
     (0..inside.len()).filter(|&i| inside[i]).collect()

@@ -1,7 +1,5 @@
 //! Value iteration on the tabular MDP (eq. 30, Table 2 step 4).
 
-use rayon::prelude::*;
-
 use crate::FviError;
 use crate::averager::check_values;
 use crate::bellman::check_gamma;
@@ -166,12 +164,7 @@ pub fn value_iteration_from(
         })
     };
     for t in 1..=params.max_iterations {
-        mdp.backup_unchecked(gamma, &values, &mut next, &mut actions);
-        residual = values
-            .par_iter()
-            .zip(&next)
-            .map(|(v, w)| (v - w).abs())
-            .reduce(|| 0.0, f64::max);
+        residual = mdp.backup_unchecked(gamma, &values, &mut next, &mut actions);
         std::mem::swap(&mut values, &mut next);
         observer(t, residual);
         if residual <= params.tolerance {
@@ -204,5 +197,10 @@ pub fn value_iteration_from(
             next_check *= 2;
         }
     }
-    finish(values, params.max_iterations, residual, StopReason::MaxIterations)
+    finish(
+        values,
+        params.max_iterations,
+        residual,
+        StopReason::MaxIterations,
+    )
 }

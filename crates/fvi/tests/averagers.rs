@@ -8,7 +8,12 @@ fn brute_force_knn(points: &[Vec<f64>], x: &[f64], k: usize) -> Vec<(usize, f64)
     let mut all: Vec<(usize, f64)> = points
         .iter()
         .enumerate()
-        .map(|(i, p)| (i, p.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum::<f64>()))
+        .map(|(i, p)| {
+            (
+                i,
+                p.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum::<f64>(),
+            )
+        })
         .collect();
     all.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
     all.truncate(k);
@@ -16,7 +21,12 @@ fn brute_force_knn(points: &[Vec<f64>], x: &[f64], k: usize) -> Vec<(usize, f64)
 }
 
 /// Checks the averager axioms at `x` for two value vectors.
-fn check_averager(avg: &dyn Averager, x: &[f64], v: &[f64], v2: &[f64]) -> Result<(), TestCaseError> {
+fn check_averager(
+    avg: &dyn Averager,
+    x: &[f64],
+    v: &[f64],
+    v2: &[f64],
+) -> Result<(), TestCaseError> {
     let mut w = Vec::new();
     avg.try_weights(x, &mut w).unwrap();
     prop_assert!(!w.is_empty());
@@ -28,8 +38,14 @@ fn check_averager(avg: &dyn Averager, x: &[f64], v: &[f64], v2: &[f64]) -> Resul
     prop_assert!((total - 1.0).abs() < 1e-12, "weights sum to {total}");
     let a = avg.interpolate(x, v);
     let b = avg.interpolate(x, v2);
-    let sup = v.iter().zip(v2).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
-    prop_assert!((a - b).abs() <= sup * (1.0 + 1e-12) + 1e-12, "|{a} - {b}| > {sup}");
+    let sup = v
+        .iter()
+        .zip(v2)
+        .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+    prop_assert!(
+        (a - b).abs() <= sup * (1.0 + 1e-12) + 1e-12,
+        "|{a} - {b}| > {sup}"
+    );
     Ok(())
 }
 
@@ -119,7 +135,12 @@ fn multilinear_grid_reproduces_affine_functions() {
     assert_eq!(grid.n_points(), 30);
     let f = |p: &[f64]| 2.0 * p[0] - 3.0 * p[1] + 0.5 * p[2] + 1.0;
     let values: Vec<f64> = (0..grid.n_points()).map(|i| f(grid.point(i))).collect();
-    for x in [[0.3, 0.2, 2.1], [1.0, -1.0, 2.5], [0.0, 0.77, 2.0], [0.5, 0.0, 2.25]] {
+    for x in [
+        [0.3, 0.2, 2.1],
+        [1.0, -1.0, 2.5],
+        [0.0, 0.77, 2.0],
+        [0.5, 0.0, 2.25],
+    ] {
         let got = grid.interpolate(&x, &values);
         assert!((got - f(&x)).abs() < 1e-12, "{got} vs {}", f(&x));
     }
@@ -144,7 +165,13 @@ fn cell_grid_puts_all_weight_on_the_cell_representative() {
     let grid = GridAverager::cells(&[0.0, 10.0], &[1.0, 20.0], &[4, 5]).unwrap();
     assert_eq!(grid.n_points(), 20);
     let mut w = Vec::new();
-    for x in [[0.0, 10.0], [0.99, 19.9], [1.0, 20.0], [0.25, 12.0], [0.6, 15.5]] {
+    for x in [
+        [0.0, 10.0],
+        [0.99, 19.9],
+        [1.0, 20.0],
+        [0.25, 12.0],
+        [0.6, 15.5],
+    ] {
         grid.weights(&x, &mut w);
         assert_eq!(w.len(), 1);
         let c = grid.point(w[0].0);
@@ -161,7 +188,9 @@ fn cell_grid_puts_all_weight_on_the_cell_representative() {
 #[test]
 fn nearest_point_agrees_with_a_scan() {
     let grid = GridAverager::multilinear(&[0.0, 0.0], &[1.0, 1.0], &[4, 6]).unwrap();
-    let points: Vec<Vec<f64>> = (0..grid.n_points()).map(|i| grid.point(i).to_vec()).collect();
+    let points: Vec<Vec<f64>> = (0..grid.n_points())
+        .map(|i| grid.point(i).to_vec())
+        .collect();
     let knn = KnnAverager::nearest_neighbour(&points).unwrap();
     for x in [[0.1, 0.93], [0.5, 0.51], [-3.0, 0.3], [0.77, 2.0]] {
         let scan = brute_force_knn(&points, &x, 1)[0].0;
@@ -191,30 +220,62 @@ fn inverse_distance_weights() {
 #[test]
 fn knn_input_errors() {
     let empty: Vec<Vec<f64>> = vec![];
-    assert!(matches!(KnnAverager::nearest_neighbour(&empty), Err(FviError::EmptyPointSet)));
+    assert!(matches!(
+        KnnAverager::nearest_neighbour(&empty),
+        Err(FviError::EmptyPointSet)
+    ));
     let ragged = vec![vec![0.0, 1.0], vec![2.0]];
     assert!(matches!(
         KnnAverager::nearest_neighbour(&ragged),
-        Err(FviError::DimensionMismatch { expected: 2, found: 1, .. })
+        Err(FviError::DimensionMismatch {
+            expected: 2,
+            found: 1,
+            ..
+        })
     ));
     let nan = vec![vec![0.0, 1.0], vec![f64::NAN, 0.0]];
     let err = KnnAverager::nearest_neighbour(&nan).unwrap_err();
-    assert!(matches!(err, FviError::NonFiniteCoordinate { coordinate: 0, .. }));
+    assert!(matches!(
+        err,
+        FviError::NonFiniteCoordinate { coordinate: 0, .. }
+    ));
     assert!(err.to_string().contains("support point 1"), "{err}");
     let pts = vec![vec![0.0], vec![1.0]];
-    assert!(matches!(KnnAverager::new(&pts, 0, KnnWeighting::Uniform), Err(FviError::ZeroNeighbours)));
+    assert!(matches!(
+        KnnAverager::new(&pts, 0, KnnWeighting::Uniform),
+        Err(FviError::ZeroNeighbours)
+    ));
     assert!(matches!(
         KnnAverager::new(&pts, 3, KnnWeighting::Uniform),
         Err(FviError::TooManyNeighbours { k: 3, n_points: 2 })
     ));
     let zero_dim: Vec<Vec<f64>> = vec![vec![]];
-    assert!(matches!(KnnAverager::nearest_neighbour(&zero_dim), Err(FviError::ZeroDimension)));
-    assert!(matches!(KnnAverager::from_flat(2, vec![1.0, 2.0, 3.0], 1, KnnWeighting::Uniform), Err(FviError::DimensionMismatch { .. })));
+    assert!(matches!(
+        KnnAverager::nearest_neighbour(&zero_dim),
+        Err(FviError::ZeroDimension)
+    ));
+    assert!(matches!(
+        KnnAverager::from_flat(2, vec![1.0, 2.0, 3.0], 1, KnnWeighting::Uniform),
+        Err(FviError::DimensionMismatch { .. })
+    ));
     let knn = KnnAverager::nearest_neighbour(&pts).unwrap();
     let mut w = Vec::new();
-    assert!(matches!(knn.try_weights(&[0.0, 1.0], &mut w), Err(FviError::DimensionMismatch { expected: 1, found: 2, .. })));
-    assert!(matches!(knn.try_weights(&[f64::INFINITY], &mut w), Err(FviError::NonFiniteCoordinate { .. })));
-    assert!(matches!(knn.try_interpolate(&[0.0], &[1.0]), Err(FviError::Size(_))));
+    assert!(matches!(
+        knn.try_weights(&[0.0, 1.0], &mut w),
+        Err(FviError::DimensionMismatch {
+            expected: 1,
+            found: 2,
+            ..
+        })
+    ));
+    assert!(matches!(
+        knn.try_weights(&[f64::INFINITY], &mut w),
+        Err(FviError::NonFiniteCoordinate { .. })
+    ));
+    assert!(matches!(
+        knn.try_interpolate(&[0.0], &[1.0]),
+        Err(FviError::Size(_))
+    ));
     assert_eq!(knn.try_interpolate(&[0.9], &[1.0, 5.0]).unwrap(), 5.0);
 }
 
@@ -227,15 +288,37 @@ fn unchecked_weights_panic_on_a_wrong_query() {
 
 #[test]
 fn grid_input_errors() {
-    let grid_err = |lo: &[f64], hi: &[f64], n: &[usize]| GridAverager::cells(lo, hi, n).unwrap_err();
+    let grid_err =
+        |lo: &[f64], hi: &[f64], n: &[usize]| GridAverager::cells(lo, hi, n).unwrap_err();
     assert!(matches!(grid_err(&[], &[], &[]), FviError::ZeroDimension));
-    assert!(matches!(grid_err(&[0.0], &[1.0, 2.0], &[2]), FviError::DimensionMismatch { .. }));
-    assert!(matches!(grid_err(&[0.0], &[1.0], &[2, 2]), FviError::DimensionMismatch { .. }));
-    assert!(matches!(grid_err(&[0.0, 1.0], &[1.0, 0.0], &[2, 2]), FviError::InvalidGrid { dimension: 1, .. }));
-    assert!(matches!(grid_err(&[f64::NAN], &[1.0], &[2]), FviError::InvalidGrid { dimension: 0, .. }));
-    assert!(matches!(grid_err(&[0.0], &[1.0], &[0]), FviError::InvalidGrid { dimension: 0, .. }));
-    assert!(matches!(grid_err(&[1.0], &[1.0], &[3]), FviError::InvalidGrid { .. }));
-    assert!(matches!(grid_err(&[0.0; 4], &[1.0; 4], &[1 << 16; 4]), FviError::TooManyPoints { .. }));
+    assert!(matches!(
+        grid_err(&[0.0], &[1.0, 2.0], &[2]),
+        FviError::DimensionMismatch { .. }
+    ));
+    assert!(matches!(
+        grid_err(&[0.0], &[1.0], &[2, 2]),
+        FviError::DimensionMismatch { .. }
+    ));
+    assert!(matches!(
+        grid_err(&[0.0, 1.0], &[1.0, 0.0], &[2, 2]),
+        FviError::InvalidGrid { dimension: 1, .. }
+    ));
+    assert!(matches!(
+        grid_err(&[f64::NAN], &[1.0], &[2]),
+        FviError::InvalidGrid { dimension: 0, .. }
+    ));
+    assert!(matches!(
+        grid_err(&[0.0], &[1.0], &[0]),
+        FviError::InvalidGrid { dimension: 0, .. }
+    ));
+    assert!(matches!(
+        grid_err(&[1.0], &[1.0], &[3]),
+        FviError::InvalidGrid { .. }
+    ));
+    assert!(matches!(
+        grid_err(&[0.0; 4], &[1.0; 4], &[1 << 16; 4]),
+        FviError::TooManyPoints { .. }
+    ));
     // A zero-width dimension with one node is fine.
     let g = GridAverager::multilinear(&[0.0, 5.0], &[1.0, 5.0], &[2, 1]).unwrap();
     assert_eq!(g.n_points(), 2);

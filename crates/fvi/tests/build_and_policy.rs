@@ -13,7 +13,9 @@ use rand_chacha::ChaCha8Rng;
 
 fn random_points(seed: u64, n: usize) -> Vec<Vec<f64>> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..n).map(|_| vec![rng.random::<f64>(), rng.random::<f64>()]).collect()
+    (0..n)
+        .map(|_| vec![rng.random::<f64>(), rng.random::<f64>()])
+        .collect()
 }
 
 fn averagers() -> Vec<Box<dyn Averager>> {
@@ -21,7 +23,9 @@ fn averagers() -> Vec<Box<dyn Averager>> {
         Box::new(GridAverager::cells(&[0.0, 0.0], &[1.0, 1.0], &[7, 9]).unwrap()),
         Box::new(GridAverager::multilinear(&[0.0, 0.0], &[1.0, 1.0], &[6, 5]).unwrap()),
         Box::new(KnnAverager::nearest_neighbour(&random_points(1, 80)).unwrap()),
-        Box::new(KnnAverager::new(&random_points(2, 80), 4, KnnWeighting::InverseDistance).unwrap()),
+        Box::new(
+            KnnAverager::new(&random_points(2, 80), 4, KnnWeighting::InverseDistance).unwrap(),
+        ),
     ]
 }
 
@@ -40,7 +44,10 @@ fn built_rows_are_distributions_with_merged_columns() {
             for a in 0..4 {
                 assert!((row_total(&mdp, i, a) - 1.0).abs() < 1e-9);
                 let cols: Vec<usize> = mdp.transitions(i, a).map(|e| e.0).collect();
-                assert!(cols.windows(2).all(|w| w[0] < w[1]), "columns not merged: {cols:?}");
+                assert!(
+                    cols.windows(2).all(|w| w[0] < w[1]),
+                    "columns not merged: {cols:?}"
+                );
                 assert!(mdp.transitions(i, a).all(|(_, p)| p > 0.0));
             }
         }
@@ -81,15 +88,24 @@ fn the_build_does_not_depend_on_the_thread_count() {
     let walk = Walk { fail_above: None };
     let avg = KnnAverager::new(&random_points(9, 500), 3, KnnWeighting::InverseDistance).unwrap();
     let build = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| build_tabular(&walk, &avg, &BuildParams::default()).unwrap())
     };
     let (a, b) = (build(1), build(2));
     assert_eq!(a.nnz(), b.nnz());
     for i in 0..a.n_states() {
         for act in 0..4 {
-            let ra: Vec<(usize, u64)> = a.transitions(i, act).map(|(j, p)| (j, p.to_bits())).collect();
-            let rb: Vec<(usize, u64)> = b.transitions(i, act).map(|(j, p)| (j, p.to_bits())).collect();
+            let ra: Vec<(usize, u64)> = a
+                .transitions(i, act)
+                .map(|(j, p)| (j, p.to_bits()))
+                .collect();
+            let rb: Vec<(usize, u64)> = b
+                .transitions(i, act)
+                .map(|(j, p)| (j, p.to_bits()))
+                .collect();
             assert_eq!(ra, rb);
         }
     }
@@ -97,13 +113,22 @@ fn the_build_does_not_depend_on_the_thread_count() {
 
 #[test]
 fn model_errors_name_the_lowest_failing_point_and_action() {
-    let walk = Walk { fail_above: Some(0.5) };
+    let walk = Walk {
+        fail_above: Some(0.5),
+    };
     let avg = GridAverager::multilinear(&[0.0, 0.0], &[1.0, 1.0], &[5, 3]).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
     let err = pool.install(|| build_tabular(&walk, &avg, &BuildParams::default()).unwrap_err());
     // Nodes with x > 0.5 start at row 3 of 5 (x = 0.75): first index 3 * 3 = 9.
     match &err {
-        FviError::Model { point, action, source } => {
+        FviError::Model {
+            point,
+            action,
+            source,
+        } => {
             assert_eq!((*point, *action), (9, 2));
             assert_eq!(source.to_string(), "walk model refused the point");
         }
@@ -131,7 +156,11 @@ impl ContinuousMdp for Fixed {
 #[test]
 fn invalid_action_models_are_errors() {
     let avg = KnnAverager::nearest_neighbour(&[vec![0.0], vec![1.0]]).unwrap();
-    let model = |reward, successors: Vec<(f64, Vec<f64>)>, t| ActionModel { reward, successors, terminal_probability: t };
+    let model = |reward, successors: Vec<(f64, Vec<f64>)>, t| ActionModel {
+        reward,
+        successors,
+        terminal_probability: t,
+    };
     let cases = [
         model(f64::NAN, vec![], 1.0),
         model(0.0, vec![(0.5, vec![0.0])], 0.0),
@@ -141,15 +170,27 @@ fn invalid_action_models_are_errors() {
         model(0.0, vec![], f64::NAN),
     ];
     for case in cases {
-        let err = build_tabular(&Fixed(case.clone(), 1), &avg, &BuildParams::default()).unwrap_err();
+        let err =
+            build_tabular(&Fixed(case.clone(), 1), &avg, &BuildParams::default()).unwrap_err();
         assert!(
-            matches!(err, FviError::InvalidTransition { .. } | FviError::DimensionMismatch { .. } | FviError::NonFiniteCoordinate { .. }),
+            matches!(
+                err,
+                FviError::InvalidTransition { .. }
+                    | FviError::DimensionMismatch { .. }
+                    | FviError::NonFiniteCoordinate { .. }
+            ),
             "{case:?} gave {err:?}"
         );
         assert!(err.to_string().contains("support point 0"), "{err}");
     }
     let ok = model(0.0, vec![(0.5, vec![0.2]), (0.5, vec![0.9])], 0.0);
-    assert!(matches!(build_tabular(&Fixed(ok.clone(), 2), &avg, &BuildParams::default()), Err(FviError::MdpDimension { mdp: 2, averager: 1 })));
+    assert!(matches!(
+        build_tabular(&Fixed(ok.clone(), 2), &avg, &BuildParams::default()),
+        Err(FviError::MdpDimension {
+            mdp: 2,
+            averager: 1
+        })
+    ));
     let loose = model(0.0, vec![(0.5, vec![0.2]), (0.4999, vec![0.9])], 0.0);
     assert!(build_tabular(&Fixed(loose.clone(), 1), &avg, &BuildParams::default()).is_err());
     let built = build_tabular(&Fixed(loose, 1), &avg, &BuildParams { tolerance: 1e-3 }).unwrap();
@@ -175,24 +216,40 @@ fn lookahead_at_support_points_matches_the_tabular_q_values() {
             assert!((look.q_values[a] - q[i * 4 + a]).abs() < 1e-9);
         }
         assert!((look.q_values[look.action] - sol.values[i]).abs() < 1e-9);
-        assert_eq!(nearest_action(&avg, &greedy, avg.point(i)).unwrap(), greedy[i]);
+        assert_eq!(
+            nearest_action(&avg, &greedy, avg.point(i)).unwrap(),
+            greedy[i]
+        );
     }
     // Far from the goal corner the greedy choice heads towards it (+x or +y).
     let look = lookahead(&walk, &avg, &sol.values, 1.0, &[0.13, 0.42]).unwrap();
     assert!(look.action == 0 || look.action == 2, "{look:?}");
-    assert_eq!(nearest_action(&avg, &greedy, &[0.13, 0.42]).unwrap(), greedy[avg.nearest_point(&[0.13, 0.42])]);
+    assert_eq!(
+        nearest_action(&avg, &greedy, &[0.13, 0.42]).unwrap(),
+        greedy[avg.nearest_point(&[0.13, 0.42])]
+    );
 }
 
 #[test]
 fn lookahead_ties_go_to_the_lowest_action() {
     let avg = KnnAverager::nearest_neighbour(&[vec![0.0], vec![1.0]]).unwrap();
-    let same = ActionModel { reward: 1.0, successors: vec![(1.0, vec![0.7])], terminal_probability: 0.0 };
+    let same = ActionModel {
+        reward: 1.0,
+        successors: vec![(1.0, vec![0.7])],
+        terminal_probability: 0.0,
+    };
     struct Two(ActionModel);
     impl ContinuousMdp for Two {
         type Error = std::convert::Infallible;
-        fn dim(&self) -> usize { 1 }
-        fn n_actions(&self) -> usize { 3 }
-        fn action_model(&self, _: &[f64], _: usize) -> Result<ActionModel, Self::Error> { Ok(self.0.clone()) }
+        fn dim(&self) -> usize {
+            1
+        }
+        fn n_actions(&self) -> usize {
+            3
+        }
+        fn action_model(&self, _: &[f64], _: usize) -> Result<ActionModel, Self::Error> {
+            Ok(self.0.clone())
+        }
     }
     let look = lookahead(&Two(same), &avg, &[0.0, 2.0], 0.5, &[0.3]).unwrap();
     assert_eq!(look.action, 0);
@@ -201,13 +258,33 @@ fn lookahead_ties_go_to_the_lowest_action() {
 
 #[test]
 fn lookahead_input_errors() {
-    let walk = Walk { fail_above: Some(0.5) };
+    let walk = Walk {
+        fail_above: Some(0.5),
+    };
     let avg = GridAverager::cells(&[0.0, 0.0], &[1.0, 1.0], &[2, 2]).unwrap();
     let v = vec![0.0; 4];
-    assert!(matches!(lookahead(&walk, &avg, &v, 1.0, &[0.2]), Err(FviError::DimensionMismatch { .. })));
-    assert!(matches!(lookahead(&walk, &avg, &v, 1.0, &[0.2, f64::NAN]), Err(FviError::NonFiniteCoordinate { .. })));
-    assert!(matches!(lookahead(&walk, &avg, &v[..3], 1.0, &[0.2, 0.2]), Err(FviError::Size(_))));
-    assert!(matches!(lookahead(&walk, &avg, &v, -0.1, &[0.2, 0.2]), Err(FviError::Discount(_))));
-    assert!(matches!(lookahead(&walk, &avg, &v, 1.0, &[0.7, 0.2]), Err(FviError::LookaheadModel { action: 2, .. })));
-    assert!(matches!(nearest_action(&avg, &[0, 1], &[0.2, 0.2]), Err(FviError::Size(_))));
+    assert!(matches!(
+        lookahead(&walk, &avg, &v, 1.0, &[0.2]),
+        Err(FviError::DimensionMismatch { .. })
+    ));
+    assert!(matches!(
+        lookahead(&walk, &avg, &v, 1.0, &[0.2, f64::NAN]),
+        Err(FviError::NonFiniteCoordinate { .. })
+    ));
+    assert!(matches!(
+        lookahead(&walk, &avg, &v[..3], 1.0, &[0.2, 0.2]),
+        Err(FviError::Size(_))
+    ));
+    assert!(matches!(
+        lookahead(&walk, &avg, &v, -0.1, &[0.2, 0.2]),
+        Err(FviError::Discount(_))
+    ));
+    assert!(matches!(
+        lookahead(&walk, &avg, &v, 1.0, &[0.7, 0.2]),
+        Err(FviError::LookaheadModel { action: 2, .. })
+    ));
+    assert!(matches!(
+        nearest_action(&avg, &[0, 1], &[0.2, 0.2]),
+        Err(FviError::Size(_))
+    ));
 }

@@ -12,7 +12,9 @@ use fvi::{
 use proptest::prelude::*;
 
 fn sup(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
 }
 
 #[test]
@@ -25,7 +27,11 @@ fn discounted_values_equal_the_linear_solve_of_the_optimal_policy() {
         assert!(sol.info.error_bound.unwrap() < 1e-11);
         let policy = mdp.greedy_actions(gamma, &sol.values).unwrap();
         let exact = policy_value(&mdp, gamma, &policy);
-        assert!(sup(&sol.values, &exact) < 1e-9, "seed {seed}: {}", sup(&sol.values, &exact));
+        assert!(
+            sup(&sol.values, &exact) < 1e-9,
+            "seed {seed}: {}",
+            sup(&sol.values, &exact)
+        );
         // The exact values satisfy the optimality equation: no action does better.
         let q = mdp.q_values(gamma, &exact).unwrap();
         for i in 0..mdp.n_states() {
@@ -94,34 +100,76 @@ fn undiscounted_chain_converges_to_expected_steps_to_the_end() {
 fn a_positive_cycle_is_reported_unbounded() {
     // State 0 can stay forever for +1 or leave; state 1 ends at once.
     let rows = vec![
-        TabularRow { reward: 1.0, transitions: vec![(0, 1.0)], terminal_probability: 0.0 },
-        TabularRow { reward: 0.0, transitions: vec![(1, 1.0)], terminal_probability: 0.0 },
-        TabularRow { reward: 2.0, transitions: vec![], terminal_probability: 1.0 },
-        TabularRow { reward: 2.0, transitions: vec![], terminal_probability: 1.0 },
+        TabularRow {
+            reward: 1.0,
+            transitions: vec![(0, 1.0)],
+            terminal_probability: 0.0,
+        },
+        TabularRow {
+            reward: 0.0,
+            transitions: vec![(1, 1.0)],
+            terminal_probability: 0.0,
+        },
+        TabularRow {
+            reward: 2.0,
+            transitions: vec![],
+            terminal_probability: 1.0,
+        },
+        TabularRow {
+            reward: 2.0,
+            transitions: vec![],
+            terminal_probability: 1.0,
+        },
     ];
     let mdp = TabularMdp::new(2, 2, rows).unwrap();
     let sol = value_iteration(&mdp, &ViParams::new(1.0).max_iterations(1_000_000)).unwrap();
     assert_eq!(
         sol.info.stop,
-        StopReason::Unbounded { direction: Divergence::PlusInfinity, states: vec![0] }
+        StopReason::Unbounded {
+            direction: Divergence::PlusInfinity,
+            states: vec![0]
+        }
     );
-    assert!(sol.info.iterations <= 64, "took {} iterations", sol.info.iterations);
+    assert!(
+        sol.info.iterations <= 64,
+        "took {} iterations",
+        sol.info.iterations
+    );
 }
 
 #[test]
 fn a_periodic_positive_cycle_is_reported_unbounded() {
     // A two-state cycle with rewards +3 and −1 (gain +1), plus an exit.
     let rows = vec![
-        TabularRow { reward: 3.0, transitions: vec![(1, 1.0)], terminal_probability: 0.0 },
-        TabularRow { reward: 0.0, transitions: vec![], terminal_probability: 1.0 },
-        TabularRow { reward: -1.0, transitions: vec![(0, 1.0)], terminal_probability: 0.0 },
-        TabularRow { reward: 0.0, transitions: vec![], terminal_probability: 1.0 },
+        TabularRow {
+            reward: 3.0,
+            transitions: vec![(1, 1.0)],
+            terminal_probability: 0.0,
+        },
+        TabularRow {
+            reward: 0.0,
+            transitions: vec![],
+            terminal_probability: 1.0,
+        },
+        TabularRow {
+            reward: -1.0,
+            transitions: vec![(0, 1.0)],
+            terminal_probability: 0.0,
+        },
+        TabularRow {
+            reward: 0.0,
+            transitions: vec![],
+            terminal_probability: 1.0,
+        },
     ];
     let mdp = TabularMdp::new(2, 2, rows).unwrap();
     let sol = value_iteration(&mdp, &ViParams::new(1.0)).unwrap();
     assert_eq!(
         sol.info.stop,
-        StopReason::Unbounded { direction: Divergence::PlusInfinity, states: vec![0, 1] }
+        StopReason::Unbounded {
+            direction: Divergence::PlusInfinity,
+            states: vec![0, 1]
+        }
     );
 }
 
@@ -130,29 +178,56 @@ fn costs_with_no_reachable_terminal_are_reported_unbounded() {
     // The chain whose forward move never succeeds: every state pays forever.
     let mut rows = Vec::new();
     for i in 0..4 {
-        rows.push(TabularRow { reward: -1.0, transitions: vec![((i + 1) % 4, 1.0)], terminal_probability: 0.0 });
-        rows.push(TabularRow { reward: -2.0, transitions: vec![(i, 1.0)], terminal_probability: 0.0 });
+        rows.push(TabularRow {
+            reward: -1.0,
+            transitions: vec![((i + 1) % 4, 1.0)],
+            terminal_probability: 0.0,
+        });
+        rows.push(TabularRow {
+            reward: -2.0,
+            transitions: vec![(i, 1.0)],
+            terminal_probability: 0.0,
+        });
     }
     let mdp = TabularMdp::new(4, 2, rows).unwrap();
     let sol = value_iteration(&mdp, &ViParams::new(1.0)).unwrap();
     assert_eq!(
         sol.info.stop,
-        StopReason::Unbounded { direction: Divergence::MinusInfinity, states: vec![0, 1, 2, 3] }
+        StopReason::Unbounded {
+            direction: Divergence::MinusInfinity,
+            states: vec![0, 1, 2, 3]
+        }
     );
 }
 
 #[test]
 fn slow_but_bounded_problems_are_not_called_unbounded() {
     // Termination probability 1e-4 per step: values near −10,000, reached slowly.
-    let rows = vec![TabularRow { reward: -1.0, transitions: vec![(0, 1.0 - 1e-4)], terminal_probability: 1e-4 }];
+    let rows = vec![TabularRow {
+        reward: -1.0,
+        transitions: vec![(0, 1.0 - 1e-4)],
+        terminal_probability: 1e-4,
+    }];
     let mdp = TabularMdp::new(1, 1, rows).unwrap();
-    let sol = value_iteration(&mdp, &ViParams::new(1.0).tolerance(1e-8).max_iterations(1_000_000)).unwrap();
+    let sol = value_iteration(
+        &mdp,
+        &ViParams::new(1.0).tolerance(1e-8).max_iterations(1_000_000),
+    )
+    .unwrap();
     assert_eq!(sol.info.stop, StopReason::Converged);
     assert!((sol.values[0] + 1e4).abs() < 1e-3, "{}", sol.values[0]);
     // Zero-reward cycles with no terminal are bounded too.
     let rows = vec![
-        TabularRow { reward: 0.0, transitions: vec![(1, 1.0)], terminal_probability: 0.0 },
-        TabularRow { reward: 0.0, transitions: vec![(0, 0.5), (1, 0.5)], terminal_probability: 0.0 },
+        TabularRow {
+            reward: 0.0,
+            transitions: vec![(1, 1.0)],
+            terminal_probability: 0.0,
+        },
+        TabularRow {
+            reward: 0.0,
+            transitions: vec![(0, 0.5), (1, 0.5)],
+            terminal_probability: 0.0,
+        },
     ];
     let mdp = TabularMdp::new(2, 1, rows).unwrap();
     let sol = value_iteration_from(&mdp, &ViParams::new(1.0), vec![1.0, 0.0], |_, _| {}).unwrap();
@@ -163,14 +238,25 @@ fn slow_but_bounded_problems_are_not_called_unbounded() {
 fn an_oscillating_problem_stops_at_the_cap() {
     // Zero-gain period-2 cycle with rewards +1, −1: values oscillate forever.
     let rows = vec![
-        TabularRow { reward: 1.0, transitions: vec![(1, 1.0)], terminal_probability: 0.0 },
-        TabularRow { reward: -1.0, transitions: vec![(0, 1.0)], terminal_probability: 0.0 },
+        TabularRow {
+            reward: 1.0,
+            transitions: vec![(1, 1.0)],
+            terminal_probability: 0.0,
+        },
+        TabularRow {
+            reward: -1.0,
+            transitions: vec![(0, 1.0)],
+            terminal_probability: 0.0,
+        },
     ];
     let mdp = TabularMdp::new(2, 1, rows).unwrap();
     let mut seen = Vec::new();
-    let sol = value_iteration_from(&mdp, &ViParams::new(1.0).max_iterations(500), vec![0.0; 2], |t, r| {
-        seen.push((t, r))
-    })
+    let sol = value_iteration_from(
+        &mdp,
+        &ViParams::new(1.0).max_iterations(500),
+        vec![0.0; 2],
+        |t, r| seen.push((t, r)),
+    )
     .unwrap();
     assert_eq!(sol.info.stop, StopReason::MaxIterations);
     assert_eq!(sol.info.iterations, 500);
@@ -182,7 +268,10 @@ fn an_oscillating_problem_stops_at_the_cap() {
 fn results_do_not_depend_on_the_thread_count() {
     let mdp = random_mdp(3, 300, 4, 0.05);
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let sol = value_iteration(&mdp, &ViParams::new(1.0).tolerance(1e-12)).unwrap();
             let q = mdp.q_values(1.0, &sol.values).unwrap();
@@ -200,45 +289,98 @@ fn results_do_not_depend_on_the_thread_count() {
 #[test]
 fn parameter_and_input_errors() {
     let mdp = random_mdp(1, 3, 2, 0.0);
-    assert!(matches!(value_iteration(&mdp, &ViParams::new(1.5)), Err(FviError::Discount(_))));
-    assert!(matches!(value_iteration(&mdp, &ViParams::new(f64::NAN)), Err(FviError::Discount(_))));
+    assert!(matches!(
+        value_iteration(&mdp, &ViParams::new(1.5)),
+        Err(FviError::Discount(_))
+    ));
+    assert!(matches!(
+        value_iteration(&mdp, &ViParams::new(f64::NAN)),
+        Err(FviError::Discount(_))
+    ));
     assert!(matches!(
         value_iteration(&mdp, &ViParams::new(0.9).tolerance(-1.0)),
-        Err(FviError::Parameter { name: "tolerance", .. })
+        Err(FviError::Parameter {
+            name: "tolerance",
+            ..
+        })
     ));
     assert!(matches!(
         value_iteration(&mdp, &ViParams::new(0.9).max_iterations(0)),
-        Err(FviError::Parameter { name: "max_iterations", .. })
+        Err(FviError::Parameter {
+            name: "max_iterations",
+            ..
+        })
     ));
     assert!(matches!(
         value_iteration_from(&mdp, &ViParams::new(0.9), vec![0.0; 2], |_, _| {}),
         Err(FviError::Size(_))
     ));
     assert!(matches!(
-        value_iteration_from(&mdp, &ViParams::new(0.9), vec![0.0, f64::NAN, 0.0], |_, _| {}),
+        value_iteration_from(
+            &mdp,
+            &ViParams::new(0.9),
+            vec![0.0, f64::NAN, 0.0],
+            |_, _| {}
+        ),
         Err(FviError::Size(_))
     ));
-    assert!(matches!(mdp.backup(0.9, &[0.0; 3], &mut [0.0; 2]), Err(FviError::Size(_))));
+    assert!(matches!(
+        mdp.backup(0.9, &[0.0; 3], &mut [0.0; 2]),
+        Err(FviError::Size(_))
+    ));
 }
 
 #[test]
 fn tabular_rows_are_checked_and_merged() {
-    let row = |transitions: Vec<(usize, f64)>, t: f64| TabularRow { reward: 0.0, transitions, terminal_probability: t };
-    let mdp = TabularMdp::new(2, 1, vec![row(vec![(1, 0.25), (0, 0.5), (1, 0.25)], 0.0), row(vec![], 1.0)]).unwrap();
-    assert_eq!(mdp.transitions(0, 0).collect::<Vec<_>>(), vec![(0, 0.5), (1, 0.5)]);
+    let row = |transitions: Vec<(usize, f64)>, t: f64| TabularRow {
+        reward: 0.0,
+        transitions,
+        terminal_probability: t,
+    };
+    let mdp = TabularMdp::new(
+        2,
+        1,
+        vec![
+            row(vec![(1, 0.25), (0, 0.5), (1, 0.25)], 0.0),
+            row(vec![], 1.0),
+        ],
+    )
+    .unwrap();
+    assert_eq!(
+        mdp.transitions(0, 0).collect::<Vec<_>>(),
+        vec![(0, 0.5), (1, 0.5)]
+    );
     assert_eq!(mdp.nnz(), 2);
     let bad = |rows| TabularMdp::new(2, 1, rows).unwrap_err();
-    assert!(matches!(bad(vec![row(vec![(2, 1.0)], 0.0), row(vec![], 1.0)]), FviError::InvalidTransition { .. }));
-    assert!(matches!(bad(vec![row(vec![(0, 0.9)], 0.0), row(vec![], 1.0)]), FviError::InvalidTransition { .. }));
-    assert!(matches!(bad(vec![row(vec![(0, -0.5), (1, 1.5)], 0.0), row(vec![], 1.0)]), FviError::InvalidTransition { .. }));
-    assert!(matches!(bad(vec![row(vec![], 1.5), row(vec![], 1.0)]), FviError::InvalidTransition { .. }));
+    assert!(matches!(
+        bad(vec![row(vec![(2, 1.0)], 0.0), row(vec![], 1.0)]),
+        FviError::InvalidTransition { .. }
+    ));
+    assert!(matches!(
+        bad(vec![row(vec![(0, 0.9)], 0.0), row(vec![], 1.0)]),
+        FviError::InvalidTransition { .. }
+    ));
+    assert!(matches!(
+        bad(vec![row(vec![(0, -0.5), (1, 1.5)], 0.0), row(vec![], 1.0)]),
+        FviError::InvalidTransition { .. }
+    ));
+    assert!(matches!(
+        bad(vec![row(vec![], 1.5), row(vec![], 1.0)]),
+        FviError::InvalidTransition { .. }
+    ));
     assert!(matches!(bad(vec![row(vec![], 1.0)]), FviError::Size(_)));
     let mut nan_reward = row(vec![], 1.0);
     nan_reward.reward = f64::NAN;
     let err = bad(vec![row(vec![], 1.0), nan_reward]);
     assert!(err.to_string().contains("state 1, action 0"), "{err}");
-    assert!(matches!(TabularMdp::new(0, 1, vec![]), Err(FviError::EmptyPointSet)));
-    assert!(matches!(TabularMdp::new(1, 0, vec![]), Err(FviError::NoActions)));
+    assert!(matches!(
+        TabularMdp::new(0, 1, vec![]),
+        Err(FviError::EmptyPointSet)
+    ));
+    assert!(matches!(
+        TabularMdp::new(1, 0, vec![]),
+        Err(FviError::NoActions)
+    ));
 }
 
 proptest! {

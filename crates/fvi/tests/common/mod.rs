@@ -18,10 +18,17 @@ pub fn random_mdp(seed: u64, n: usize, n_actions: usize, terminal: f64) -> Tabul
             .map(|_| (rng.random_range(0..n), rng.random::<f64>() + 0.05))
             .collect();
         let total: f64 = raw.iter().map(|e| e.1).sum();
-        let t = if terminal > 0.0 { terminal * rng.random::<f64>() + 1e-3 } else { 0.0 };
+        let t = if terminal > 0.0 {
+            terminal * rng.random::<f64>() + 1e-3
+        } else {
+            0.0
+        };
         rows.push(TabularRow {
             reward: rng.random_range(-1.0..1.0),
-            transitions: raw.iter().map(|&(j, p)| (j, p / total * (1.0 - t))).collect(),
+            transitions: raw
+                .iter()
+                .map(|&(j, p)| (j, p / total * (1.0 - t)))
+                .collect(),
             terminal_probability: t,
         });
     }
@@ -33,7 +40,9 @@ pub fn random_mdp(seed: u64, n: usize, n_actions: usize, terminal: f64) -> Tabul
 pub fn solve_dense(mut a: Vec<f64>, mut b: Vec<f64>) -> Vec<f64> {
     let n = b.len();
     for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs())).unwrap();
+        let p = (c..n)
+            .max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs()))
+            .unwrap();
         assert!(a[p * n + c].abs() > 1e-12, "singular system");
         for k in 0..n {
             a.swap(c * n + k, p * n + k);
