@@ -34,6 +34,18 @@ pub struct CompressedController<'a, 'm, M: GenerativeModel, C, A> {
     failures: usize,
 }
 
+impl<M: GenerativeModel, C, A> Clone for CompressedController<'_, '_, M, C, A> {
+    fn clone(&self) -> Self {
+        Self {
+            mdp: self.mdp,
+            averager: self.averager,
+            values: self.values,
+            coordinates: self.coordinates.clone(),
+            failures: self.failures,
+        }
+    }
+}
+
 impl<'a, 'm, M, C, A> CompressedController<'a, 'm, M, C, A>
 where
     M: GenerativeModel<Visible = ()>,
@@ -118,7 +130,11 @@ where
             .clone()
             .unwrap_or_else(|| self.mdp.initial_coordinates().to_vec());
         let mut best: Option<(usize, f64)> = None;
-        for (a, q) in self.action_values(belief, &coordinates).into_iter().enumerate() {
+        for (a, q) in self
+            .action_values(belief, &coordinates)
+            .into_iter()
+            .enumerate()
+        {
             match q {
                 Ok(q) if best.is_none_or(|(_, b)| q > b) => best = Some((a, q)),
                 Ok(_) => {}

@@ -67,7 +67,11 @@ impl Evaluation {
         let n = trials.len() as f64;
         let mean = trials.iter().map(|t| t.reward).sum::<f64>() / n;
         let var = if trials.len() > 1 {
-            trials.iter().map(|t| (t.reward - mean).powi(2)).sum::<f64>() / (n - 1.0)
+            trials
+                .iter()
+                .map(|t| (t.reward - mean).powi(2))
+                .sum::<f64>()
+                / (n - 1.0)
         } else {
             0.0
         };

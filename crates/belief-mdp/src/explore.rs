@@ -1,8 +1,9 @@
 //! The default controller for collecting sample beliefs.
 
-use belief_filter::Controller;
+use belief_filter::{BeliefSet, Controller, collect_beliefs};
 use pomdp_model::Pomdp;
-use rand::{Rng, RngCore};
+use rand::{Rng, RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 use crate::BeliefMdpError;
 
@@ -61,6 +62,22 @@ impl MdpGreedyExplorer {
     }
 }
 
+/// The default belief sample: `samples` steps of [`MdpGreedyExplorer`] with
+/// exploration probability `epsilon`, filtered exactly and restarted at every
+/// reset, driven by ChaCha8 seeded with `seed` on stream `u64::MAX` (so it
+/// never shares a stream with the evaluation trials of [`crate::trial_rng`]).
+pub fn collect_default(
+    model: &Pomdp,
+    samples: usize,
+    epsilon: f64,
+    seed: u64,
+) -> Result<BeliefSet, BeliefMdpError> {
+    let mut explorer = MdpGreedyExplorer::new(model, epsilon)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(u64::MAX);
+    Ok(collect_beliefs(model, &mut explorer, samples, &mut rng)?)
+}
+
 /// Q(s,a) of the fully observable MDP at `s * |A| + a`, by value iteration
 /// until the max-norm change is below `tolerance` or `max_iterations`.
 fn mdp_q_values(model: &Pomdp, max_iterations: usize, tolerance: f64) -> Vec<f64> {
@@ -75,7 +92,10 @@ fn mdp_q_values(model: &Pomdp, max_iterations: usize, tolerance: f64) -> Vec<f64
                     0.0
                 } else {
                     let (cols, vals) = model.transition(a).row(s);
-                    cols.iter().zip(vals).map(|(&c, &p)| p * v[c as usize]).sum()
+                    cols.iter()
+                        .zip(vals)
+                        .map(|(&c, &p)| p * v[c as usize])
+                        .sum()
                 };
                 q[s * na + a] = model.reward(s, a) + gamma * future;
             }

@@ -8,6 +8,8 @@
 //! - [`support`] builds the support points B̃* (eq. 29); [`support_averager`]
 //!   puts an fvi averager over them and [`solve`] builds (T̃*, R̃*) and runs
 //!   value iteration (Table 2, steps 2-4).
+//! - [`refine`] adds support points where simulated transitions disagree
+//!   with the model's (the paper's "Refined E-PCA").
 //! - [`CompressedController`] acts on exact beliefs by lookahead on V.
 //! - [`evaluate`] runs seeded, parallel, thread-count-independent trials.
 //! - [`MdpGreedyExplorer`] is the default belief-collection controller.
@@ -19,12 +21,13 @@ mod explore;
 mod identity;
 mod model;
 mod plan;
+pub mod refine;
 pub mod support;
 
 pub use controller::CompressedController;
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, EvaluationSettings, Trial, evaluate, run_trial, trial_rng};
-pub use explore::MdpGreedyExplorer;
+pub use explore::{MdpGreedyExplorer, collect_default};
 pub use identity::IdentityCompressor;
 pub use model::{BeliefMdp, BeliefTransition, Successor};
 pub use plan::{Plan, PlanSettings, SupportAverager, estimated_bytes, solve, support_averager};

@@ -224,8 +224,12 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
         let model = self.model;
         let predicted = filter::predict(model, visible, belief, action)?;
         let next_visible = model.next_visible(visible, action);
-        let likelihoods = filter::observation_likelihoods(model, &next_visible, &predicted, action)?;
-        let total: f64 = likelihoods.iter().filter(|p| p.is_finite() && **p > 0.0).sum();
+        let likelihoods =
+            filter::observation_likelihoods(model, &next_visible, &predicted, action)?;
+        let total: f64 = likelihoods
+            .iter()
+            .filter(|p| p.is_finite() && **p > 0.0)
+            .sum();
         let first = out.len();
         let mut kept = 0.0;
         for (z, &p) in likelihoods.iter().enumerate() {

@@ -63,7 +63,9 @@ impl Averager for SupportAverager {
 impl SupportAverager {
     /// The support points, one vector each.
     pub fn points(&self) -> Vec<Vec<f64>> {
-        (0..self.n_points()).map(|i| self.point(i).to_vec()).collect()
+        (0..self.n_points())
+            .map(|i| self.point(i).to_vec())
+            .collect()
     }
 
     /// The most averager weights one successor can spread over (for memory

@@ -107,7 +107,10 @@ pub fn grid_points_per_axis(n_points: usize, dim: usize) -> Result<usize, Belief
     while k > 0 && k.checked_pow(dim as u32).is_none_or(|p| p > n_points) {
         k -= 1;
     }
-    while (k + 1).checked_pow(dim as u32).is_some_and(|p| p <= n_points) {
+    while (k + 1)
+        .checked_pow(dim as u32)
+        .is_some_and(|p| p <= n_points)
+    {
         k += 1;
     }
     if k < 2 {

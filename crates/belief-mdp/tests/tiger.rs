@@ -2,12 +2,15 @@
 //! Littman & Cassandra 1998), whose optimal value at the uniform belief for
 //! γ = 0.95 is about 19.37 (the SARSOP bound).
 
-use belief_filter::{Controller, FilterModel, GenerativeModel, Outcome, collect_beliefs};
+mod common;
+
+use belief_filter::{Controller, FilterModel, GenerativeModel, Outcome};
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
     BeliefMdp, BeliefMdpError, CompressedController, EvaluationSettings, IdentityCompressor,
     MdpGreedyExplorer, PlanSettings, evaluate, solve, support_averager,
 };
+use common::{tiger, training};
 use fvi::{Averager, ContinuousMdp};
 use pomdp_model::{CsrMatrix, Pomdp, Space};
 use rand::{RngCore, SeedableRng};
@@ -15,38 +18,6 @@ use rand_chacha::ChaCha8Rng;
 
 const OPTIMUM: f64 = 19.37;
 const LISTEN: usize = 0;
-
-fn names(v: &[&str]) -> Space {
-    Space::named(v.iter().map(|s| s.to_string()).collect())
-}
-
-fn tiger(discount: f64) -> Pomdp {
-    let uniform = CsrMatrix::from_rows(2, vec![vec![(0, 0.5), (1, 0.5)]; 2]).unwrap();
-    let hear = CsrMatrix::from_rows(2, vec![vec![(0, 0.85), (1, 0.15)], vec![(0, 0.15), (1, 0.85)]])
-        .unwrap();
-    Pomdp::builder(
-        names(&["tiger-left", "tiger-right"]),
-        names(&["listen", "open-left", "open-right"]),
-        names(&["hear-left", "hear-right"]),
-    )
-    .discount(discount)
-    .transition(0, CsrMatrix::identity(2))
-    .transition(1, uniform.clone())
-    .transition(2, uniform.clone())
-    .observation(0, hear)
-    .observation(1, uniform.clone())
-    .observation(2, uniform)
-    .rewards(vec![-1.0, -100.0, 10.0, -1.0, 10.0, -100.0])
-    .build()
-    .unwrap()
-}
-
-fn training(model: &Pomdp) -> Vec<Vec<f64>> {
-    let mut explorer = MdpGreedyExplorer::new(model, 0.5).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let set = collect_beliefs(model, &mut explorer, 500, &mut rng).unwrap();
-    (0..set.len()).map(|j| set.belief(j)[..1].to_vec()).collect()
-}
 
 #[test]
 fn listening_splits_the_uniform_belief() {
@@ -115,7 +86,8 @@ fn tiger_oracle_value_policy_and_simulation() {
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
     let settings = PlanSettings::new(SupportKind::Grid, 200);
-    let averager = support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
+    let averager =
+        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
     let plan = solve(&mdp, averager, &settings).unwrap();
     assert!(plan.averager.n_points() >= 100);
 
@@ -212,9 +184,17 @@ fn episodic_trials_end_at_the_reset() {
     )
     .unwrap();
     assert!(eval.trials.iter().all(|t| t.steps == 1 && t.ended));
-    assert!(eval.trials.iter().all(|t| t.reward == 10.0 || t.reward == -100.0));
+    assert!(
+        eval.trials
+            .iter()
+            .all(|t| t.reward == 10.0 || t.reward == -100.0)
+    );
     // Half the time right: mean -45, well inside a wide CI.
-    assert!(eval.ci95.0 < -45.0 && -45.0 < eval.ci95.1, "{:?}", eval.ci95);
+    assert!(
+        eval.ci95.0 < -45.0 && -45.0 < eval.ci95.1,
+        "{:?}",
+        eval.ci95
+    );
 }
 
 /// Tiger whose simulator reports an observation the filter deems impossible.

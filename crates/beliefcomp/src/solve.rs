@@ -1,10 +1,303 @@
-//! `beliefcomp solve` (being written).
+//! `beliefcomp solve`: collect beliefs, compress, build the belief MDP,
+//! solve it and evaluate the policy by simulation on the real model.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use belief_filter::BeliefSet;
+use belief_mdp::support::{self, SupportKind};
+use belief_mdp::{
+    BeliefMdp, CompressedController, EvaluationSettings, IdentityCompressor, PlanSettings,
+    collect_default, estimated_bytes, evaluate, solve, support_averager,
+};
+use epca::{Compressor, Distributions, Epca, Pca};
+use fvi::{Averager, GridMode};
+use pomdp_model::Pomdp;
+
+/// How beliefs are compressed before planning.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CompressorKind {
+    /// E-PCA with the exponential link (Table 1).
+    Epca,
+    /// Plain (uncentred) PCA, footnote-4 reconstructions.
+    Pca,
+    /// No compression: the belief's first |S| − 1 entries (tiny |S| only).
+    None,
+}
+
+/// Where the support points B̃* come from.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SupportChoice {
+    /// A regular multilinear grid over the bounding box of the compressed beliefs.
+    Grid,
+    /// The compressed training beliefs (k-nearest-neighbour averager).
+    Training,
+    /// Grid nodes and training beliefs together (k-nearest-neighbour averager).
+    Both,
+}
 
 /// Arguments of `beliefcomp solve`.
+///
+/// Beliefs are collected by the default explorer: with probability
+/// `--explore` a uniformly random action, otherwise the fully observable
+/// MDP's greedy action at the belief's most likely state; the problem
+/// restarts from the initial belief at every reset.
 #[derive(clap::Args, Debug)]
-pub struct SolveArgs {}
+pub struct SolveArgs {
+    /// The model: a .pomdp or .pomdp.gz file, or a saved model.
+    pub file: PathBuf,
+    /// The compressor.
+    #[arg(long, value_enum, default_value = "epca")]
+    pub compressor: CompressorKind,
+    /// Number of bases l (ignored by `--compressor none`, which uses |S| − 1).
+    #[arg(long, default_value_t = 3)]
+    pub bases: usize,
+    /// Support-point budget |B̃*| (grid nodes; at most this many training points).
+    #[arg(long, default_value_t = 500)]
+    pub points: usize,
+    /// Where the support points come from.
+    #[arg(long, value_enum, default_value = "grid")]
+    pub support: SupportChoice,
+    /// k of the k-nearest-neighbour averager (training / both supports).
+    #[arg(long, default_value_t = 1)]
+    pub neighbours: usize,
+    /// Number of sample beliefs to collect.
+    #[arg(long, default_value_t = 500)]
+    pub samples: usize,
+    /// Probability of a random action while collecting beliefs.
+    #[arg(long, default_value_t = 0.5)]
+    pub explore: f64,
+    /// Number of evaluation trials.
+    #[arg(long, default_value_t = 1000)]
+    pub trials: usize,
+    /// Steps per trial at most (default: the first H with γ^H ≤ 1e-4 when
+    /// γ < 1, 1,000 when γ = 1).
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// Master seed (belief collection, compression and evaluation).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Refuse settings whose estimated memory exceeds this many GiB.
+    #[arg(long, default_value_t = 4.0)]
+    pub max_memory_gb: f64,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
 
 /// Runs `beliefcomp solve`.
-pub fn run(_args: &SolveArgs) -> anyhow::Result<()> {
-    anyhow::bail!("beliefcomp solve is not available yet")
+pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
+    let model = pomdp_model::load(&args.file)
+        .with_context(|| format!("cannot load {}", args.file.display()))?;
+    let l = match args.compressor {
+        CompressorKind::None => model.n_states() - 1,
+        _ => args.bases,
+    };
+    check_settings(args, &model, l)?;
+    let start = Instant::now();
+    let beliefs = collect_default(&model, args.samples, args.explore, args.seed)?;
+    let collect_seconds = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    match args.compressor {
+        CompressorKind::None => {
+            let c = IdentityCompressor::new(model.n_states())?;
+            pipeline(args, &model, &beliefs, &c, collect_seconds, 0.0)
+        }
+        CompressorKind::Pca => {
+            let c = Pca::params(l).fit(data(&beliefs)?)?;
+            let fit = start.elapsed().as_secs_f64();
+            pipeline(args, &model, &beliefs, &c, collect_seconds, fit)
+        }
+        CompressorKind::Epca => {
+            let c = Epca::params(l).seed(args.seed).fit(data(&beliefs)?)?;
+            let fit = start.elapsed().as_secs_f64();
+            pipeline(args, &model, &beliefs, &c, collect_seconds, fit)
+        }
+    }
+}
+
+fn data(beliefs: &BeliefSet) -> anyhow::Result<Distributions<'_>> {
+    Ok(Distributions::new(
+        beliefs.as_column_major(),
+        beliefs.n_states(),
+    )?)
+}
+
+/// Checks what can be checked before anything large is allocated.
+fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> {
+    if args.samples == 0 || args.trials == 0 || args.points == 0 {
+        bail!("--samples, --trials and --points must be at least 1");
+    }
+    if args.horizon == Some(0) {
+        bail!("--horizon must be at least 1");
+    }
+    if l == 0 {
+        bail!(
+            "planning needs at least one coordinate: use --bases 1 or more (a model with one state needs no planning)"
+        );
+    }
+    if args.compressor != CompressorKind::None && l > model.n_states() {
+        bail!(
+            "--bases {l} exceeds the {} states of the model: use fewer bases or --compressor none",
+            model.n_states()
+        );
+    }
+    let weights = match args.support {
+        SupportChoice::Grid => {
+            support::grid_points_per_axis(args.points, l)?;
+            1usize.checked_shl(l as u32).unwrap_or(usize::MAX)
+        }
+        SupportChoice::Both => {
+            support::grid_points_per_axis(args.points, l)?;
+            args.neighbours
+        }
+        SupportChoice::Training => args.neighbours,
+    };
+    let n_points = match args.support {
+        SupportChoice::Both => 2 * args.points + 1,
+        _ => args.points + 1,
+    };
+    let bytes = estimated_bytes(
+        model.n_states(),
+        model.n_actions(),
+        model.n_observations(),
+        n_points,
+        weights,
+        args.samples,
+    );
+    let limit = args.max_memory_gb * (1u64 << 30) as f64;
+    if bytes as f64 > limit {
+        bail!(
+            "this model is too large for these settings: the belief MDP would take about {:.1} GiB \
+             ({n_points} support points x {} actions x {} observations x {weights} averager weights, \
+             plus {} beliefs of {} states), above --max-memory-gb {}; use fewer --points or --samples, \
+             fewer --bases with a grid, or raise --max-memory-gb",
+            bytes as f64 / (1u64 << 30) as f64,
+            model.n_actions(),
+            model.n_observations(),
+            args.samples,
+            model.n_states(),
+            args.max_memory_gb
+        );
+    }
+    Ok(())
+}
+
+fn pipeline<C: Compressor>(
+    args: &SolveArgs,
+    model: &Pomdp,
+    beliefs: &BeliefSet,
+    compressor: &C,
+    collect_seconds: f64,
+    fit_seconds: f64,
+) -> anyhow::Result<()> {
+    let mdp = BeliefMdp::new(model, compressor)?;
+    let training = support::compress_beliefs(compressor, beliefs)?;
+    let mut settings = PlanSettings::new(
+        match args.support {
+            SupportChoice::Grid => SupportKind::Grid,
+            SupportChoice::Training => SupportKind::Training,
+            SupportChoice::Both => SupportKind::Both,
+        },
+        args.points,
+    );
+    settings.grid_mode = GridMode::Multilinear;
+    settings.neighbours = args.neighbours;
+    let averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
+    let plan = solve(&mdp, averager, &settings)?;
+    if plan.is_unbounded() {
+        bail!(
+            "the belief MDP's values grow without bound (γ = 1 and a cycle that never ends): {:?}; \
+             the model needs terminal outcomes that every policy reaches, or γ < 1",
+            plan.solution.info.stop
+        );
+    }
+    let value_initial = plan.value_at(mdp.initial_coordinates())?;
+    let values = plan.values();
+    let horizon = args
+        .horizon
+        .unwrap_or_else(|| EvaluationSettings::default_horizon(model.discount()));
+    let start = Instant::now();
+    let prototype = CompressedController::new(&mdp, &plan.averager, values)?;
+    let eval = evaluate(
+        model,
+        || prototype.clone(),
+        &EvaluationSettings {
+            trials: args.trials,
+            horizon,
+            seed: args.seed,
+        },
+    )?;
+    let evaluate_seconds = start.elapsed().as_secs_f64();
+    let info = &plan.solution.info;
+    if args.json {
+        let out = serde_json::json!({
+            "file": args.file.display().to_string(),
+            "states": model.n_states(),
+            "actions": model.n_actions(),
+            "observations": model.n_observations(),
+            "discount": model.discount(),
+            "compressor": format!("{:?}", args.compressor).to_lowercase(),
+            "bases": compressor.n_bases(),
+            "support": format!("{:?}", args.support).to_lowercase(),
+            "support_points": plan.averager.n_points(),
+            "samples": beliefs.len(),
+            "tabular_nnz": plan.tabular.nnz(),
+            "vi_iterations": info.iterations,
+            "vi_residual": info.residual,
+            "vi_stop": format!("{:?}", info.stop),
+            "collect_seconds": collect_seconds,
+            "fit_seconds": fit_seconds,
+            "build_seconds": plan.build_seconds,
+            "solve_seconds": plan.solve_seconds,
+            "evaluate_seconds": evaluate_seconds,
+            "value_initial": value_initial,
+            "mean_reward": eval.mean,
+            "std_reward": eval.std_dev,
+            "ci95_low": eval.ci95.0,
+            "ci95_high": eval.ci95.1,
+            "trials": eval.trials.len(),
+            "horizon": horizon,
+            "mean_steps": eval.mean_steps,
+            "seed": args.seed,
+        });
+        println!("{out}");
+    } else {
+        println!(
+            "model        {}: {} states, {} actions, {} observations, discount {}",
+            args.file.display(),
+            model.n_states(),
+            model.n_actions(),
+            model.n_observations(),
+            model.discount()
+        );
+        println!(
+            "beliefs      {} collected in {collect_seconds:.3} s; compressor {:?} with {} coordinates (fit {fit_seconds:.3} s)",
+            beliefs.len(),
+            args.compressor,
+            compressor.n_bases()
+        );
+        println!(
+            "belief MDP   {} support points ({:?}), {} transition entries, built in {:.3} s",
+            plan.averager.n_points(),
+            args.support,
+            plan.tabular.nnz(),
+            plan.build_seconds
+        );
+        println!(
+            "solve        {} iterations, residual {:.2e}, {:?}, {:.3} s",
+            info.iterations, info.residual, info.stop, plan.solve_seconds
+        );
+        println!("value        V(b0) = {value_initial:.4}");
+        println!(
+            "evaluation   mean reward {:.4} ± {:.4} (95% CI [{:.4}, {:.4}]) over {} trials of at most {horizon} steps ({evaluate_seconds:.2} s)",
+            eval.mean,
+            (eval.ci95.1 - eval.ci95.0) / 2.0,
+            eval.ci95.0,
+            eval.ci95.1,
+            eval.trials.len()
+        );
+    }
+    Ok(())
 }

@@ -1,0 +1,66 @@
+//! Refinement of the support points by transition disagreement, on Tiger.
+
+mod common;
+
+use belief_mdp::refine::{RefineSettings, refine};
+use belief_mdp::support::SupportKind;
+use belief_mdp::{
+    BeliefMdp, CompressedController, EvaluationSettings, IdentityCompressor, PlanSettings,
+    evaluate, solve, support_averager,
+};
+use common::{tiger, training};
+use fvi::Averager;
+
+#[test]
+fn refinement_adds_points_where_transitions_disagree_and_helps() {
+    let model = tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    // A deliberately coarse support: 4 grid nodes, refined as a 1-NN set.
+    let settings = PlanSettings::new(SupportKind::Grid, 4);
+    let averager =
+        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
+    let coarse = solve(&mdp, averager, &settings).unwrap();
+    let eval_settings = EvaluationSettings {
+        trials: 2000,
+        horizon: 100,
+        seed: 5,
+    };
+    let score = |plan: &belief_mdp::Plan| {
+        evaluate(
+            &model,
+            || CompressedController::new(&mdp, &plan.averager, plan.values()).unwrap(),
+            &eval_settings,
+        )
+        .unwrap()
+    };
+    let before = score(&coarse);
+    let n_before = coarse.averager.n_points();
+    let v_before = coarse.value_at(mdp.initial_coordinates()).unwrap();
+    let (refined, rounds) =
+        refine(&mdp, coarse, &settings, &RefineSettings::new(5, 100, 9)).unwrap();
+    let after = score(&refined);
+    let v_after = refined.value_at(mdp.initial_coordinates()).unwrap();
+    assert!(rounds[0].added > 0);
+    assert_eq!(
+        refined.averager.n_points(),
+        n_before + rounds.iter().map(|r| r.added).sum::<usize>()
+    );
+    assert!(
+        rounds
+            .iter()
+            .all(|r| r.max_disagreement <= 1.0 && r.judged > 0)
+    );
+    // The split cells bring V(b̃₀) towards the optimum ≈ 19.37 ...
+    assert!(
+        (v_after - 19.37).abs() < (v_before - 19.37).abs(),
+        "V(b0) {v_before} -> {v_after}, rounds {rounds:?}"
+    );
+    // ... and the policy does not get worse beyond the noise of the evaluation.
+    assert!(
+        after.ci95.1 >= before.ci95.0,
+        "{:?} -> {:?}",
+        before.ci95,
+        after.ci95
+    );
+}

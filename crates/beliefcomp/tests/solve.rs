@@ -1,0 +1,79 @@
+//! End-to-end tests of `beliefcomp solve` on the Tiger fixture.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn tiger() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/tiger.pomdp")
+}
+
+fn solve(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
+        .arg("solve")
+        .arg(tiger())
+        .args(args)
+        .output()
+        .expect("the beliefcomp binary runs")
+}
+
+#[test]
+fn tiger_without_compression_reaches_the_optimal_value() {
+    let out = solve(&["--compressor", "none", "--points", "200", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let number = |key: &str| {
+        json[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("key {key} missing in {json}"))
+    };
+    let v0 = number("value_initial");
+    assert!((v0 - 19.37).abs() < 0.02 * 19.37, "value_initial {v0}");
+    let (lo, mean, hi) = (
+        number("ci95_low"),
+        number("mean_reward"),
+        number("ci95_high"),
+    );
+    assert!(lo <= mean && mean <= hi);
+    assert!(hi > 17.0, "the policy is far from optimal: CI [{lo}, {hi}]");
+    assert_eq!(number("trials"), 1000.0);
+    assert!(number("build_seconds") >= 0.0 && number("solve_seconds") >= 0.0);
+    assert_eq!(number("support_points"), 200.0);
+}
+
+#[test]
+fn the_text_report_names_the_value_and_the_interval() {
+    let out = solve(&["--compressor", "none", "--points", "150", "--trials", "200"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("value"))
+        .expect("a value line");
+    let v0: f64 = line.rsplit(' ').next().unwrap().parse().unwrap();
+    assert!((v0 - 19.37).abs() < 0.02 * 19.37, "{line}");
+    assert!(text.contains("95% CI"));
+}
+
+#[test]
+fn settings_too_large_are_refused_before_allocating() {
+    let out = solve(&["--compressor", "none", "--points", "2000000000"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("too large"), "{err}");
+}
+
+#[test]
+fn a_grid_needs_two_points_per_axis() {
+    let out = solve(&["--compressor", "pca", "--bases", "2", "--points", "3"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot make a grid"), "{err}");
+}
