@@ -330,11 +330,12 @@ impl Pomdp {
     pub(crate) fn from_data(data: PomdpData, tolerance: f64) -> Result<Self, ModelError> {
         validate(&data, tolerance)?;
         let (ns, na) = (data.states.len(), data.actions.len());
+        let support = data.initial_belief.iter().filter(|&&p| p != 0.0).count();
         let mut resets = vec![false; ns * na];
         for a in 0..na {
             for s in 0..ns {
                 resets[s * na + a] =
-                    row_equals_dense(&data.transitions[a], s, &data.initial_belief);
+                    row_equals_dense(&data.transitions[a], s, &data.initial_belief, support);
             }
         }
         let observations_by_z = data
@@ -350,9 +351,9 @@ impl Pomdp {
     }
 }
 
-fn row_equals_dense(m: &CsrMatrix, row: usize, dense: &[f64]) -> bool {
+/// Whether row `row` of `m` equals `dense`, whose number of non-zeros is `support`.
+fn row_equals_dense(m: &CsrMatrix, row: usize, dense: &[f64], support: usize) -> bool {
     let (cols, vals) = m.row(row);
-    let support = dense.iter().filter(|&&p| p != 0.0).count();
     support == cols.len()
         && cols
             .iter()
