@@ -88,8 +88,9 @@ pub(crate) fn evaluate<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (f64
 }
 
 /// The B̃ half-step: one guarded Newton step (eq. 26) for every column.
-/// Returns how many columns backtracked.
-pub(crate) fn b_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> usize {
+/// Returns how many columns backtracked and Σ_j of the columns' penalised
+/// objectives (without the ridge on U and Σ F*).
+pub(crate) fn b_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (usize, f64) {
     let (d, l) = (p.d, s.l);
     let ps = packed_len(l);
     let q = ps + l + 1;
@@ -113,7 +114,9 @@ pub(crate) fn b_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> usize 
         .map(|(blk, ((bt_c, off_c), m_c))| {
             b_block::<F>(p, s, blk * COL_BLOCK, u, &kmat, &utb, bt_c, off_c, m_c)
         })
-        .sum()
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold((0, 0.0), |(b, v), (bb, vv)| (b + bb, v + vv))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -127,7 +130,7 @@ fn b_block<F: Family>(
     bt_c: &mut [f64],
     off_c: &mut [f64],
     m_c: &mut [f64],
-) -> usize {
+) -> (usize, f64) {
     let (d, l) = (p.d, s.l);
     let ps = packed_len(l);
     let q = ps + l + 1;
@@ -198,6 +201,7 @@ fn b_block<F: Family>(
         Par::Seq,
     );
     let mut backtracked = 0;
+    let mut total = 0.0;
     for jj in 0..cc {
         let j = j0 + jj;
         let utb_j = &utb[j * l..(j + 1) * l];
@@ -209,18 +213,20 @@ fn b_block<F: Family>(
         let x = &mut xaug[jj * (l + 1)..(jj + 1) * (l + 1)];
         let value = objective(x, F::means_in_place(col));
         if value <= baselines[jj] {
+            total += value;
             continue;
         }
         backtracked += 1;
         let x_old = &olds[jj * (l + 1)..(jj + 1) * (l + 1)];
         let delta = &deltas[jj * (l + 1)..(jj + 1) * (l + 1)];
-        backtrack(x, x_old, delta, 1, baselines[jj], |x| {
+        let (value, _) = backtrack(x, x_old, delta, 1, baselines[jj], |x| {
             objective(x, column_means::<F>(u, d, l, x, col))
         });
+        total += value;
         bt_c[jj * l..(jj + 1) * l].copy_from_slice(&x[..l]);
         off_c[jj] = x[l];
     }
-    backtracked
+    (backtracked, total)
 }
 
 /// What the U half-step reports.

@@ -66,7 +66,7 @@ fn run_start<F: Family>(
     restart: usize,
     path: Path,
     observer: &mut dyn FnMut(&IterationReport),
-) -> (State, Vec<f64>, f64, StopReason) {
+) -> (State, Vec<f64>, f64, f64, StopReason) {
     let s = Sweep {
         l: params.n_bases(),
         ridge: params.ridge(),
@@ -97,7 +97,7 @@ fn run_start<F: Family>(
     for iteration in 1..=params.max_iterations() {
         let (columns, rows, mut value) = match path {
             Path::Batched => {
-                let columns = batched::b_step::<F>(p, &mut st, s);
+                let (columns, _) = batched::b_step::<F>(p, &mut st, s);
                 let u = batched::u_step::<F>(p, &mut st, s);
                 let mut value = u.row_total + half_ridge(&st.bt, s.ridge);
                 if s.normalized {
@@ -106,7 +106,7 @@ fn run_start<F: Family>(
                 (columns, u.backtracked, value)
             }
             Path::Unbatched => {
-                let columns = unbatched::b_step::<F>(p, &mut st, s);
+                let (columns, _) = unbatched::b_step::<F>(p, &mut st, s);
                 let (row_total, rows) = unbatched::u_step::<F>(p, &mut st, s);
                 let mut value = row_total + half_ridge(&st.bt, s.ridge);
                 if s.normalized {
@@ -137,8 +137,22 @@ fn run_start<F: Family>(
             break;
         }
     }
+    // Polish the coordinates for the final U (B̃ steps alone, each lowering
+    // the objective), so that projecting a training column reproduces them.
+    for _ in 0..params.refine_steps() {
+        let column_total = match path {
+            Path::Batched => batched::b_step::<F>(p, &mut st, s).1,
+            Path::Unbatched => unbatched::b_step::<F>(p, &mut st, s).1,
+        };
+        let value = column_total + half_ridge(&st.u, s.ridge) + p.dual_constant;
+        let done = (objective - value).abs() <= 1e-12 * objective.abs();
+        objective = value;
+        if done {
+            break;
+        }
+    }
     let divergence = objective - ridge_of(&st);
-    (st, history, divergence, stop)
+    (st, history, objective, divergence, stop)
 }
 
 /// Σ_j column objectives (without ridge on U) by the straightforward path.
@@ -174,25 +188,21 @@ fn run<F: Family>(
     }
     let p = Problem::new::<F>(data);
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed());
-    let mut best: Option<(State, Vec<f64>, f64, StopReason, usize)> = None;
+    let mut best: Option<(State, Vec<f64>, f64, f64, StopReason, usize)> = None;
     let mut finals = Vec::with_capacity(params.restarts());
     for restart in 0..params.restarts() {
         let st = initial_state(&mut rng, d, n, l, params.init_scale(), path == Path::Batched);
-        let (st, history, divergence, stop) = run_start(params, &p, st, restart, path, &mut observer);
-        let last = *history.last().expect("history starts with the initial objective");
+        let (st, history, last, divergence, stop) = run_start(params, &p, st, restart, path, &mut observer);
         finals.push(last);
-        let better = match &best {
-            None => true,
-            Some(b) => last < *b.1.last().expect("non-empty history"),
-        };
-        if better {
-            best = Some((st, history, divergence, stop, restart));
+        if best.as_ref().is_none_or(|b| last < b.2) {
+            best = Some((st, history, last, divergence, stop, restart));
         }
     }
-    let (st, history, divergence, stop, best_restart) = best.expect("at least one restart ran");
+    let (st, history, objective, divergence, stop, best_restart) = best.expect("at least one restart ran");
     let info = FitInfo {
         iterations: history.len() - 1,
         objective_history: history,
+        objective,
         divergence,
         stop,
         restart_objectives: finals,

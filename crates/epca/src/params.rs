@@ -49,6 +49,7 @@ pub struct EpcaParams<F: Family> {
     ridge: f64,
     init_scale: f64,
     normalized: bool,
+    refine_steps: usize,
     family: PhantomData<F>,
 }
 
@@ -64,6 +65,7 @@ impl<F: Family> EpcaParams<F> {
             ridge: DEFAULT_RIDGE,
             init_scale: 0.1,
             normalized: false,
+            refine_steps: 20,
             family: PhantomData,
         }
     }
@@ -115,6 +117,14 @@ impl<F: Family> EpcaParams<F> {
     /// Use the normalised link of footnote 5 (default false).
     pub fn normalized(mut self, yes: bool) -> Self {
         self.normalized = yes;
+        self
+    }
+
+    /// After the sweeps, at most this many extra B̃ steps (eq. 26, U fixed)
+    /// polish the training coordinates for the final U, so that they agree
+    /// with [`crate::Compressor::project`] (default 20; 0 disables).
+    pub fn refine_steps(mut self, n: usize) -> Self {
+        self.refine_steps = n;
         self
     }
 
@@ -197,6 +207,10 @@ impl<F: Family> EpcaValidParams<F> {
     pub fn is_normalized(&self) -> bool {
         self.0.normalized
     }
+    /// Extra B̃ steps after the sweeps.
+    pub fn refine_steps(&self) -> usize {
+        self.0.refine_steps
+    }
 }
 
 /// Why a fit stopped.
@@ -219,12 +233,15 @@ pub struct FitInfo {
     /// start: entry 0 at the initialisation, entry k after sweep k. It never
     /// rises (up to floating-point summation order, ~1e-12 relative).
     pub objective_history: Vec<f64>,
+    /// Final penalised objective, after the coordinate polish (≤ the last
+    /// history entry).
+    pub objective: f64,
     /// Final divergence Σ_j B_{F*}(b_j ‖ U b̃_j) without the ridge (for the
     /// exponential link: the total unnormalised KL; normalised link: Σ_j m_j KL).
     pub divergence: f64,
     /// Which criterion stopped the winning start.
     pub stop: StopReason,
-    /// Final penalised objective of every start, in order.
+    /// Final penalised objective of every start, in order (the lowest wins).
     pub restart_objectives: Vec<f64>,
     /// Index of the winning start.
     pub best_restart: usize,

@@ -9,7 +9,7 @@ use crate::linalg::newton_direction;
 use crate::problem::{Problem, State, backtrack, half_ridge};
 
 /// Penalised objective of column j at x = [b̃_j; c_j] and f(θ) into `means`.
-fn column_objective<F: Family>(p: &Problem, u: &[f64], s: Sweep, j: usize, x: &[f64], means: &mut [f64]) -> f64 {
+pub(crate) fn column_objective<F: Family>(p: &Problem, u: &[f64], s: Sweep, j: usize, x: &[f64], means: &mut [f64]) -> f64 {
     let (d, l) = (p.d, s.l);
     let b = p.data.column(j);
     let mut value = 0.0;
@@ -25,7 +25,7 @@ fn column_objective<F: Family>(p: &Problem, u: &[f64], s: Sweep, j: usize, x: &[
 }
 
 /// Penalised objective of row i of U at x and f(θ) into `means`.
-fn row_objective<F: Family>(p: &Problem, st: &State, s: Sweep, i: usize, x: &[f64], means: &mut [f64]) -> f64 {
+pub(crate) fn row_objective<F: Family>(p: &Problem, st: &State, s: Sweep, i: usize, x: &[f64], means: &mut [f64]) -> f64 {
     let (d, l) = (p.d, s.l);
     let values = p.data.values();
     let mut value = 0.0;
@@ -40,80 +40,115 @@ fn row_objective<F: Family>(p: &Problem, st: &State, s: Sweep, i: usize, x: &[f6
     value + half_ridge(x, s.ridge)
 }
 
-/// Eq. 26 for every column, one at a time.
-pub(crate) fn b_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> usize {
+/// Hessian (row-major k × k, k = l or l + 1 with the offset) and gradient
+/// of column j's penalised objective at x, given its means f(θ): eq. 14 and
+/// eq. 20 plus the ridge (and the offset's row for footnote 5).
+pub(crate) fn column_system<F: Family>(
+    p: &Problem,
+    u: &[f64],
+    s: Sweep,
+    j: usize,
+    x: &[f64],
+    means: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let (d, l) = (p.d, s.l);
+    let k = l + usize::from(s.normalized);
+    let b = p.data.column(j);
+    let mut h = vec![0.0; k * k];
+    let mut g = vec![0.0; k];
+    for i in 0..d {
+        let w = F::variance(means[i]);
+        let r = means[i] - b[i];
+        for a in 0..k {
+            let ua = if a < l { u[a * d + i] } else { 1.0 };
+            g[a] += r * ua;
+            for c in 0..k {
+                let uc = if c < l { u[c * d + i] } else { 1.0 };
+                h[a * k + c] += w * ua * uc;
+            }
+        }
+    }
+    for a in 0..l {
+        h[a * k + a] += s.ridge;
+        g[a] += s.ridge * x[a];
+    }
+    (h, g)
+}
+
+/// Hessian (l × l) and gradient of row i's penalised objective at x, given
+/// the row's means: eq. 11 and the matrix of eq. 27 plus the ridge.
+pub(crate) fn row_system<F: Family>(
+    p: &Problem,
+    st: &State,
+    s: Sweep,
+    i: usize,
+    x: &[f64],
+    means: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let (d, l) = (p.d, s.l);
+    let values = p.data.values();
+    let mut h = vec![0.0; l * l];
+    let mut g = vec![0.0; l];
+    for j in 0..p.n {
+        let w = F::variance(means[j]);
+        let r = means[j] - values[j * d + i];
+        let bj = &st.bt[j * l..(j + 1) * l];
+        for a in 0..l {
+            g[a] += r * bj[a];
+            for c in 0..l {
+                h[a * l + c] += w * bj[a] * bj[c];
+            }
+        }
+    }
+    for a in 0..l {
+        h[a * l + a] += s.ridge;
+        g[a] += s.ridge * x[a];
+    }
+    (h, g)
+}
+
+/// Eq. 26 for every column, one at a time. Returns the number of columns
+/// that backtracked and Σ_j column objectives.
+pub(crate) fn b_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (usize, f64) {
     let (d, l) = (p.d, s.l);
     let k = l + usize::from(s.normalized);
     let mut means = vec![0.0; d];
     let mut backtracked = 0;
+    let mut total = 0.0;
     for j in 0..p.n {
-        let b = p.data.column(j);
         let mut x: Vec<f64> = st.bt[j * l..(j + 1) * l].to_vec();
         x.push(st.offsets[j]);
         let baseline = column_objective::<F>(p, &st.u, s, j, &x, &mut means);
-        let mut h = vec![0.0; k * k];
-        let mut g = vec![0.0; k];
-        for i in 0..d {
-            let w = F::variance(means[i]);
-            let r = means[i] - b[i];
-            for a in 0..k {
-                let ua = if a < l { st.u[a * d + i] } else { 1.0 };
-                g[a] += r * ua;
-                for c in 0..k {
-                    let uc = if c < l { st.u[c * d + i] } else { 1.0 };
-                    h[a * k + c] += w * ua * uc;
-                }
-            }
-        }
-        for a in 0..l {
-            h[a * k + a] += s.ridge;
-            g[a] += s.ridge * x[a];
-        }
+        let (h, g) = column_system::<F>(p, &st.u, s, j, &x, &means);
         let mut delta = vec![0.0; l + 1];
         if let Some(step) = newton_direction(&h, k, &g) {
             delta[..k].copy_from_slice(&step);
         }
         let x_old = x.clone();
-        let (_, halvings) = backtrack(&mut x, &x_old, &delta, 0, baseline, |x| {
+        let (value, halvings) = backtrack(&mut x, &x_old, &delta, 0, baseline, |x| {
             column_objective::<F>(p, &st.u, s, j, x, &mut means)
         });
+        total += value;
         if halvings != Some(0) {
             backtracked += 1;
         }
         st.bt[j * l..(j + 1) * l].copy_from_slice(&x[..l]);
         st.offsets[j] = x[l];
     }
-    backtracked
+    (backtracked, total)
 }
 
 /// Eq. 27 for every row, one at a time. Returns Σ row objectives and the
 /// number of rows that backtracked.
 pub(crate) fn u_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (f64, usize) {
     let (d, l) = (p.d, s.l);
-    let values = p.data.values();
     let mut means = vec![0.0; p.n];
     let mut total = 0.0;
     let mut backtracked = 0;
     for i in 0..d {
         let mut x: Vec<f64> = (0..l).map(|a| st.u[a * d + i]).collect();
         let baseline = row_objective::<F>(p, st, s, i, &x, &mut means);
-        let mut h = vec![0.0; l * l];
-        let mut g = vec![0.0; l];
-        for j in 0..p.n {
-            let w = F::variance(means[j]);
-            let r = means[j] - values[j * d + i];
-            let bj = &st.bt[j * l..(j + 1) * l];
-            for a in 0..l {
-                g[a] += r * bj[a];
-                for c in 0..l {
-                    h[a * l + c] += w * bj[a] * bj[c];
-                }
-            }
-        }
-        for a in 0..l {
-            h[a * l + a] += s.ridge;
-            g[a] += s.ridge * x[a];
-        }
+        let (h, g) = row_system::<F>(p, st, s, i, &x, &means);
         let delta = newton_direction(&h, l, &g).unwrap_or_else(|| vec![0.0; l]);
         let x_old = x.clone();
         let (value, halvings) = backtrack(&mut x, &x_old, &delta, 0, baseline, |x| {

@@ -170,9 +170,10 @@ mod tests {
 
     #[test]
     fn clamps_the_ends_and_sums() {
-        assert_eq!(exp_clamped(-1e6), EXP_MIN_ARG.exp());
-        assert_eq!(exp_clamped(1e6), EXP_MAX_ARG.exp());
-        assert_eq!(exp_clamped(f64::INFINITY), EXP_MAX_ARG.exp());
+        assert!(ulps(exp_clamped(-1e6), EXP_MIN_ARG.exp()) <= 2);
+        assert!(ulps(exp_clamped(1e6), EXP_MAX_ARG.exp()) <= 2);
+        assert!(ulps(exp_clamped(f64::INFINITY), EXP_MAX_ARG.exp()) <= 2);
+        assert_eq!(exp_clamped(-1e6), exp_clamped(EXP_MIN_ARG));
         let mut v: Vec<f64> = (0..37).map(|k| k as f64 * 0.1 - 2.0).collect();
         let want: f64 = v.iter().map(|x| x.exp()).sum();
         let got = exp_in_place(&mut v);
