@@ -77,7 +77,11 @@ pub fn step<M: FilterModel>(
     Ok((next_visible, posterior))
 }
 
-fn check_sizes<M: FilterModel>(model: &M, belief: &[f64], action: usize) -> Result<(), FilterError> {
+fn check_sizes<M: FilterModel>(
+    model: &M,
+    belief: &[f64],
+    action: usize,
+) -> Result<(), FilterError> {
     if belief.len() != model.n_hidden() {
         return Err(FilterError::Size(format!(
             "belief has {} entries, the model has {} hidden states",
