@@ -13,3 +13,8 @@ mod tabular;
 pub use collect::{BeliefSet, Controller, collect_beliefs};
 pub use error::FilterError;
 pub use model::{FilterModel, GenerativeModel, Outcome};
+
+/// The README's example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -4,7 +4,8 @@
 //! action as compressed sparse rows; rewards R(s,a) are dense |S| × |A|. A
 //! [`Pomdp`] can only be obtained through validation (every row a
 //! distribution), from a [`PomdpBuilder`], from Cassandra's `.pomdp` text
-//! format, or from a saved model.
+//! format ([`format`]), or from a saved model ([`saved`]); [`load`] reads any
+//! of them. The crate README has an example and the measured parse speed.
 
 mod error;
 pub mod format;
@@ -16,6 +17,11 @@ mod sparse;
 pub use error::ModelError;
 pub use model::{DEFAULT_TOLERANCE, Pomdp, PomdpBuilder, Space, Step};
 pub use sparse::CsrMatrix;
+
+/// The README's example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
 
 use std::io::Read;
 use std::path::Path;

@@ -588,9 +588,9 @@ impl<'l, R: BufRead> Body<'l, R> {
             line: head.line,
             column: head.column,
         };
-        let (letter, row_kind, col_kind) = match table {
-            Table::Transition => ("T", Kind::State, Kind::State),
-            Table::Observation => ("O", Kind::State, Kind::Observation),
+        let (letter, article, row_kind, col_kind) = match table {
+            Table::Transition => ("T", "a", Kind::State, Kind::State),
+            Table::Observation => ("O", "an", Kind::State, Kind::Observation),
         };
         let (ns, nc) = (self.states.space.len(), self.declared(col_kind).space.len());
         expect_colon(self.lex, &format!("'{letter}'"))?;
@@ -601,7 +601,7 @@ impl<'l, R: BufRead> Body<'l, R> {
             if self.lex.peek()?.tok == Tok::Colon {
                 self.lex.next_token()?;
                 let col = self.pattern(col_kind)?;
-                let p = probability(self.lex, &format!("a {letter}: entry"))?;
+                let p = probability(self.lex, &format!("{article} {letter}: entry"))?;
                 no_more_numbers(self.lex, 1, &format!("a single {letter}: entry"))?;
                 let tab = self.table_mut(table);
                 for a in actions {
@@ -632,11 +632,17 @@ impl<'l, R: BufRead> Body<'l, R> {
                 }
                 _ if at_number(self.lex)? => {
                     let mut pairs = Vec::new();
-                    numbers(self.lex, nc, false, &format!("a {letter}: row"), |c, v| {
-                        if v != 0.0 {
-                            pairs.push((c as u32, v));
-                        }
-                    })?;
+                    numbers(
+                        self.lex,
+                        nc,
+                        false,
+                        &format!("{article} {letter}: row"),
+                        |c, v| {
+                            if v != 0.0 {
+                                pairs.push((c as u32, v));
+                            }
+                        },
+                    )?;
                     pairs.into()
                 }
                 ref other => {
@@ -647,7 +653,7 @@ impl<'l, R: BufRead> Body<'l, R> {
                     };
                     return Err(self.error(
                         &next,
-                        format!("expected ':', {words} or {nc} probabilities for a {letter}: row, found {other}"),
+                        format!("expected ':', {words} or {nc} probabilities for {article} {letter}: row, found {other}"),
                     ));
                 }
             };
@@ -681,7 +687,7 @@ impl<'l, R: BufRead> Body<'l, R> {
                 }
             }
             _ if at_number(self.lex)? => {
-                let what = format!("a {letter}: matrix ({ns} x {nc})");
+                let what = format!("{article} {letter}: matrix ({ns} x {nc})");
                 let mut pairs = Vec::new();
                 let mut rows = Vec::with_capacity(ns);
                 numbers(self.lex, ns * nc, false, &what, |i, v| {
