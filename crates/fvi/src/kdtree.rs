@@ -248,9 +248,14 @@ impl Search<'_> {
         match self.tree.nodes[node] {
             Node::Leaf { start, end } => {
                 let dim = self.tree.dim;
+                let mut bound = self.bound();
                 for j in start..end {
                     let p = &self.tree.coords[j * dim..(j + 1) * dim];
-                    self.offer(self.tree.order[j], squared_distance(p, self.x));
+                    let d2 = squared_distance(p, self.x);
+                    if d2 <= bound {
+                        self.offer(self.tree.order[j], d2);
+                        bound = self.bound();
+                    }
                 }
             }
             Node::Split {
