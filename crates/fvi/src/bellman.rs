@@ -7,7 +7,7 @@ use crate::averager::check_values;
 use crate::tabular::TabularMdp;
 
 /// States per rayon task: a backup of one state is cheap.
-const MIN_STATES_PER_TASK: usize = 64;
+const MIN_STATES_PER_TASK: usize = 256;
 
 impl TabularMdp {
     /// `Q(i, a) = R̃*(i, a) + γ Σ_j T̃*(i, a, j) V(j)`, the bracket of eq. 30

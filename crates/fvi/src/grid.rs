@@ -43,7 +43,11 @@ struct Axis {
 /// varies fastest. Points outside the box are first projected onto it
 /// (each coordinate clamped to its bounds), so they take the weights of the
 /// nearest point of the box.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serializable (serde) as its bounds, counts and mode; loading rebuilds and
+/// rechecks the grid.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "GridSpec", try_from = "GridSpec")]
 pub struct GridAverager {
     mode: GridMode,
     axes: Vec<Axis>,
@@ -170,6 +174,34 @@ impl GridAverager {
     /// The upper corner of the box.
     pub fn upper(&self) -> Vec<f64> {
         self.axes.iter().map(|a| a.upper).collect()
+    }
+}
+
+/// What a [`GridAverager`] is saved as.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct GridSpec {
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    counts: Vec<usize>,
+    mode: GridMode,
+}
+
+impl From<GridAverager> for GridSpec {
+    fn from(g: GridAverager) -> Self {
+        Self {
+            lower: g.lower(),
+            upper: g.upper(),
+            counts: g.counts(),
+            mode: g.mode,
+        }
+    }
+}
+
+impl TryFrom<GridSpec> for GridAverager {
+    type Error = FviError;
+
+    fn try_from(s: GridSpec) -> Result<Self, FviError> {
+        Self::new(&s.lower, &s.upper, &s.counts, s.mode)
     }
 }
 

@@ -24,7 +24,11 @@ pub enum KnnWeighting {
 ///
 /// Queries go through a [`KdTree`], so they stay fast at tens of thousands
 /// of points in low dimension (the benchmark in `benches/` measures it).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serializable (serde) as its points, `k` and weighting; loading rechecks
+/// the points and rebuilds the tree.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "KnnSpec", try_from = "KnnSpec")]
 pub struct KnnAverager {
     dim: usize,
     k: usize,
@@ -107,6 +111,34 @@ impl KnnAverager {
     /// The spatial index, for neighbour queries of other kinds.
     pub fn tree(&self) -> &KdTree {
         &self.tree
+    }
+}
+
+/// What a [`KnnAverager`] is saved as.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct KnnSpec {
+    dim: usize,
+    points: Vec<f64>,
+    k: usize,
+    weighting: KnnWeighting,
+}
+
+impl From<KnnAverager> for KnnSpec {
+    fn from(a: KnnAverager) -> Self {
+        Self {
+            dim: a.dim,
+            points: a.points,
+            k: a.k,
+            weighting: a.weighting,
+        }
+    }
+}
+
+impl TryFrom<KnnSpec> for KnnAverager {
+    type Error = FviError;
+
+    fn try_from(s: KnnSpec) -> Result<Self, FviError> {
+        Self::from_flat(s.dim, s.points, s.k, s.weighting)
     }
 }
 

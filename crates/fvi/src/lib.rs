@@ -109,6 +109,6 @@ pub use kdtree::KdTree;
 pub use knn::{KnnAverager, KnnWeighting};
 pub use mdp::{ActionModel, ContinuousMdp};
 pub use policy::{Lookahead, lookahead, nearest_action};
-pub use tabular::{ROW_TOLERANCE, TabularMdp, TabularRow};
+pub use tabular::{LOAD_TOLERANCE, ROW_TOLERANCE, TabularMdp, TabularRow};
 pub use unbounded::Divergence;
 pub use vi::{StopReason, ViInfo, ViParams, ViSolution, value_iteration, value_iteration_from};

@@ -6,6 +6,10 @@ use crate::grid::MAX_POINTS;
 /// How far a row's probabilities plus its terminal probability may be from 1.
 pub const ROW_TOLERANCE: f64 = 1e-9;
 
+/// How far a loaded row's total may be from 1 (looser than [`ROW_TOLERANCE`]
+/// because [`BuildParams::tolerance`](crate::BuildParams) may have been loosened).
+pub const LOAD_TOLERANCE: f64 = 1e-6;
+
 /// One `(state, action)` row given to [`TabularMdp::new`].
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TabularRow {
@@ -24,7 +28,12 @@ pub struct TabularRow {
 ///
 /// Rows are numbered `i * n_actions + a`; within a row the columns are
 /// increasing and distinct.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serializable (serde); loading checks the structure again (sizes, column
+/// order and range, probabilities, rewards) and that every row sums to 1
+/// within [`LOAD_TOLERANCE`], so a damaged file is an error, not a wrong MDP.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "TabularParts")]
 pub struct TabularMdp {
     n_states: usize,
     n_actions: usize,
@@ -281,6 +290,76 @@ pub(crate) fn check_total(
             reason: format!(
                 "probabilities plus terminal probability sum to {total}, not 1 (tolerance {tolerance})"
             ),
+        })
+    }
+}
+
+/// The serialized fields of a [`TabularMdp`], checked before use.
+#[derive(serde::Deserialize)]
+struct TabularParts {
+    n_states: usize,
+    n_actions: usize,
+    rewards: Vec<f64>,
+    terminal: Vec<f64>,
+    row_ptr: Vec<usize>,
+    cols: Vec<u32>,
+    probs: Vec<f64>,
+}
+
+impl TryFrom<TabularParts> for TabularMdp {
+    type Error = FviError;
+
+    fn try_from(p: TabularParts) -> Result<Self, FviError> {
+        let rows = p.n_states.checked_mul(p.n_actions);
+        let sizes_ok = p.n_states > 0
+            && p.n_actions > 0
+            && rows == Some(p.rewards.len())
+            && p.terminal.len() == p.rewards.len()
+            && p.row_ptr.len() == p.rewards.len() + 1
+            && p.row_ptr.first() == Some(&0)
+            && p.row_ptr.windows(2).all(|w| w[0] <= w[1])
+            && p.row_ptr.last() == Some(&p.cols.len())
+            && p.cols.len() == p.probs.len();
+        if !sizes_ok {
+            return Err(FviError::Size(
+                "saved tabular MDP: array sizes disagree (truncated or damaged data)".to_string(),
+            ));
+        }
+        for r in 0..p.rewards.len() {
+            let location = || {
+                format!(
+                    "saved tabular MDP, state {}, action {}",
+                    r / p.n_actions,
+                    r % p.n_actions
+                )
+            };
+            check_reward(p.rewards[r], &location)?;
+            check_terminal(p.terminal[r], &location)?;
+            let range = p.row_ptr[r]..p.row_ptr[r + 1];
+            let cols = &p.cols[range.clone()];
+            if cols.windows(2).any(|w| w[0] >= w[1])
+                || cols.iter().any(|&j| j as usize >= p.n_states)
+            {
+                return Err(FviError::InvalidTransition {
+                    location: location(),
+                    reason: "columns are not increasing and within range".to_string(),
+                });
+            }
+            let mut total = p.terminal[r];
+            for &q in &p.probs[range] {
+                check_probability(q, &location)?;
+                total += q;
+            }
+            check_total(total, LOAD_TOLERANCE, &location)?;
+        }
+        Ok(Self {
+            n_states: p.n_states,
+            n_actions: p.n_actions,
+            rewards: p.rewards,
+            terminal: p.terminal,
+            row_ptr: p.row_ptr,
+            cols: p.cols,
+            probs: p.probs,
         })
     }
 }
