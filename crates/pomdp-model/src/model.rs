@@ -375,6 +375,26 @@ pub(crate) fn validate(data: &PomdpData, tolerance: f64) -> Result<(), ModelErro
             "a POMDP needs at least one state, action and observation (got {ns}, {na}, {nz})"
         )));
     }
+    for (what, space) in [
+        ("state", &data.states),
+        ("action", &data.actions),
+        ("observation", &data.observations),
+    ] {
+        if let Some(names) = space.names()
+            && names.len() != space.len()
+        {
+            return Err(ModelError::Size(format!(
+                "{} {what} names for {} {what}s",
+                names.len(),
+                space.len()
+            )));
+        }
+    }
+    if ns.checked_mul(na).is_none() || ns > u32::MAX as usize || nz > u32::MAX as usize {
+        return Err(ModelError::Size(format!(
+            "{ns} states, {na} actions and {nz} observations exceed the supported sizes"
+        )));
+    }
     if !(0.0..=1.0).contains(&data.discount) {
         return Err(ModelError::Discount(data.discount));
     }

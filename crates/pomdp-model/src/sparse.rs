@@ -216,17 +216,18 @@ impl CsrMatrix {
 
     /// Checks the CSR invariants (used when loading untrusted saved models).
     pub(crate) fn check_structure(&self) -> Result<(), String> {
-        if self.indptr.len() != self.n_rows + 1
+        if Some(self.indptr.len()) != self.n_rows.checked_add(1)
             || self.indptr[0] != 0
             || *self.indptr.last().unwrap_or(&0) != self.values.len()
             || self.indices.len() != self.values.len()
         {
             return Err("row pointers do not match the stored entries".into());
         }
+        // Monotone pointers from 0 to nnz: every row's span is then in bounds.
+        if let Some(i) = self.indptr.windows(2).position(|w| w[0] > w[1]) {
+            return Err(format!("row pointers decrease at row {i}"));
+        }
         for i in 0..self.n_rows {
-            if self.indptr[i] > self.indptr[i + 1] {
-                return Err(format!("row pointers decrease at row {i}"));
-            }
             let cols = &self.indices[self.indptr[i]..self.indptr[i + 1]];
             if cols.windows(2).any(|w| w[0] >= w[1]) {
                 return Err(format!("column indices of row {i} are not increasing"));

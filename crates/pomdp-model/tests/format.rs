@@ -332,3 +332,18 @@ fn declarations_in_the_wrong_place_or_twice() {
     assert_eq!(line, 1);
     assert!(msg.contains("outside [0, 1]"), "{msg}");
 }
+
+#[test]
+fn absurd_declared_sizes_are_errors_not_aborts() {
+    let (line, msg) = parse_error(
+        "discount: 0.9\nvalues: reward\nstates: 4000000000\nactions: 3\nT: 0 uniform\n",
+    );
+    assert_eq!(line, 5);
+    assert!(
+        msg.contains("not enough memory for 4000000000 states"),
+        "{msg}"
+    );
+    let (line, msg) = parse_error("discount: 0.9\nvalues: reward\nstates: 99999999999\n");
+    assert_eq!(line, 3);
+    assert!(msg.contains("between 1 and"), "{msg}");
+}

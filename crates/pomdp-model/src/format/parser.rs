@@ -348,7 +348,20 @@ impl<'l, R: BufRead> Body<'l, R> {
             actions.space.len(),
             observations.space.len(),
         );
-        let mut observation_table = RowTable::new(na, ns, nz);
+        let too_big = || {
+            lex.error_at(
+                here.line,
+                here.column,
+                format!(
+                    "not enough memory for {ns} states x {na} actions: check the declared sizes"
+                ),
+            )
+        };
+        let mut start = Vec::new();
+        start.try_reserve_exact(ns).map_err(|_| too_big())?;
+        start.resize(ns, 1.0 / ns as f64);
+        let transitions = RowTable::new(na, ns, ns).ok_or_else(too_big)?;
+        let mut observation_table = RowTable::new(na, ns, nz).ok_or_else(too_big)?;
         if mdp {
             for a in 0..na {
                 for s in 0..ns {
@@ -364,9 +377,9 @@ impl<'l, R: BufRead> Body<'l, R> {
             mdp,
             cost,
             discount,
-            start: vec![1.0 / ns as f64; ns],
+            start,
             start_sparse: Rc::from(Vec::new()),
-            transitions: RowTable::new(na, ns, ns),
+            transitions,
             observation_table,
             rewards: RewardStatements::default(),
         };

@@ -50,19 +50,24 @@ pub(crate) struct RowTable {
 }
 
 impl RowTable {
-    /// All rows zero and never written.
-    pub(crate) fn new(n_actions: usize, n_rows: usize, n_cols: usize) -> Self {
+    /// All rows zero and never written; `None` when memory for the rows
+    /// cannot be had (an absurd declared size), so the caller can say so.
+    pub(crate) fn new(n_actions: usize, n_rows: usize, n_cols: usize) -> Option<Self> {
         let empty = RowAcc {
             base: Base::Zero,
             entries: Vec::new(),
             line: 0,
             column: 0,
         };
-        Self {
+        let n = n_actions.checked_mul(n_rows)?;
+        let mut rows = Vec::new();
+        rows.try_reserve_exact(n).ok()?;
+        rows.resize(n, empty);
+        Some(Self {
             n_rows,
             n_cols,
-            rows: vec![empty; n_actions * n_rows],
-        }
+            rows,
+        })
     }
 
     fn row_mut(&mut self, action: usize, row: usize, origin: Origin) -> &mut RowAcc {
@@ -190,7 +195,7 @@ mod tests {
 
     #[test]
     fn later_writes_override_bases_and_entries() {
-        let mut t = RowTable::new(1, 3, 3);
+        let mut t = RowTable::new(1, 3, 3).unwrap();
         t.set_constant(0, 0, 0.25, AT);
         t.set_entry(0, 0, 1, 0.5, AT);
         t.set_entry(0, 0, 2, 0.0, AT);
