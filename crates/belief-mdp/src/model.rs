@@ -121,7 +121,8 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     /// What `action` does to the (full) belief `belief` with visible part
     /// `visible`: eq. 32 for the reward, eq. 34 to predict, eq. 36 for each
     /// `p(z|b_a)`, eq. 35 and compression for each observation of non-zero
-    /// probability. Observations of probability zero are skipped, never
+    /// probability. Observations of probability zero (or below the smallest
+    /// normal double, where normalising would overflow) are skipped, never
     /// divided by; the kept likelihoods are renormalised so that the row is a
     /// distribution to rounding. Projections are warm-started from
     /// `warm_start` (the parent's coordinates).
@@ -228,18 +229,20 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
             filter::observation_likelihoods(model, &next_visible, &predicted, action)?;
         let total: f64 = likelihoods
             .iter()
-            .filter(|p| p.is_finite() && **p > 0.0)
+            .filter(|p| p.is_finite() && **p >= f64::MIN_POSITIVE)
             .sum();
         let first = out.len();
         let mut kept = 0.0;
         for (z, &p) in likelihoods.iter().enumerate() {
-            if !(p > 0.0 && p.is_finite()) {
+            // Subnormal likelihoods count as zero: normalising by them
+            // overflows (1/p = ∞) and would turn the posterior into NaN.
+            if !(p >= f64::MIN_POSITIVE && p.is_finite()) {
                 continue;
             }
             let posterior = match filter::update(model, &next_visible, &predicted, action, z) {
-                Ok(posterior) => posterior,
+                Ok(posterior) if posterior.iter().all(|q| q.is_finite()) => posterior,
                 // p(z|b_a) > 0 but the numerator underflowed: as good as zero.
-                Err(belief_filter::FilterError::ImpossibleObservation { .. }) => continue,
+                Ok(_) | Err(belief_filter::FilterError::ImpossibleObservation { .. }) => continue,
                 Err(e) => return Err(e.into()),
             };
             kept += p;

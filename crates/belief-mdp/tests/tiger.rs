@@ -71,6 +71,23 @@ fn zero_probability_observations_are_skipped() {
 }
 
 #[test]
+fn subnormal_likelihoods_count_as_zero() {
+    // Normalising by a subnormal p(z|b_a) overflows; such observations are skipped.
+    let model = Pomdp::builder(Space::numbered(2), Space::numbered(1), Space::numbered(2))
+        .discount(0.9)
+        .observation(0, CsrMatrix::identity(2))
+        .build()
+        .unwrap();
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    let t = mdp.transition(&(), &[1.0, 3e-309], None, 0).unwrap();
+    assert_eq!(t.successors.len(), 1);
+    assert_eq!(t.successors[0].observation, Some(0));
+    assert_eq!(t.successors[0].probability, 1.0);
+    assert!(t.successors[0].coordinates[0].is_finite());
+}
+
+#[test]
 fn compressor_for_another_model_is_refused() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(3).unwrap();

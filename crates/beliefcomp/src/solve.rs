@@ -6,10 +6,11 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use belief_filter::BeliefSet;
+use belief_mdp::refine::{RefineSettings, refine};
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
     BeliefMdp, CompressedController, EvaluationSettings, IdentityCompressor, PlanSettings,
-    collect_default, estimated_bytes, evaluate, solve, support_averager,
+    SupportAverager, collect_default, estimated_bytes, evaluate, solve, support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
 use fvi::{Averager, GridMode};
@@ -78,6 +79,10 @@ pub struct SolveArgs {
     /// Master seed (belief collection, compression and evaluation).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Rounds of support refinement by transition disagreement (the paper's
+    /// "Refined E-PCA"; turns the support into a k-NN point set).
+    #[arg(long, default_value_t = 0)]
+    pub refine: usize,
     /// Refuse settings whose estimated memory exceeds this many GiB.
     #[arg(long, default_value_t = 4.0)]
     pub max_memory_gb: f64,
@@ -114,6 +119,13 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
             let fit = start.elapsed().as_secs_f64();
             pipeline(args, &model, &beliefs, &c, collect_seconds, fit)
         }
+    }
+}
+
+fn averager_name(averager: &SupportAverager) -> &'static str {
+    match averager {
+        SupportAverager::Grid(_) => "grid",
+        SupportAverager::Knn(_) => "knn",
     }
 }
 
@@ -205,7 +217,17 @@ fn pipeline<C: Compressor>(
     settings.grid_mode = GridMode::Multilinear;
     settings.neighbours = args.neighbours;
     let averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
-    let plan = solve(&mdp, averager, &settings)?;
+    let mut plan = solve(&mdp, averager, &settings)?;
+    let horizon = args
+        .horizon
+        .unwrap_or_else(|| EvaluationSettings::default_horizon(model.discount()));
+    let start = Instant::now();
+    let mut rounds = Vec::new();
+    if args.refine > 0 && !plan.is_unbounded() {
+        let refine_settings = RefineSettings::new(args.refine, horizon, args.seed);
+        (plan, rounds) = refine(&mdp, plan, &settings, &refine_settings)?;
+    }
+    let refine_seconds = start.elapsed().as_secs_f64();
     if plan.is_unbounded() {
         bail!(
             "the belief MDP's values grow without bound (γ = 1 and a cycle that never ends): {:?}; \
@@ -215,9 +237,6 @@ fn pipeline<C: Compressor>(
     }
     let value_initial = plan.value_at(mdp.initial_coordinates())?;
     let values = plan.values();
-    let horizon = args
-        .horizon
-        .unwrap_or_else(|| EvaluationSettings::default_horizon(model.discount()));
     let start = Instant::now();
     let prototype = CompressedController::new(&mdp, &plan.averager, values)?;
     let eval = evaluate(
@@ -241,6 +260,7 @@ fn pipeline<C: Compressor>(
             "compressor": format!("{:?}", args.compressor).to_lowercase(),
             "bases": compressor.n_bases(),
             "support": format!("{:?}", args.support).to_lowercase(),
+            "averager": averager_name(&plan.averager),
             "support_points": plan.averager.n_points(),
             "samples": beliefs.len(),
             "tabular_nnz": plan.tabular.nnz(),
@@ -251,6 +271,14 @@ fn pipeline<C: Compressor>(
             "fit_seconds": fit_seconds,
             "build_seconds": plan.build_seconds,
             "solve_seconds": plan.solve_seconds,
+            "refine_seconds": refine_seconds,
+            "refine_rounds": rounds.iter().map(|r| serde_json::json!({
+                "points_before": r.points_before,
+                "judged": r.judged,
+                "max_disagreement": r.max_disagreement,
+                "added": r.added,
+                "value_initial": r.value_initial,
+            })).collect::<Vec<_>>(),
             "evaluate_seconds": evaluate_seconds,
             "value_initial": value_initial,
             "mean_reward": eval.mean,
@@ -279,9 +307,9 @@ fn pipeline<C: Compressor>(
             compressor.n_bases()
         );
         println!(
-            "belief MDP   {} support points ({:?}), {} transition entries, built in {:.3} s",
+            "belief MDP   {} support points ({}), {} transition entries, built in {:.3} s",
             plan.averager.n_points(),
-            args.support,
+            averager_name(&plan.averager),
             plan.tabular.nnz(),
             plan.build_seconds
         );
@@ -289,6 +317,17 @@ fn pipeline<C: Compressor>(
             "solve        {} iterations, residual {:.2e}, {:?}, {:.3} s",
             info.iterations, info.residual, info.stop, plan.solve_seconds
         );
+        for (k, r) in rounds.iter().enumerate() {
+            println!(
+                "refine {:>2}    {} points, {} (cell, action) pairs judged, max disagreement {:.3}, {} added, V(b0) = {:.4}",
+                k + 1,
+                r.points_before,
+                r.judged,
+                r.max_disagreement,
+                r.added,
+                r.value_initial
+            );
+        }
         println!("value        V(b0) = {value_initial:.4}");
         println!(
             "evaluation   mean reward {:.4} ± {:.4} (95% CI [{:.4}, {:.4}]) over {} trials of at most {horizon} steps ({evaluate_seconds:.2} s)",

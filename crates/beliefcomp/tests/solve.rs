@@ -77,3 +77,30 @@ fn a_grid_needs_two_points_per_axis() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("cannot make a grid"), "{err}");
 }
+
+#[test]
+fn refinement_adds_support_points_and_reports_each_round() {
+    let out = solve(&[
+        "--compressor",
+        "none",
+        "--points",
+        "4",
+        "--refine",
+        "3",
+        "--trials",
+        "100",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let rounds = json["refine_rounds"].as_array().expect("refine_rounds");
+    assert!(!rounds.is_empty());
+    let added: u64 = rounds.iter().map(|r| r["added"].as_u64().unwrap()).sum();
+    assert!(added > 0);
+    assert_eq!(json["support_points"].as_u64(), Some(4 + added));
+    assert_eq!(json["averager"], "knn");
+}
