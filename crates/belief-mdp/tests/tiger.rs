@@ -297,3 +297,27 @@ fn an_impossible_observation_is_an_error() {
         })
     ));
 }
+
+#[test]
+fn the_built_mdp_and_values_do_not_depend_on_the_thread_count() {
+    let model = tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    let settings = PlanSettings::new(SupportKind::Both, 120);
+    let points = training(&model);
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let averager = support_averager(&points, mdp.initial_coordinates(), &settings).unwrap();
+            let plan = solve(&mdp, averager, &settings).unwrap();
+            (plan.tabular, plan.solution.values)
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.0, two.0);
+    assert_eq!(one.1, two.1);
+    assert!(one.0.n_states() > 120, "grid nodes plus training beliefs");
+}
