@@ -96,12 +96,6 @@ impl GridAverager {
                 })?;
             check_axis(d, lower[d], upper[d], count)?;
         }
-        total
-            .checked_mul(dim)
-            .ok_or_else(|| FviError::TooManyPoints {
-                what: format!("a grid of {counts:?} nodes"),
-                limit: MAX_POINTS,
-            })?;
         let mut axes = Vec::with_capacity(dim);
         let mut stride = total;
         for d in 0..dim {
@@ -130,7 +124,14 @@ impl GridAverager {
                 nodes,
             });
         }
-        let mut points = Vec::with_capacity(total * dim);
+        let too_large = || FviError::TooManyPoints {
+            what: format!("a grid of {counts:?} nodes (memory for its coordinates)"),
+            limit: MAX_POINTS,
+        };
+        let mut points = Vec::new();
+        points
+            .try_reserve_exact(total.checked_mul(dim).ok_or_else(too_large)?)
+            .map_err(|_| too_large())?;
         for i in 0..total {
             for axis in &axes {
                 let k = (i / axis.stride) % axis.count;

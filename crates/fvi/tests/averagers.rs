@@ -86,6 +86,42 @@ proptest! {
     }
 
     #[test]
+    fn grid_nearest_point_matches_a_scan_and_multilinear_is_exact_on_affine_functions(
+        (lower, upper, counts) in grid_strategy(),
+        raw_x in prop::collection::vec(-0.5f64..1.5, 3),
+        slope in prop::collection::vec(-3.0f64..3.0, 3),
+    ) {
+        let x: Vec<f64> = (0..lower.len())
+            .map(|d| lower[d] + raw_x[d] * (upper[d] - lower[d]))
+            .collect();
+        for mode in [GridMode::Cell, GridMode::Multilinear] {
+            let grid = GridAverager::new(&lower, &upper, &counts, mode).unwrap();
+            let points: Vec<Vec<f64>> = (0..grid.n_points()).map(|i| grid.point(i).to_vec()).collect();
+            let nearest = grid.nearest_point(&x);
+            let best = brute_force_knn(&points, &x, 1)[0].1;
+            let got: f64 = points[nearest].iter().zip(&x).map(|(a, b)| (a - b) * (a - b)).sum();
+            // Equal up to rounding at cell boundaries (ties may pick either side).
+            prop_assert!(got <= best + 1e-9, "nearest {nearest} at {got}, best {best}");
+        }
+        let grid = GridAverager::multilinear(&lower, &upper, &counts).unwrap();
+        let f = |p: &[f64]| p.iter().zip(&slope).map(|(a, b)| a * b).sum::<f64>() + 0.5;
+        let values: Vec<f64> = (0..grid.n_points()).map(|i| f(grid.point(i))).collect();
+        // Affine functions are reproduced on every axis with at least two nodes;
+        // single-node axes are constant at their centre.
+        let projected: Vec<f64> = (0..x.len())
+            .map(|d| {
+                if counts[d] == 1 {
+                    0.5 * (lower[d] + upper[d])
+                } else {
+                    x[d].clamp(lower[d], upper[d])
+                }
+            })
+            .collect();
+        let got = grid.interpolate(&x, &values);
+        prop_assert!((got - f(&projected)).abs() < 1e-9, "{} vs {}", got, f(&projected));
+    }
+
+    #[test]
     fn knn_weights_are_an_averager(
         points in prop::collection::vec(prop::collection::vec(-10.0f64..10.0, 3), 1..60),
         k_raw in 1usize..8,
