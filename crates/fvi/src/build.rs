@@ -1,5 +1,7 @@
 //! Table 2, steps 2-3: the tabular MDP (T̃*, R̃*) over an averager's support points.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use rayon::prelude::*;
 
 use crate::FviError;
@@ -54,6 +56,26 @@ where
     M: ContinuousMdp + ?Sized,
     A: Averager + ?Sized,
 {
+    build_tabular_observed(mdp, averager, params, &|_| {})
+}
+
+/// [`build_tabular`] calling `progress(done)` after each support point,
+/// where `done` counts the points finished so far (from any thread, so calls
+/// may interleave; every count from 1 to `n_points()` is passed once when
+/// the build succeeds). The result does not depend on the observer.
+///
+/// # Errors
+/// As [`build_tabular`].
+pub fn build_tabular_observed<M, A>(
+    mdp: &M,
+    averager: &A,
+    params: &BuildParams,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<TabularMdp, FviError>
+where
+    M: ContinuousMdp + ?Sized,
+    A: Averager + ?Sized,
+{
     if mdp.dim() != averager.dim() {
         return Err(FviError::MdpDimension {
             mdp: mdp.dim(),
@@ -72,6 +94,7 @@ where
         });
     }
     let n_states = averager.n_points();
+    let done = AtomicUsize::new(0);
     let blocks: Vec<Result<RowAssembler, FviError>> = (0..n_states)
         .into_par_iter()
         .map_init(
@@ -83,6 +106,7 @@ where
                         point_row(mdp, averager, params.tolerance, i, a, weights, entries)?;
                     block.push(reward, entries, terminal);
                 }
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                 Ok(block)
             },
         )

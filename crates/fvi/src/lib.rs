@@ -102,7 +102,7 @@ mod unbounded;
 mod vi;
 
 pub use averager::Averager;
-pub use build::{BuildParams, build_tabular};
+pub use build::{BuildParams, build_tabular, build_tabular_observed};
 pub use error::FviError;
 pub use grid::{GridAverager, GridMode, MAX_POINTS};
 pub use kdtree::KdTree;

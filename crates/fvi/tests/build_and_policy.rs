@@ -5,8 +5,8 @@ mod common;
 use common::Walk;
 use fvi::{
     ActionModel, Averager, BuildParams, ContinuousMdp, FviError, GridAverager, KnnAverager,
-    KnnWeighting, StopReason, TabularMdp, ViParams, build_tabular, lookahead, nearest_action,
-    value_iteration,
+    KnnWeighting, StopReason, TabularMdp, ViParams, build_tabular, build_tabular_observed,
+    lookahead, nearest_action, value_iteration,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -95,6 +95,15 @@ fn the_build_does_not_depend_on_the_thread_count() {
         pool.install(|| build_tabular(&walk, &avg, &BuildParams::default()).unwrap())
     };
     let (a, b) = (build(1), build(2));
+    let seen = std::sync::Mutex::new(Vec::new());
+    let c = build_tabular_observed(&walk, &avg, &BuildParams::default(), &|done| {
+        seen.lock().unwrap().push(done)
+    })
+    .unwrap();
+    let mut seen = seen.into_inner().unwrap();
+    seen.sort_unstable();
+    assert_eq!(seen, (1..=avg.n_points()).collect::<Vec<_>>());
+    assert_eq!(a, c);
     assert_eq!(a.nnz(), b.nnz());
     for i in 0..a.n_states() {
         for act in 0..4 {
