@@ -399,3 +399,57 @@ proptest! {
         prop_assert!(sup(&tv, &tw) <= gamma * sup(&v, &w) * (1.0 + 1e-12) + 1e-12);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Whatever the run reports is borne out by running on: converged
+    /// values are a fixed point, certified states keep moving the
+    /// certified way, and a −∞ set is closed under every action.
+    #[test]
+    fn undiscounted_stop_reasons_are_sound(
+        seed in 0u64..10_000,
+        terminal in prop_oneof![Just(0.0), 0.0f64..0.2],
+        reward_shift in -0.6f64..0.6,
+    ) {
+        let base = random_mdp(seed, 6, 2, terminal);
+        // Shift rewards so that positive, negative and mixed cycles all occur.
+        let rows = (0..6)
+            .flat_map(|i| (0..2).map(move |a| (i, a)))
+            .map(|(i, a)| TabularRow {
+                reward: base.reward(i, a) + reward_shift,
+                transitions: base.transitions(i, a).collect(),
+                terminal_probability: base.terminal_probability(i, a),
+            })
+            .collect();
+        let mdp = TabularMdp::new(6, 2, rows).unwrap();
+        let params = ViParams::new(1.0).tolerance(1e-9).max_iterations(20_000);
+        let sol = value_iteration(&mdp, &params).unwrap();
+        let mut later = sol.values.clone();
+        let mut tmp = vec![0.0; 6];
+        for _ in 0..2_000 {
+            mdp.backup(1.0, &later, &mut tmp).unwrap();
+            std::mem::swap(&mut later, &mut tmp);
+        }
+        match &sol.info.stop {
+            StopReason::Converged => prop_assert!(sup(&later, &sol.values) < 1e-4),
+            StopReason::MaxIterations => {}
+            StopReason::Unbounded { direction, states } => {
+                prop_assert!(!states.is_empty());
+                for &i in states {
+                    let moved = later[i] - sol.values[i];
+                    match direction {
+                        Divergence::PlusInfinity => prop_assert!(moved > 2_000.0 * 1e-9),
+                        Divergence::MinusInfinity => {
+                            prop_assert!(moved < -2_000.0 * 1e-9);
+                            for a in 0..2 {
+                                prop_assert_eq!(mdp.terminal_probability(i, a), 0.0);
+                                prop_assert!(mdp.transitions(i, a).all(|(j, _)| states.contains(&j)));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
