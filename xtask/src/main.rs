@@ -1,3 +1,94 @@
-//! `cargo xtask reproduce toy|wean|longwood|people`.
+//! `cargo xtask reproduce toy [--quick] [--out DIR] [--seed S] [--config FILE]`:
+//! regenerates the paper's experiments, figures and report.
 
-fn main() {}
+mod files;
+mod plot;
+mod progress;
+mod stage;
+mod toy;
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// Reproduction tasks for beliefcomp.
+#[derive(Debug, Parser)]
+#[command(
+    name = "xtask",
+    about = "Reproduces the experiments of Roy, Gordon & Thrun (2005)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Runs one scenario end to end: data, figures (PNG + SVG), CSVs and report.md.
+    Reproduce(ReproduceArgs),
+}
+
+/// The scenarios of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Scenario {
+    /// Two circular corridors (Figures 8-11 and 15).
+    Toy,
+    /// Wean Hall (Figures 12, 16, 17).
+    Wean,
+    /// Longwood (Figures 2, 4, 13, 18).
+    Longwood,
+    /// People finding (Figures 19-23).
+    People,
+}
+
+/// Options of `reproduce`.
+#[derive(Debug, clap::Args)]
+struct ReproduceArgs {
+    /// Which scenario.
+    scenario: Scenario,
+    /// Run the same code path at CI size (fewer beliefs, bases and trials).
+    #[arg(long)]
+    quick: bool,
+    /// Output folder (default: results/<scenario> in the workspace).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Master seed; every random stage derives its seed from it.
+    #[arg(long, default_value_t = 2005)]
+    seed: u64,
+    /// Settings file (default: fixtures/<scenario>.toml in the workspace).
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+/// The workspace root (the parent of this crate's folder).
+fn workspace_root() -> PathBuf {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    manifest.parent().map(PathBuf::from).unwrap_or(manifest)
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Reproduce(args) => {
+            let root = workspace_root();
+            let name = match args.scenario {
+                Scenario::Toy => "toy",
+                other => bail!(
+                    "`reproduce {}` is not implemented yet; only `toy` is",
+                    format!("{other:?}").to_lowercase()
+                ),
+            };
+            let out = args.out.unwrap_or_else(|| root.join("results").join(name));
+            let config = args
+                .config
+                .unwrap_or_else(|| root.join("fixtures").join(format!("{name}.toml")));
+            toy::reproduce(&toy::Options {
+                out,
+                config,
+                seed: args.seed,
+                quick: args.quick,
+            })
+        }
+    }
+}

@@ -15,6 +15,12 @@ pub enum ScenarioError {
     /// The Bayes filter failed (an impossible observation or a size mismatch).
     #[error(transparent)]
     Filter(#[from] belief_filter::FilterError),
+    /// A PCA or E-PCA fit, projection or reconstruction failed.
+    #[error(transparent)]
+    Epca(#[from] epca::EpcaError),
+    /// Planning on or evaluating a compressed belief MDP failed.
+    #[error(transparent)]
+    BeliefMdp(#[from] belief_mdp::BeliefMdpError),
     /// Value iteration did not converge within its iteration budget.
     #[error(
         "value iteration did not converge in {iterations} iterations (last change {residual:e}); \

@@ -8,4 +8,4 @@ pub mod toy;
 pub mod von_mises;
 
 pub use error::ScenarioError;
-pub use toy::{Toy, ToyConfig};
+pub use toy::{Toy, ToyConfig, ToyExperiment};

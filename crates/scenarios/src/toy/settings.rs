@@ -1,0 +1,245 @@
+//! The settings of the toy experiments (Figures 8-11 and 15), read from the
+//! same TOML file as the two problem instances (`fixtures/toy.toml`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::{ScenarioError, ToyConfig};
+
+/// How sample beliefs are gathered (section 3): the exploration controller
+/// run for `beliefs` steps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollectionSettings {
+    /// Number of beliefs (the paper: 500).
+    pub beliefs: usize,
+    /// Probability of an exploration action (left, right or sense_corridor,
+    /// uniformly) instead of the MDP action of the most likely state.
+    pub explore_probability: f64,
+}
+
+/// How E-PCA is fitted (Table 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpcaSettings {
+    /// Sweep budget of one fit (the paper stopped "before it fully converged").
+    pub max_iterations: usize,
+    /// Relative change of the penalised objective that counts as converged.
+    pub tolerance: f64,
+    /// Random restarts; the lowest penalised objective is kept.
+    pub restarts: usize,
+}
+
+/// The compression experiment (Figures 8-11) on the large instance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompressionSettings {
+    /// The problem (the paper: N = 100, 200 states).
+    pub model: ToyConfig,
+    /// How the beliefs are gathered.
+    pub collection: CollectionSettings,
+    /// Bases 1..=max_bases are fitted for PCA and for E-PCA (the paper: 15).
+    pub max_bases: usize,
+    /// E-PCA fitting.
+    pub epca: EpcaSettings,
+}
+
+/// Where the support points B̃* of the belief MDP come from (eq. 29).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Support {
+    /// A regular grid over the bounding box of the compressed training
+    /// beliefs, multilinear weights (the paper's Figure 15).
+    Grid,
+    /// The compressed training beliefs with 1-nearest-neighbour weights (the
+    /// paper's variable-resolution scheme of section 7).
+    Training,
+    /// Both, 1-nearest-neighbour.
+    Both,
+}
+
+/// The policy experiment (Figure 15) on the small instance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicySettings {
+    /// The problem (the paper: 40 states, a larger goal region).
+    pub model: ToyConfig,
+    /// How the training beliefs are gathered.
+    pub collection: CollectionSettings,
+    /// The numbers of bases planned with, for E-PCA and PCA.
+    pub bases: Vec<usize>,
+    /// E-PCA fitting.
+    pub epca: EpcaSettings,
+    /// The support points of the belief MDP of `policy.csv`.
+    pub support: Support,
+    /// At most this many nodes in a regular grid over the compressed beliefs
+    /// (and at most this many training points).
+    pub grid_points: usize,
+    /// Bases at which E-PCA is also planned on a regular grid, for
+    /// `policy-grid.csv` (empty: none).
+    pub grid_comparison_bases: Vec<usize>,
+    /// Trials per controller (the paper: 10,000).
+    pub trials: usize,
+    /// Steps per trial at most (a trial ends at declare_goal).
+    pub horizon: usize,
+    /// Entropy bins of the AMDP.
+    pub amdp_entropy_bins: usize,
+    /// Beliefs sampled (with the collection controller) to build the AMDP model.
+    pub amdp_samples: usize,
+}
+
+/// What `--quick` changes: the same code path at CI size.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuickSettings {
+    /// Beliefs of the compression experiment.
+    pub compression_beliefs: usize,
+    /// Largest number of bases of the compression experiment.
+    pub max_bases: usize,
+    /// E-PCA sweep budget (both experiments).
+    pub epca_iterations: usize,
+    /// Bases of the policy experiment.
+    pub policy_bases: Vec<usize>,
+    /// Grid nodes (and training points) of the policy experiment.
+    pub grid_points: usize,
+    /// Bases of the regular-grid comparison.
+    pub grid_comparison_bases: Vec<usize>,
+    /// Trials per controller.
+    pub trials: usize,
+    /// Beliefs sampled for the AMDP model.
+    pub amdp_samples: usize,
+}
+
+/// Everything `cargo xtask reproduce toy` reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToyExperiment {
+    /// Figures 8-11.
+    pub compression: CompressionSettings,
+    /// Figure 15.
+    pub policy: PolicySettings,
+    /// The `--quick` overrides.
+    pub quick: QuickSettings,
+}
+
+impl ToyExperiment {
+    /// Parses and checks the experiment settings from TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        let settings: Self =
+            toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        settings.check()?;
+        Ok(settings)
+    }
+
+    /// The settings with the `[quick]` overrides applied.
+    pub fn quick(&self) -> Self {
+        let mut s = self.clone();
+        let q = &self.quick;
+        s.compression.collection.beliefs = q.compression_beliefs;
+        s.compression.max_bases = q.max_bases;
+        s.compression.epca.max_iterations = q.epca_iterations;
+        s.policy.epca.max_iterations = q.epca_iterations;
+        s.policy.bases = q.policy_bases.clone();
+        s.policy.grid_points = q.grid_points;
+        s.policy.grid_comparison_bases = q.grid_comparison_bases.clone();
+        s.policy.trials = q.trials;
+        s.policy.amdp_samples = q.amdp_samples;
+        s
+    }
+
+    /// Checks every rule; the error names the value to change.
+    pub fn check(&self) -> Result<(), ScenarioError> {
+        let bad = |msg: String| Err(ScenarioError::Config(msg));
+        self.compression.model.check()?;
+        self.policy.model.check()?;
+        for (name, c) in [
+            ("compression", &self.compression.collection),
+            ("policy", &self.policy.collection),
+        ] {
+            if c.beliefs < 2 {
+                return bad(format!(
+                    "[{name}.collection] beliefs = {} must be at least 2",
+                    c.beliefs
+                ));
+            }
+            if !(0.0..=1.0).contains(&c.explore_probability) {
+                return bad(format!(
+                    "[{name}.collection] explore_probability = {} must lie in [0, 1]",
+                    c.explore_probability
+                ));
+            }
+        }
+        for (name, e) in [
+            ("compression", &self.compression.epca),
+            ("policy", &self.policy.epca),
+        ] {
+            if e.max_iterations == 0 || e.restarts == 0 {
+                return bad(format!(
+                    "[{name}.epca] max_iterations and restarts must be at least 1"
+                ));
+            }
+            if !(e.tolerance.is_finite() && e.tolerance >= 0.0) {
+                return bad(format!(
+                    "[{name}.epca] tolerance = {} must be >= 0",
+                    e.tolerance
+                ));
+            }
+        }
+        let states = 2 * self.compression.model.positions;
+        for (name, max, beliefs) in [
+            (
+                "[compression] max_bases",
+                self.compression.max_bases,
+                self.compression.collection.beliefs,
+            ),
+            (
+                "[quick] max_bases",
+                self.quick.max_bases,
+                self.quick.compression_beliefs,
+            ),
+        ] {
+            if max == 0 || max > states.min(beliefs) {
+                return bad(format!(
+                    "{name} = {max} must lie in 1..={} (no more bases than states or beliefs)",
+                    states.min(beliefs)
+                ));
+            }
+        }
+        let p = &self.policy;
+        let policy_states = 2 * p.model.positions;
+        for (name, bases, may_be_empty) in [
+            ("[policy] bases", &p.bases, false),
+            ("[quick] policy_bases", &self.quick.policy_bases, false),
+            (
+                "[policy] grid_comparison_bases",
+                &p.grid_comparison_bases,
+                true,
+            ),
+            (
+                "[quick] grid_comparison_bases",
+                &self.quick.grid_comparison_bases,
+                true,
+            ),
+        ] {
+            if (bases.is_empty() && !may_be_empty)
+                || bases.iter().any(|&l| l == 0 || l > policy_states)
+            {
+                return bad(format!(
+                    "{name} = {bases:?} must be a list of numbers in 1..={policy_states}"
+                ));
+            }
+        }
+        if p.trials < 2 || self.quick.trials < 2 {
+            return bad("trials must be at least 2 (a confidence interval needs two)".into());
+        }
+        if p.horizon == 0 || p.grid_points == 0 || self.quick.grid_points == 0 {
+            return bad("[policy] horizon and grid_points must be at least 1".into());
+        }
+        if p.amdp_entropy_bins == 0 || p.amdp_samples == 0 || self.quick.amdp_samples == 0 {
+            return bad("[policy] amdp_entropy_bins and amdp_samples must be at least 1".into());
+        }
+        if self.quick.compression_beliefs < 2 || self.quick.epca_iterations == 0 {
+            return bad("[quick] compression_beliefs must be >= 2 and epca_iterations >= 1".into());
+        }
+        Ok(())
+    }
+}

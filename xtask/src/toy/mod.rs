@@ -1,0 +1,417 @@
+//! `cargo xtask reproduce toy`: Figures 8-11 (compression of the 200-state
+//! beliefs) and 15 (policies on the 40-state problem), their CSVs, the
+//! models as `.pomdp` files, and `report.md`.
+
+mod figures;
+mod report;
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use belief_filter::BeliefSet;
+use epca::{EpcaModel, ErrorRow, Exponential, PcaModel};
+use pomdp_model::format::to_pomdp_string;
+use scenarios::toy::{
+    CompressedPolicy, Heuristic, PolicyRow, Support, collect_toy_beliefs, error_row,
+    evaluate_compressed, evaluate_heuristic, fit_epca, fit_pca,
+};
+use scenarios::{Toy, ToyExperiment};
+use serde::{Deserialize, Serialize};
+
+use crate::files::{read_beliefs, save_atomic, write_atomic, write_beliefs, write_csv};
+use crate::progress;
+use crate::stage::Stages;
+
+/// What the command line asked for.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Output folder.
+    pub out: PathBuf,
+    /// The settings file.
+    pub config: PathBuf,
+    /// Master seed.
+    pub seed: u64,
+    /// CI size.
+    pub quick: bool,
+}
+
+/// The seeds of the random stages, all derived from the master seed.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct Seeds {
+    beliefs: u64,
+    epca: u64,
+    policy_beliefs: u64,
+    policy_epca: u64,
+    trials: u64,
+}
+
+impl Seeds {
+    fn from_master(seed: u64) -> Self {
+        Self {
+            beliefs: seed,
+            epca: seed.wrapping_add(1),
+            policy_beliefs: seed.wrapping_add(2),
+            policy_epca: seed.wrapping_add(3),
+            trials: seed.wrapping_add(4),
+        }
+    }
+}
+
+/// A saved policy evaluation (one `policy.csv` row and what the report adds).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PolicyResult {
+    /// The row.
+    pub row: PolicyRow,
+    /// Support points of the belief MDP (compressed controllers only).
+    pub support_points: Option<usize>,
+    /// Planned value at b̃₀ (compressed controllers only).
+    pub initial_value: Option<f64>,
+    /// Wall-clock seconds of planning and evaluation.
+    pub seconds: f64,
+}
+
+/// Everything the figures and the report are drawn from.
+pub struct Measured {
+    /// The settings actually used (quick applied).
+    pub settings: ToyExperiment,
+    /// Whether this was a `--quick` run.
+    pub quick: bool,
+    /// The master seed.
+    pub seed: u64,
+    /// The 200-state problem.
+    pub big: Toy,
+    /// Its sample beliefs.
+    pub beliefs: BeliefSet,
+    /// PCA fits, bases 1..=max.
+    pub pca: Vec<PcaModel>,
+    /// E-PCA fits, bases 1..=max.
+    pub epca: Vec<EpcaModel<Exponential>>,
+    /// `compression.csv`.
+    pub compression: Vec<ErrorRow>,
+    /// `policy.csv`, in order.
+    pub policy: Vec<PolicyResult>,
+    /// `policy-grid.csv`.
+    pub policy_grid: Vec<PolicyResult>,
+    /// (stage, seconds, resumed) in order.
+    pub timings: Vec<(String, f64, bool)>,
+}
+
+/// Runs (or resumes) every stage and writes all outputs into `opts.out`.
+pub fn reproduce(opts: &Options) -> Result<()> {
+    let start = Instant::now();
+    let text = fs::read_to_string(&opts.config)
+        .with_context(|| format!("cannot read the settings file {}", opts.config.display()))?;
+    let full =
+        ToyExperiment::from_toml(&text).with_context(|| format!("in {}", opts.config.display()))?;
+    let settings = if opts.quick { full.quick() } else { full };
+    let out = &opts.out;
+    fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let stages = Stages::new(out);
+    let seeds = Seeds::from_master(opts.seed);
+    let mut timings = Vec::new();
+
+    let big = Toy::new(settings.compression.model.clone())?;
+    let small = Toy::new(settings.policy.model.clone())?;
+    write_atomic(
+        &out.join("toy.pomdp"),
+        to_pomdp_string(big.pomdp())?.as_bytes(),
+    )?;
+    write_atomic(
+        &out.join("toy-policy.pomdp"),
+        to_pomdp_string(small.pomdp())?.as_bytes(),
+    )?;
+
+    // Stage 1: the 200-state sample beliefs (Figure 8).
+    let c = &settings.compression;
+    let beliefs_fp = Stages::fingerprint("beliefs", &(&c.model, &c.collection, seeds.beliefs))?;
+    let beliefs = cached_beliefs(
+        &stages,
+        "beliefs",
+        &beliefs_fp,
+        &out.join("beliefs.csv"),
+        &big,
+        &mut timings,
+        || Ok(collect_toy_beliefs(&big, &c.collection, seeds.beliefs)?),
+    )?;
+
+    // Stage 2: PCA and E-PCA fits for bases 1..=max (Figures 9-11).
+    let t = Instant::now();
+    let bar = progress::bar("fitting", 2 * c.max_bases as u64);
+    let mut resumed = true;
+    let mut pca = Vec::new();
+    let mut epca = Vec::new();
+    for l in 1..=c.max_bases {
+        bar.set_message(format!("pca, {l} bases"));
+        let fp = Stages::fingerprint("pca", &(&beliefs_fp, l))?;
+        pca.push(cached_model(
+            &stages,
+            &out.join(format!("models/pca-{l:02}.bin")),
+            &format!("pca-{l:02}"),
+            &fp,
+            &mut resumed,
+            |p| Ok(p.map(PcaModel::load_file).transpose()?),
+            |m, p| Ok(m.save_file(p)?),
+            || Ok(fit_pca(&beliefs, l)?),
+        )?);
+        bar.inc(1);
+    }
+    for l in 1..=c.max_bases {
+        bar.set_message(format!("epca, {l} bases"));
+        let fp = Stages::fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca))?;
+        epca.push(cached_model(
+            &stages,
+            &out.join(format!("models/epca-{l:02}.bin")),
+            &format!("epca-{l:02}"),
+            &fp,
+            &mut resumed,
+            |p| Ok(p.map(EpcaModel::<Exponential>::load_file).transpose()?),
+            |m, p| Ok(m.save_file(p)?),
+            || Ok(fit_epca(&beliefs, l, &c.epca, seeds.epca)?),
+        )?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    timings.push((
+        "PCA and E-PCA fits".into(),
+        t.elapsed().as_secs_f64(),
+        resumed,
+    ));
+
+    let mut compression = Vec::new();
+    for m in &pca {
+        compression.push(error_row("pca", m, &beliefs)?);
+    }
+    for m in &epca {
+        compression.push(error_row("epca", m, &beliefs)?);
+    }
+    write_csv(
+        &out.join("compression.csv"),
+        ErrorRow::CSV_HEADER,
+        compression.iter().map(ErrorRow::to_csv_line),
+    )?;
+
+    // Stage 3: the policy experiment (Figure 15).
+    let p = &settings.policy;
+    let pbeliefs_fp = Stages::fingerprint(
+        "policy-beliefs",
+        &(&p.model, &p.collection, seeds.policy_beliefs),
+    )?;
+    let training = cached_beliefs(
+        &stages,
+        "policy-beliefs",
+        &pbeliefs_fp,
+        &out.join("policy-beliefs.csv"),
+        &small,
+        &mut timings,
+        || {
+            Ok(collect_toy_beliefs(
+                &small,
+                &p.collection,
+                seeds.policy_beliefs,
+            )?)
+        },
+    )?;
+    let t = Instant::now();
+    let mut resumed = true;
+    let n_controllers = 2 * p.bases.len() + 3 + p.grid_comparison_bases.len();
+    let bar = progress::bar("policies", n_controllers as u64);
+    let mut policy = Vec::new();
+    let mut policy_grid = Vec::new();
+    let eval_inputs = (
+        &pbeliefs_fp,
+        &p.support,
+        p.grid_points,
+        p.trials,
+        p.horizon,
+        seeds.trials,
+    );
+    for (method, bases, support) in p
+        .bases
+        .iter()
+        .flat_map(|&l| [("epca", l, p.support), ("pca", l, p.support)])
+        .chain(
+            p.grid_comparison_bases
+                .iter()
+                .map(|&l| ("epca", l, Support::Grid)),
+        )
+    {
+        let grid = support != p.support;
+        let name = format!("{method}-{bases:02}{}", if grid { "-grid" } else { "" });
+        bar.set_message(name.clone());
+        let fp = Stages::fingerprint(
+            &name,
+            &(&eval_inputs, &p.epca, seeds.policy_epca, support, bases),
+        )?;
+        let result = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
+            let t = Instant::now();
+            let compressed: CompressedPolicy = if method == "epca" {
+                let model = fit_epca(&training, bases, &p.epca, seeds.policy_epca)?;
+                evaluate_compressed(&small, method, &model, &training, support, p, seeds.trials)?
+            } else {
+                let model = fit_pca(&training, bases)?;
+                evaluate_compressed(&small, method, &model, &training, support, p, seeds.trials)?
+            };
+            Ok(PolicyResult {
+                row: compressed.row,
+                support_points: Some(compressed.support_points),
+                initial_value: Some(compressed.initial_value),
+                seconds: t.elapsed().as_secs_f64(),
+            })
+        })?;
+        if grid {
+            policy_grid.push(result)
+        } else {
+            policy.push(result)
+        }
+        bar.inc(1);
+    }
+    for heuristic in [Heuristic::Ml, Heuristic::Amdp, Heuristic::Qmdp] {
+        let name = heuristic.name();
+        bar.set_message(name);
+        let fp = Stages::fingerprint(name, &(&eval_inputs, p.amdp_entropy_bins, p.amdp_samples))?;
+        policy.push(cached_policy(
+            &stages,
+            out,
+            name,
+            &fp,
+            &mut resumed,
+            || {
+                let t = Instant::now();
+                let row = evaluate_heuristic(&small, heuristic, p, seeds.trials)?;
+                Ok(PolicyResult {
+                    row,
+                    support_points: None,
+                    initial_value: None,
+                    seconds: t.elapsed().as_secs_f64(),
+                })
+            },
+        )?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    timings.push((
+        "policy planning and evaluation".into(),
+        t.elapsed().as_secs_f64(),
+        resumed,
+    ));
+    write_csv(
+        &out.join("policy.csv"),
+        PolicyRow::CSV_HEADER,
+        policy.iter().map(|r| r.row.to_csv_line()),
+    )?;
+    write_csv(
+        &out.join("policy-grid.csv"),
+        PolicyRow::CSV_HEADER,
+        policy_grid.iter().map(|r| r.row.to_csv_line()),
+    )?;
+
+    let mut measured = Measured {
+        settings: settings.clone(),
+        quick: opts.quick,
+        seed: opts.seed,
+        big,
+        beliefs,
+        pca,
+        epca,
+        compression,
+        policy,
+        policy_grid,
+        timings,
+    };
+    let t = Instant::now();
+    figures::draw_all(&measured, out)?;
+    measured
+        .timings
+        .push(("figures".into(), t.elapsed().as_secs_f64(), false));
+    measured
+        .timings
+        .push(("total".into(), start.elapsed().as_secs_f64(), false));
+    write_atomic(&out.join("report.md"), report::render(&measured).as_bytes())?;
+    eprintln!(
+        "toy: wrote {} in {:.1} s",
+        out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Loads `path` if the stage is done with this fingerprint; otherwise runs
+/// `collect`, writes the CSV and stamps the stage.
+fn cached_beliefs(
+    stages: &Stages,
+    stage: &str,
+    fingerprint: &str,
+    path: &Path,
+    toy: &Toy,
+    timings: &mut Vec<(String, f64, bool)>,
+    collect: impl FnOnce() -> Result<BeliefSet>,
+) -> Result<BeliefSet> {
+    let t = Instant::now();
+    if stages.is_done(stage, fingerprint, &[path.to_path_buf()]) {
+        let set = read_beliefs(path)?;
+        timings.push((
+            format!("{stage} (read back)"),
+            t.elapsed().as_secs_f64(),
+            true,
+        ));
+        return Ok(set);
+    }
+    let set = collect()?;
+    let names: Vec<String> = (0..set.n_states())
+        .map(|s| toy.pomdp().states().describe(s))
+        .collect();
+    write_beliefs(path, &set, &names)?;
+    stages.mark_done(stage, fingerprint)?;
+    timings.push((stage.to_string(), t.elapsed().as_secs_f64(), false));
+    Ok(set)
+}
+
+/// A fitted model saved at `path`: loaded when its stage is done, otherwise
+/// fitted, saved atomically and stamped. Clears `resumed` when it fits.
+#[allow(clippy::too_many_arguments)]
+fn cached_model<M>(
+    stages: &Stages,
+    path: &Path,
+    stage: &str,
+    fingerprint: &str,
+    resumed: &mut bool,
+    load: impl FnOnce(Option<&Path>) -> Result<Option<M>>,
+    save: impl FnOnce(&M, &Path) -> Result<()>,
+    fit: impl FnOnce() -> Result<M>,
+) -> Result<M> {
+    if stages.is_done(stage, fingerprint, &[path.to_path_buf()])
+        && let Some(model) = load(Some(path))?
+    {
+        return Ok(model);
+    }
+    *resumed = false;
+    let model = fit()?;
+    save_atomic(path, |tmp| save(&model, tmp))?;
+    stages.mark_done(stage, fingerprint)?;
+    Ok(model)
+}
+
+/// A policy evaluation saved as `policy/<name>.json`.
+fn cached_policy(
+    stages: &Stages,
+    out: &Path,
+    name: &str,
+    fingerprint: &str,
+    resumed: &mut bool,
+    run: impl FnOnce() -> Result<PolicyResult>,
+) -> Result<PolicyResult> {
+    let path = out.join("policy").join(format!("{name}.json"));
+    let stage = format!("policy-{name}");
+    if stages.is_done(&stage, fingerprint, std::slice::from_ref(&path)) {
+        let text = fs::read_to_string(&path)?;
+        return serde_json::from_str(&text)
+            .with_context(|| format!("cannot parse {}", path.display()));
+    }
+    *resumed = false;
+    let result = run()?;
+    write_atomic(&path, serde_json::to_string_pretty(&result)?.as_bytes())?;
+    stages.mark_done(&stage, fingerprint)?;
+    Ok(result)
+}
