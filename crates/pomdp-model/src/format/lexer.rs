@@ -193,18 +193,11 @@ impl<R: BufRead> Lexer<R> {
     /// Skips whitespace and comments, then reads one token.
     fn scan(&mut self) -> Result<Token, ModelError> {
         loop {
-            match self.peek_byte()? {
-                Some(b @ (b' ' | b'\t' | b'\r' | b'\n')) => self.bump(b),
-                Some(b'#') => {
-                    while let Some(b) = self.peek_byte()? {
-                        if b == b'\n' {
-                            break;
-                        }
-                        self.bump(b);
-                    }
-                }
-                _ => break,
+            self.consume_while(|b| matches!(b, b' ' | b'\t' | b'\r' | b'\n'), false)?;
+            if self.peek_byte()? != Some(b'#') {
+                break;
             }
+            self.consume_while(|b| b != b'\n', false)?;
         }
         let (line, column) = (self.line, self.column);
         let Some(b) = self.peek_byte()? else {
@@ -227,14 +220,10 @@ impl<R: BufRead> Lexer<R> {
             b'0'..=b'9' | b'.' => self.number(line, column)?,
             b if b.is_ascii_alphabetic() => {
                 self.text.clear();
-                while let Some(b) = self.peek_byte()? {
-                    if b.is_ascii_alphanumeric() || b == b'_' || b == b'-' {
-                        self.text.push(b as char);
-                        self.bump(b);
-                    } else {
-                        break;
-                    }
-                }
+                self.consume_while(
+                    |b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-',
+                    true,
+                )?;
                 match Keyword::from_word(&self.text) {
                     Some(k) => Tok::Keyword(k),
                     None => Tok::Name(self.text.clone()),
@@ -311,15 +300,43 @@ impl<R: BufRead> Lexer<R> {
 
     /// Reads a run of digits; whether there was at least one.
     fn digits(&mut self) -> Result<bool, ModelError> {
-        let mut any = false;
-        while let Some(b) = self.peek_byte()? {
-            if !b.is_ascii_digit() {
-                break;
+        Ok(self.consume_while(|b| b.is_ascii_digit(), true)? > 0)
+    }
+
+    /// Consumes the bytes for which `pred` holds (it must hold only for
+    /// ASCII bytes), a buffer at a time, appending them to the token text
+    /// when `keep`. Returns how many were consumed.
+    fn consume_while(
+        &mut self,
+        pred: impl Fn(u8) -> bool,
+        keep: bool,
+    ) -> Result<usize, ModelError> {
+        let mut total = 0;
+        loop {
+            let buf = match self.reader.fill_buf() {
+                Ok(buf) => buf,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(self.io_error(e)),
+            };
+            let n = buf.iter().position(|&b| !pred(b)).unwrap_or(buf.len());
+            let chunk = &buf[..n];
+            match chunk.iter().rposition(|&b| b == b'\n') {
+                Some(last) => {
+                    self.line += chunk.iter().filter(|&&b| b == b'\n').count();
+                    self.column = n - last;
+                }
+                None => self.column += n,
             }
-            self.take(b);
-            any = true;
+            if keep {
+                self.text.extend(chunk.iter().map(|&b| b as char));
+            }
+            let exhausted = n == buf.len() && n > 0;
+            self.reader.consume(n);
+            total += n;
+            if !exhausted {
+                return Ok(total);
+            }
         }
-        Ok(any)
     }
 
     /// The error for a malformed number, showing what was read so far and the next character.

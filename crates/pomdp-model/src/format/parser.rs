@@ -601,12 +601,32 @@ impl<'l, R: BufRead> Body<'l, R> {
             line: head.line,
             column: head.column,
         };
-        let (letter, article, row_kind, col_kind) = match table {
-            Table::Transition => ("T", "a", Kind::State, Kind::State),
-            Table::Observation => ("O", "an", Kind::State, Kind::Observation),
-        };
+        // Static labels: this runs once per statement, so no formatting here.
+        let (letter, article, after_head, entry, single, row_label, row_kind, col_kind) =
+            match table {
+                Table::Transition => (
+                    "T",
+                    "a",
+                    "'T'",
+                    "a T: entry",
+                    "a single T: entry",
+                    "a T: row",
+                    Kind::State,
+                    Kind::State,
+                ),
+                Table::Observation => (
+                    "O",
+                    "an",
+                    "'O'",
+                    "an O: entry",
+                    "a single O: entry",
+                    "an O: row",
+                    Kind::State,
+                    Kind::Observation,
+                ),
+            };
         let (ns, nc) = (self.states.space.len(), self.declared(col_kind).space.len());
-        expect_colon(self.lex, &format!("'{letter}'"))?;
+        expect_colon(self.lex, after_head)?;
         let actions = self.pattern(Kind::Action)?.range(self.actions.space.len());
         if self.lex.peek()?.tok == Tok::Colon {
             self.lex.next_token()?;
@@ -614,8 +634,8 @@ impl<'l, R: BufRead> Body<'l, R> {
             if self.lex.peek()?.tok == Tok::Colon {
                 self.lex.next_token()?;
                 let col = self.pattern(col_kind)?;
-                let p = probability(self.lex, &format!("{article} {letter}: entry"))?;
-                no_more_numbers(self.lex, 1, &format!("a single {letter}: entry"))?;
+                let p = probability(self.lex, entry)?;
+                no_more_numbers(self.lex, 1, single)?;
                 let tab = self.table_mut(table);
                 for a in actions {
                     for s in rows.clone() {
@@ -645,17 +665,11 @@ impl<'l, R: BufRead> Body<'l, R> {
                 }
                 _ if at_number(self.lex)? => {
                     let mut pairs = Vec::new();
-                    numbers(
-                        self.lex,
-                        nc,
-                        false,
-                        &format!("{article} {letter}: row"),
-                        |c, v| {
-                            if v != 0.0 {
-                                pairs.push((c as u32, v));
-                            }
-                        },
-                    )?;
+                    numbers(self.lex, nc, false, row_label, |c, v| {
+                        if v != 0.0 {
+                            pairs.push((c as u32, v));
+                        }
+                    })?;
                     pairs.into()
                 }
                 ref other => {
