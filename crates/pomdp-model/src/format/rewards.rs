@@ -5,8 +5,12 @@
 //! keeps the expected immediate reward
 //! `R(s,a) = Σ_{s'} T(s'|s,a) Σ_o O(o|s',a) r(a,s,s',o)` (the quantity of the
 //! paper's eq. 31-32), computed here once T and O are known. Only the
-//! reachable (s', o) pairs are visited, so the cost is linear in the
-//! non-zeros of T and O.
+//! reachable (s', o) pairs are visited. Statements are indexed by their
+//! (action, state) patterns; when the latest statement for (s, a) covers
+//! every outcome with one value (the usual `R: a : s : * : * v`) the cost is
+//! constant, otherwise each reachable (s', o) scans the statements matching
+//! (a, s), latest first, so files that give many next-state-specific rewards
+//! for the same (a, s) pay in proportion to their number.
 
 use std::collections::HashMap;
 
