@@ -19,7 +19,7 @@ use crate::linalg::{newton_direction, packed_kron_columns, packed_len, unpack_in
 use crate::problem::{Problem, State, backtrack, dot, half_ridge};
 
 /// Columns per block in the B̃ step.
-const COL_BLOCK: usize = 8;
+const COL_BLOCK: usize = 32;
 /// Rows per block in the U step.
 const ROW_BLOCK: usize = 128;
 
@@ -45,17 +45,9 @@ fn at_b(a: &[f64], rows: usize, ac: usize, b: &[f64], bc: usize) -> Vec<f64> {
     out
 }
 
-/// θ = U b̃ + c for one column, into `out`, then f(θ); returns Σ F(θ).
-fn column_means<F: Family>(u: &[f64], d: usize, l: usize, x: &[f64], out: &mut [f64]) -> f64 {
-    out.fill(x[l]);
-    for a in 0..l {
-        let ua = &u[a * d..(a + 1) * d];
-        let xa = x[a];
-        for (o, &v) in out.iter_mut().zip(ua) {
-            *o += v * xa;
-        }
-    }
-    F::means_in_place(out)
+/// f(U x[..l] + x[l]) for one column into `out`; returns Σ F(θ).
+fn column_means<F: Family>(u: &[f64], l: usize, x: &[f64], out: &mut [f64]) -> f64 {
+    F::affine_means(u, &x[..l], x[l], out, None)
 }
 
 /// Evaluates the whole state: means = f(U B̃ + 1cᵀ) and the penalised
@@ -75,7 +67,7 @@ pub(crate) fn evaluate<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (f64
         .map(|(j, col)| {
             let mut x = bt[j * l..(j + 1) * l].to_vec();
             x.push(offsets[j]);
-            let pot = column_means::<F>(u, d, l, &x, col);
+            let pot = column_means::<F>(u, l, &x, col);
             let sum = if F::POTENTIAL_IS_MEAN { pot } else { col.iter().sum() };
             let obj = pot - dot(&utb[j * l..(j + 1) * l], &x[..l]) - p.col_mass[j] * x[l];
             (obj, sum)
@@ -186,20 +178,12 @@ fn b_block<F: Family>(
         }
         off_c[jj] = x_old[l] + deltas[jj * (l + 1) + l];
     }
-    // Full steps for the whole block: means = [U | 1] [B̃'; c'ᵀ].
+    // Full steps for the whole block (one fused pass per column).
     let mut xaug = vec![0.0; (l + 1) * cc];
     for jj in 0..cc {
         xaug[jj * (l + 1)..jj * (l + 1) + l].copy_from_slice(&bt_c[jj * l..(jj + 1) * l]);
         xaug[jj * (l + 1) + l] = off_c[jj];
     }
-    matmul(
-        MatMut::from_column_major_slice_mut(m_c, d, cc),
-        Accum::Replace,
-        MatRef::from_column_major_slice(uaug, d, l + 1),
-        MatRef::from_column_major_slice(&xaug, l + 1, cc),
-        1.0,
-        Par::Seq,
-    );
     let mut backtracked = 0;
     let mut total = 0.0;
     for jj in 0..cc {
@@ -211,7 +195,7 @@ fn b_block<F: Family>(
             pot - dot(utb_j, &x[..l]) - mass * x[l] + half_ridge(&x[..l], s.ridge)
         };
         let x = &mut xaug[jj * (l + 1)..(jj + 1) * (l + 1)];
-        let value = objective(x, F::means_in_place(col));
+        let value = objective(x, column_means::<F>(u, l, x, col));
         if value <= baselines[jj] {
             total += value;
             continue;
@@ -220,7 +204,7 @@ fn b_block<F: Family>(
         let x_old = &olds[jj * (l + 1)..(jj + 1) * (l + 1)];
         let delta = &deltas[jj * (l + 1)..(jj + 1) * (l + 1)];
         let (value, _) = backtrack(x, x_old, delta, 1, baselines[jj], |x| {
-            objective(x, column_means::<F>(u, d, l, x, col))
+            objective(x, column_means::<F>(u, l, x, col))
         });
         total += value;
         bt_c[jj * l..(jj + 1) * l].copy_from_slice(&x[..l]);
@@ -382,27 +366,20 @@ fn u_block<F: Family>(
             deltas[ii * l..(ii + 1) * l].copy_from_slice(&step);
         }
     }
-    // Full steps for the whole block: M = [U' | 1] [B̃; cᵀ].
-    let mut uaug = vec![1.0; rc * (l + 1)];
+    // Full steps for the whole block, one fused pass per column segment.
+    let mut ublock = vec![0.0; rc * l];
     let mut new_rows = vec![0.0; rc * l];
     for ii in 0..rc {
         for a in 0..l {
             let v = olds[ii * l + a] + deltas[ii * l + a];
             new_rows[ii * l + a] = v;
-            uaug[a * rc + ii] = v;
+            ublock[a * rc + ii] = v;
         }
     }
-    matmul(
-        m.rb_mut(),
-        Accum::Replace,
-        MatRef::from_column_major_slice(&uaug, rc, l + 1),
-        MatRef::from_column_major_slice(xaug, l + 1, n),
-        1.0,
-        Par::Seq,
-    );
     let mut trial = vec![0.0; rc];
     for j in 0..n {
-        F::means_in_place_accumulate(col_segment(&mut m, j), &mut trial);
+        let x = &xaug[j * (l + 1)..(j + 1) * (l + 1)];
+        F::affine_means(&ublock, &x[..l], x[l], col_segment(&mut m, j), Some(&mut trial));
     }
     let mut objectives = vec![0.0; rc];
     let mut backtracked = 0;

@@ -20,6 +20,9 @@ pub trait Family: Copy + Default + Send + Sync + std::fmt::Debug + 'static {
     /// The link f(θ) (eq. 4).
     fn mean(theta: f64) -> f64;
 
+    /// The inverse link f⁻¹(μ) for μ > 0.
+    fn natural_of_mean(mean: f64) -> f64;
+
     /// f'(θ) expressed through μ = f(θ): the Newton weight of eq. 21.
     fn variance(mean: f64) -> f64;
 
@@ -40,12 +43,23 @@ pub trait Family: Copy + Default + Send + Sync + std::fmt::Debug + 'static {
         total
     }
 
-    /// Maps θ ↦ f(θ) in place and adds F(θ_i) to `potentials[i]`.
-    fn means_in_place_accumulate(values: &mut [f64], potentials: &mut [f64]) {
-        for (v, p) in values.iter_mut().zip(potentials.iter_mut()) {
-            *v = Self::mean(*v);
-            *p += Self::potential(*v);
+    /// `out ← f(basis · coeffs + offset)` (basis: `out.len() × coeffs.len()`,
+    /// column-major); returns Σ F(θ) and, when given, adds F(θ_i) to `acc[i]`.
+    fn affine_means(basis: &[f64], coeffs: &[f64], offset: f64, out: &mut [f64], acc: Option<&mut [f64]>) -> f64 {
+        let rows = out.len();
+        out.fill(offset);
+        for (a, &c) in coeffs.iter().enumerate() {
+            for (o, &u) in out.iter_mut().zip(&basis[a * rows..(a + 1) * rows]) {
+                *o += u * c;
+            }
         }
+        let total = Self::means_in_place(out);
+        if let Some(acc) = acc {
+            for (p, &m) in acc.iter_mut().zip(out.iter()) {
+                *p += Self::potential(m);
+            }
+        }
+        total
     }
 
     /// Σ F(θ_i) for a column of means whose plain sum is `mean_sum`.
@@ -89,6 +103,10 @@ impl Family for Exponential {
         theta.clamp(vexp::EXP_MIN_ARG, vexp::EXP_MAX_ARG).exp()
     }
 
+    fn natural_of_mean(mean: f64) -> f64 {
+        mean.ln()
+    }
+
     fn variance(mean: f64) -> f64 {
         mean
     }
@@ -106,8 +124,8 @@ impl Family for Exponential {
         vexp::exp_in_place(values)
     }
 
-    fn means_in_place_accumulate(values: &mut [f64], potentials: &mut [f64]) {
-        vexp::exp_in_place_accumulate(values, potentials);
+    fn affine_means(basis: &[f64], coeffs: &[f64], offset: f64, out: &mut [f64], acc: Option<&mut [f64]>) -> f64 {
+        vexp::affine_exp(basis, coeffs, offset, out, acc)
     }
 
     /// δ = ln(Σ b / Σ e^θ).
@@ -135,6 +153,10 @@ impl Family for Gaussian {
 
     fn mean(theta: f64) -> f64 {
         theta
+    }
+
+    fn natural_of_mean(mean: f64) -> f64 {
+        mean
     }
 
     fn variance(_mean: f64) -> f64 {

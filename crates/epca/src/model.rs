@@ -19,6 +19,9 @@ use crate::{Compressor, EpcaError, io, recon};
 
 /// Newton iterations allowed when projecting one distribution.
 const PROJECT_MAX_ITERATIONS: usize = 100;
+/// Largest increase of any natural parameter tried first by the
+/// projection's line search.
+const MAX_THETA_STEP: f64 = 4.0;
 
 /// The part of a model that is saved.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -134,17 +137,72 @@ impl<F: Family> EpcaModel<F> {
 
     /// θ = U x[..l] + x[l] into `means`, then f(θ); returns Σ F(θ).
     fn means_at(&self, x: &[f64], means: &mut [f64]) -> f64 {
+        let l = self.data.n_bases;
+        F::affine_means(&self.data.basis, &x[..l], x[l], means, None)
+    }
+
+    /// A starting point for projecting `b` without a warm start: the
+    /// weighted least-squares fit of U x (+ c) to f⁻¹(b) with weights f'(θ)
+    /// at θ = f⁻¹(b) — one IRLS step (eq. 25) taken from the data itself —
+    /// with entries below 1e-3 · max b raised to that floor. Falls back to
+    /// the mean training coordinates.
+    fn cold_start(&self, b: &[f64]) -> Vec<f64> {
         let (d, l) = (self.data.dim, self.data.n_bases);
-        means.fill(x[l]);
+        let normalized = self.data.normalized;
+        let k = l + usize::from(normalized);
+        let ps = packed_len(l);
+        let q = ps + l + 1;
+        let floor = 1e-3 * b.iter().copied().fold(0.0, f64::max);
+        let mut w = vec![0.0; d];
+        let mut wt = vec![0.0; d];
+        for ((wi, wti), &bi) in w.iter_mut().zip(wt.iter_mut()).zip(b) {
+            let m = bi.max(floor);
+            *wi = F::variance(m);
+            *wti = *wi * F::natural_of_mean(m);
+        }
+        let kref = MatRef::from_column_major_slice(&self.kmat, d, q);
+        let mut g = vec![0.0; q];
         matmul(
-            MatMut::from_column_major_slice_mut(means, d, 1),
-            Accum::Add,
-            MatRef::from_column_major_slice(&self.data.basis, d, l),
-            MatRef::from_column_major_slice(&x[..l], l, 1),
+            MatMut::from_column_major_slice_mut(&mut g, q, 1),
+            Accum::Replace,
+            kref.transpose(),
+            MatRef::from_column_major_slice(&w, d, 1),
             1.0,
             Par::Seq,
         );
-        F::means_in_place(means)
+        let mut rhs = vec![0.0; l + 1];
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut rhs, l + 1, 1),
+            Accum::Replace,
+            kref.subcols(ps, l + 1).transpose(),
+            MatRef::from_column_major_slice(&wt, d, 1),
+            1.0,
+            Par::Seq,
+        );
+        let mut h = vec![0.0; k * k];
+        unpack_into(&g[..ps], l, &mut h, k);
+        for a in 0..l {
+            h[a * k + a] += self.data.ridge;
+        }
+        if normalized {
+            for a in 0..l {
+                h[a * k + l] = g[ps + a];
+                h[l * k + a] = g[ps + a];
+            }
+            h[l * k + l] = g[ps + l];
+        }
+        let neg: Vec<f64> = rhs[..k].iter().map(|v| -v).collect();
+        match newton_direction(&h, k, &neg) {
+            Some(mut x) => {
+                x.resize(l + 1, 0.0);
+                x
+            }
+            None => {
+                let mut x = self.data.mean_coordinates.clone();
+                x.push(0.0);
+                x
+            }
+        }
     }
 
     /// The section-4 orthonormalisation: a model with orthonormal bases
@@ -266,13 +324,9 @@ impl<F: Family> Compressor for EpcaModel<F> {
     fn project(&self, distribution: &[f64], warm_start: Option<&[f64]>) -> Result<Vec<f64>, EpcaError> {
         let (d, l) = (self.data.dim, self.data.n_bases);
         let mass = validate_distribution(distribution, d)?;
-        let start = match warm_start {
-            Some(w) => {
-                validate_coordinates(w, l)?;
-                w
-            }
-            None => &self.data.mean_coordinates,
-        };
+        if let Some(w) = warm_start {
+            validate_coordinates(w, l)?;
+        }
         let ridge = self.data.ridge;
         let normalized = self.data.normalized;
         let k = l + usize::from(normalized);
@@ -290,8 +344,14 @@ impl<F: Family> Compressor for EpcaModel<F> {
             pot - dot(&utb, &x[..l]) - mass * x[l] + half_ridge(&x[..l], ridge)
         };
         let mut means = vec![0.0; d];
-        let mut x = start.to_vec();
-        x.push(0.0);
+        let mut x = match warm_start {
+            Some(w) => {
+                let mut x = w.to_vec();
+                x.push(0.0);
+                x
+            }
+            None => self.cold_start(distribution),
+        };
         let mut pot = self.means_at(&x, &mut means);
         if normalized {
             let shift = F::offset_shift(mass, means.iter().sum(), d);
@@ -350,10 +410,26 @@ impl<F: Family> Compressor for EpcaModel<F> {
             let Some(step) = newton_direction(&h, k, &grad) else {
                 break;
             };
+            // Newton decrement: the predicted decrease is −gᵀδ/2.
+            let predicted = -0.5 * dot(&grad, &step);
+            if predicted <= 1e-13 * current.abs().max(1.0) {
+                break;
+            }
             let mut delta = step;
             delta.resize(l + 1, 0.0);
+            // Start the line search where no natural parameter grows by more
+            // than MAX_THETA_STEP: from a poor start a full Newton step can
+            // raise U b̃ by hundreds (e^θ far out of range). Decreases are
+            // harmless (e^θ only shrinks) and are not limited.
+            let theta_step = self.natural(&delta[..l]);
+            let largest = theta_step.iter().fold(0.0f64, |m, v| m.max(v + delta[l]));
+            let first = if largest > MAX_THETA_STEP {
+                (largest / MAX_THETA_STEP).log2().ceil() as i32
+            } else {
+                0
+            };
             let x_old = x.clone();
-            let (value, halvings) = backtrack(&mut x, &x_old, &delta, 0, current, |x| {
+            let (value, halvings) = backtrack(&mut x, &x_old, &delta, first, current, |x| {
                 objective(x, self.means_at(x, &mut means))
             });
             let Some(halvings) = halvings else {

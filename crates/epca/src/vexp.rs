@@ -65,10 +65,40 @@ fn exp_lanes<S: Simd>(simd: S, x: S::f64s) -> S::f64s {
     simd.mul_f64s(p, simd.transmute_f64s_u64s(scale))
 }
 
+/// [`exp_lanes`] on four independent vectors, interleaved.
+#[inline(always)]
+fn exp_lanes4<S: Simd>(simd: S, x: [S::f64s; 4]) -> [S::f64s; 4] {
+    let lo = simd.splat_f64s(EXP_MIN_ARG);
+    let hi = simd.splat_f64s(EXP_MAX_ARG);
+    let x = x.map(|v| simd.min_f64s(simd.max_f64s(v, lo), hi));
+    let t = x.map(|v| simd.mul_add_f64s(v, simd.splat_f64s(LOG2E), simd.splat_f64s(MAGIC)));
+    let mut r = [x[0]; 4];
+    for i in 0..4 {
+        let k = simd.sub_f64s(t[i], simd.splat_f64s(MAGIC));
+        let ri = simd.negate_mul_add_f64s(k, simd.splat_f64s(LN2_HI), x[i]);
+        r[i] = simd.negate_mul_add_f64s(k, simd.splat_f64s(LN2_LO), ri);
+    }
+    let mut p = [simd.splat_f64s(COEFFS[0]); 4];
+    for &c in &COEFFS[1..] {
+        let cv = simd.splat_f64s(c);
+        for i in 0..4 {
+            p[i] = simd.mul_add_f64s(p[i], r[i], cv);
+        }
+    }
+    let mut out = p;
+    for i in 0..4 {
+        let k_bits = simd.sub_u64s(simd.transmute_u64s_f64s(t[i]), simd.splat_u64s(MAGIC.to_bits()));
+        let scale = simd.mul_u64s(
+            simd.add_u64s(k_bits, simd.splat_u64s(1023)),
+            simd.splat_u64s(1 << 52),
+        );
+        out[i] = simd.mul_f64s(p[i], simd.transmute_f64s_u64s(scale));
+    }
+    out
+}
+
 struct ExpInPlace<'a> {
     values: &'a mut [f64],
-    /// When present, `acc[i] += exp(values[i])`.
-    acc: Option<&'a mut [f64]>,
 }
 
 impl WithSimd for ExpInPlace<'_> {
@@ -78,32 +108,14 @@ impl WithSimd for ExpInPlace<'_> {
     fn with_simd<S: Simd>(self, simd: S) -> f64 {
         let (head, tail) = S::as_mut_simd_f64s(self.values);
         let mut sum = simd.splat_f64s(0.0);
-        match self.acc {
-            None => {
-                for x in head.iter_mut() {
-                    *x = exp_lanes(simd, *x);
-                    sum = simd.add_f64s(sum, *x);
-                }
-            }
-            Some(acc) => {
-                let (acc_head, acc_tail) = S::as_mut_simd_f64s(acc);
-                for (x, a) in head.iter_mut().zip(acc_head.iter_mut()) {
-                    *x = exp_lanes(simd, *x);
-                    *a = simd.add_f64s(*a, *x);
-                    sum = simd.add_f64s(sum, *x);
-                }
-                if !tail.is_empty() {
-                    let a = simd.partial_load_f64s(acc_tail);
-                    let e = exp_lanes(simd, simd.partial_load_f64s(tail));
-                    simd.partial_store_f64s(acc_tail, simd.add_f64s(a, e));
-                }
-            }
+        for x in head.iter_mut() {
+            *x = exp_lanes(simd, *x);
+            sum = simd.add_f64s(sum, *x);
         }
         let mut total = simd.reduce_sum_f64s(sum);
         if !tail.is_empty() {
             // Same lanes code for the remainder, so an element's result does
-            // not depend on where it sits in the slice. Padding lanes are 0,
-            // whose exp (1) is not stored; sum only the real ones.
+            // not depend on where it sits in the slice.
             let e = exp_lanes(simd, simd.partial_load_f64s(tail));
             simd.partial_store_f64s(tail, e);
             total += tail.iter().sum::<f64>();
@@ -115,16 +127,127 @@ impl WithSimd for ExpInPlace<'_> {
 /// `values[i] ← exp(clamp(values[i]))` in place; returns the sum of the
 /// results (lane-wise, so the order is fixed for a given length).
 pub(crate) fn exp_in_place(values: &mut [f64]) -> f64 {
-    Arch::new().dispatch(ExpInPlace { values, acc: None })
+    Arch::new().dispatch(ExpInPlace { values })
 }
 
-/// Like [`exp_in_place`], and also `acc[i] += exp(values[i])`.
-pub(crate) fn exp_in_place_accumulate(values: &mut [f64], acc: &mut [f64]) {
-    debug_assert_eq!(values.len(), acc.len());
-    Arch::new().dispatch(ExpInPlace {
-        values,
-        acc: Some(acc),
-    });
+struct AffineExp<'a> {
+    basis: &'a [f64],
+    coeffs: &'a [f64],
+    offset: f64,
+    out: &'a mut [f64],
+    acc: Option<&'a mut [f64]>,
+}
+
+impl WithSimd for AffineExp<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> f64 {
+        let rows = self.out.len();
+        let l = self.coeffs.len();
+        let cols: Vec<(&[S::f64s], &[f64])> = (0..l)
+            .map(|a| S::as_simd_f64s(&self.basis[a * rows..(a + 1) * rows]))
+            .collect();
+        let coeffs: Vec<S::f64s> = self.coeffs.iter().map(|&c| simd.splat_f64s(c)).collect();
+        let offset = simd.splat_f64s(self.offset);
+        let (out_head, out_tail) = S::as_mut_simd_f64s(self.out);
+        let mut sum = simd.splat_f64s(0.0);
+        let theta = |k: usize| {
+            let mut t = offset;
+            for ((col, _), &c) in cols.iter().zip(&coeffs) {
+                t = simd.mul_add_f64s(col[k], c, t);
+            }
+            t
+        };
+        match self.acc {
+            None => {
+                // Four independent vectors per step, for instruction-level parallelism.
+                let mut blocks = out_head.chunks_exact_mut(4);
+                let mut k = 0;
+                for o in &mut blocks {
+                    let t = [theta(k), theta(k + 1), theta(k + 2), theta(k + 3)];
+                    let e = exp_lanes4(simd, t);
+                    for (oi, ei) in o.iter_mut().zip(e) {
+                        *oi = ei;
+                        sum = simd.add_f64s(sum, ei);
+                    }
+                    k += 4;
+                }
+                for o in blocks.into_remainder() {
+                    *o = exp_lanes(simd, theta(k));
+                    sum = simd.add_f64s(sum, *o);
+                    k += 1;
+                }
+                let mut total = simd.reduce_sum_f64s(sum);
+                if !out_tail.is_empty() {
+                    let e = tail_exp(simd, &cols, &coeffs, offset);
+                    simd.partial_store_f64s(out_tail, e);
+                    total += out_tail.iter().sum::<f64>();
+                }
+                total
+            }
+            Some(acc) => {
+                let (acc_head, acc_tail) = S::as_mut_simd_f64s(acc);
+                let mut blocks = out_head.chunks_exact_mut(4).zip(acc_head.chunks_exact_mut(4));
+                let mut k = 0;
+                for (o, a) in &mut blocks {
+                    let t = [theta(k), theta(k + 1), theta(k + 2), theta(k + 3)];
+                    let e = exp_lanes4(simd, t);
+                    for ((oi, ai), ei) in o.iter_mut().zip(a.iter_mut()).zip(e) {
+                        *oi = ei;
+                        *ai = simd.add_f64s(*ai, ei);
+                        sum = simd.add_f64s(sum, ei);
+                    }
+                    k += 4;
+                }
+                let done = k;
+                for (o, a) in out_head[done..].iter_mut().zip(acc_head[done..].iter_mut()) {
+                    *o = exp_lanes(simd, theta(k));
+                    *a = simd.add_f64s(*a, *o);
+                    sum = simd.add_f64s(sum, *o);
+                    k += 1;
+                }
+                let mut total = simd.reduce_sum_f64s(sum);
+                if !out_tail.is_empty() {
+                    let e = tail_exp(simd, &cols, &coeffs, offset);
+                    simd.partial_store_f64s(out_tail, e);
+                    let a = simd.partial_load_f64s(acc_tail);
+                    simd.partial_store_f64s(acc_tail, simd.add_f64s(a, e));
+                    total += out_tail.iter().sum::<f64>();
+                }
+                total
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn tail_exp<S: Simd>(simd: S, cols: &[(&[S::f64s], &[f64])], coeffs: &[S::f64s], offset: S::f64s) -> S::f64s {
+    let mut t = offset;
+    for ((_, tail), &c) in cols.iter().zip(coeffs) {
+        t = simd.mul_add_f64s(simd.partial_load_f64s(tail), c, t);
+    }
+    exp_lanes(simd, t)
+}
+
+/// `out ← exp(clamp(basis · coeffs + offset))` fused in one pass, with
+/// `basis` the `out.len() × coeffs.len()` column-major matrix; returns the
+/// sum of the results and, when given, adds them to `acc`.
+pub(crate) fn affine_exp(
+    basis: &[f64],
+    coeffs: &[f64],
+    offset: f64,
+    out: &mut [f64],
+    acc: Option<&mut [f64]>,
+) -> f64 {
+    debug_assert_eq!(basis.len(), out.len() * coeffs.len());
+    Arch::new().dispatch(AffineExp {
+        basis,
+        coeffs,
+        offset,
+        out,
+        acc,
+    })
 }
 
 /// The clamped exponential of one number, by the same SIMD code.
@@ -178,11 +301,18 @@ mod tests {
         let want: f64 = v.iter().map(|x| x.exp()).sum();
         let got = exp_in_place(&mut v);
         assert!((got - want).abs() <= 1e-13 * want);
-        let mut w: Vec<f64> = (0..37).map(|k| k as f64 * 0.1 - 2.0).collect();
+        // The fused affine form agrees with the plain one.
+        let basis: Vec<f64> = (0..74).map(|k| (k as f64 * 0.37).sin()).collect();
+        let coeffs = [0.5, -1.5];
+        let mut out = vec![0.0; 37];
         let mut acc = vec![1.0; 37];
-        exp_in_place_accumulate(&mut w, &mut acc);
-        for (a, x) in acc.iter().zip(&v) {
-            assert_eq!(*a, 1.0 + x);
+        let s = affine_exp(&basis, &coeffs, 0.25, &mut out, Some(&mut acc));
+        let mut plain: Vec<f64> = (0..37).map(|i| 0.25 + 0.5 * basis[i] + -1.5 * basis[37 + i]).collect();
+        let s2 = exp_in_place(&mut plain);
+        assert!((s - s2).abs() <= 1e-13 * s2);
+        for i in 0..37 {
+            assert!(ulps(out[i], plain[i]) <= 2);
+            assert_eq!(acc[i], 1.0 + out[i]);
         }
     }
 
