@@ -4,7 +4,7 @@
 //! action as compressed sparse rows; rewards R(s,a) are dense |S| × |A|. A
 //! [`Pomdp`] can only be obtained through validation (every row a
 //! distribution), from a [`PomdpBuilder`], from Cassandra's `.pomdp` text
-//! format ([`format`]), or from a saved model ([`saved`]); [`load`] reads any
+//! format ([`format`](mod@format)), or from a saved model ([`saved`]); [`load`] reads any
 //! of them. The crate README has an example and the measured parse speed.
 
 mod error;

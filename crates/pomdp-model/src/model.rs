@@ -294,7 +294,9 @@ impl PomdpBuilder {
         self
     }
 
-    /// Validates and returns the model. See [`validate`] for the rules.
+    /// Validates and returns the model: sizes agree, every number is finite,
+    /// probabilities are non-negative, every T(·|s,a) and O(·|s',a) row sums to
+    /// 1 within the tolerance, γ ∈ [0, 1] and b₀ is a distribution.
     pub fn build(self) -> Result<Pomdp, ModelError> {
         let Self {
             mut data,
