@@ -1,10 +1,268 @@
-//! `beliefcomp compress` (being written).
+//! `beliefcomp compress`: PCA or E-PCA of distributions in a CSV file, with
+//! the reconstruction-error table for 1..L bases (the `errors.csv` schema of
+//! the reproductions), the bases and the coordinates.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use epca::{
+    Distributions, Epca, EpcaModel, ErrorRow, Exponential, FittedModel, Pca, PcaModel,
+    ReconstructionErrors, reconstruction_errors,
+};
+
+/// Which compression to run.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Uncentred PCA by thin SVD (eq. 1), reconstructions per footnote 4.
+    Pca,
+    /// E-PCA with the exponential link (eq. 6-8).
+    Epca,
+    /// E-PCA with the normalised link (footnote 5).
+    EpcaNormalized,
+}
+
+impl Method {
+    fn name(self) -> &'static str {
+        match self {
+            Method::Pca => "pca",
+            Method::Epca => "epca",
+            Method::EpcaNormalized => "epca-normalized",
+        }
+    }
+}
 
 /// Arguments of `beliefcomp compress`.
 #[derive(clap::Args, Debug)]
-pub struct CompressArgs {}
+pub struct CompressArgs {
+    /// CSV file of numbers: one distribution per column (rows = states), or
+    /// one per row with `--rows`. Blank lines and lines starting with `#` are skipped.
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Compression method.
+    #[arg(long, value_enum)]
+    pub method: Method,
+    /// Number of bases L of the model whose bases and coordinates are written.
+    #[arg(long)]
+    pub bases: usize,
+    /// Report errors for 1..=this many bases (default: --bases).
+    #[arg(long)]
+    pub max_bases: Option<usize>,
+    /// Seed of the E-PCA initialisation.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output directory for errors.csv, bases.csv and coordinates.csv.
+    #[arg(long, default_value = ".")]
+    pub out: PathBuf,
+    /// Read one distribution per row instead of per column.
+    #[arg(long)]
+    pub rows: bool,
+}
+
+/// A CSV of numbers, with the file line number of every row.
+struct Table {
+    rows: Vec<Vec<f64>>,
+    lines: Vec<usize>,
+}
+
+fn read_table(path: &Path) -> anyhow::Result<Table> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut table = Table {
+        rows: Vec::new(),
+        lines: Vec::new(),
+    };
+    for (k, line) in text.lines().enumerate() {
+        let line_no = k + 1;
+        let trimmed = line.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        let mut row = Vec::new();
+        for (f, field) in trimmed.split(',').enumerate() {
+            let field = field.trim();
+            let value: f64 = field.parse().map_err(|_| {
+                anyhow::anyhow!("{}: line {line_no}, field {}: `{field}` is not a number", path.display(), f + 1)
+            })?;
+            if !value.is_finite() {
+                bail!("{}: line {line_no}, field {}: `{field}` is not a finite number", path.display(), f + 1);
+            }
+            if value < 0.0 {
+                bail!(
+                    "{}: line {line_no}, field {}: negative entry {value}; distributions must be >= 0",
+                    path.display(),
+                    f + 1
+                );
+            }
+            row.push(value);
+        }
+        if let Some(first) = table.rows.first()
+            && first.len() != row.len()
+        {
+            bail!(
+                "{}: line {line_no} has {} fields but line {} has {}; every line needs the same number",
+                path.display(),
+                row.len(),
+                table.lines[0],
+                first.len()
+            );
+        }
+        table.rows.push(row);
+        table.lines.push(line_no);
+    }
+    if table.rows.is_empty() {
+        bail!("{}: no data lines", path.display());
+    }
+    Ok(table)
+}
+
+/// Column-major |S| × n matrix and its |S|, with zero-mass distributions
+/// reported by line (rows mode) or by field (columns mode).
+fn to_matrix(table: &Table, rows: bool, path: &Path) -> anyhow::Result<(Vec<f64>, usize)> {
+    let (n_lines, n_fields) = (table.rows.len(), table.rows[0].len());
+    if rows {
+        for (row, line) in table.rows.iter().zip(&table.lines) {
+            if row.iter().sum::<f64>() <= 0.0 {
+                bail!("{}: line {line}: the distribution sums to 0", path.display());
+            }
+        }
+        Ok((table.rows.concat(), n_fields))
+    } else {
+        let mut data = vec![0.0; n_lines * n_fields];
+        for (i, row) in table.rows.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                data[j * n_lines + i] = v;
+            }
+        }
+        for j in 0..n_fields {
+            if data[j * n_lines..(j + 1) * n_lines].iter().sum::<f64>() <= 0.0 {
+                bail!(
+                    "{}: column {} (field {} of lines {}-{}) sums to 0",
+                    path.display(),
+                    j + 1,
+                    j + 1,
+                    table.lines[0],
+                    table.lines[n_lines - 1]
+                );
+            }
+        }
+        Ok((data, n_lines))
+    }
+}
+
+/// A fitted model of either kind.
+enum Model {
+    Pca(PcaModel),
+    Epca(EpcaModel<Exponential>),
+}
+
+impl Model {
+    fn fit(method: Method, l: usize, seed: u64, data: Distributions<'_>) -> anyhow::Result<Self> {
+        Ok(match method {
+            Method::Pca => Model::Pca(Pca::params(l).fit(data)?),
+            Method::Epca => Model::Epca(Epca::params(l).seed(seed).fit(data)?),
+            Method::EpcaNormalized => Model::Epca(Epca::normalized(l).seed(seed).fit(data)?),
+        })
+    }
+
+    fn fitted(&self) -> &dyn FittedModel {
+        match self {
+            Model::Pca(m) => m,
+            Model::Epca(m) => m,
+        }
+    }
+
+    fn basis(&self) -> &[f64] {
+        match self {
+            Model::Pca(m) => m.basis(),
+            Model::Epca(m) => m.basis(),
+        }
+    }
+}
+
+/// Writes `text` to `path` atomically (temporary file, then rename).
+fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
+    let tmp = path.with_extension("csv.tmp");
+    std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+/// `rows × cols` values, one CSV line per row, with a header.
+fn matrix_csv(header: &[String], rows: usize, value: impl Fn(usize, usize) -> f64) -> String {
+    let mut s = header.join(",");
+    s.push('\n');
+    for i in 0..rows {
+        let line: Vec<String> = (0..header.len()).map(|c| format!("{:e}", value(i, c))).collect();
+        s.push_str(&line.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+fn print_row(l: usize, e: &ReconstructionErrors) {
+    println!(
+        "{l:>5}  {:>11.4e} {:>11.4e}  {:>11.4e} {:>11.4e}  {:>11.4e} {:>11.4e}",
+        e.kl.mean, e.kl.std, e.unnormalized_kl.mean, e.unnormalized_kl.std, e.l2.mean, e.l2.std
+    );
+}
 
 /// Runs `beliefcomp compress`.
-pub fn run(_args: &CompressArgs) -> anyhow::Result<()> {
-    anyhow::bail!("beliefcomp compress is not available yet")
+pub fn run(args: &CompressArgs) -> anyhow::Result<()> {
+    if args.bases == 0 {
+        bail!("--bases must be at least 1");
+    }
+    let max = args.max_bases.unwrap_or(args.bases);
+    if max == 0 {
+        bail!("--max-bases must be at least 1");
+    }
+    let table = read_table(&args.input)?;
+    let (data, dim) = to_matrix(&table, args.rows, &args.input)?;
+    let dist = Distributions::new(&data, dim)?;
+    let n = dist.n_cols();
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    println!(
+        "{} distributions over {dim} states, method {}",
+        n,
+        args.method.name()
+    );
+    println!(
+        "bases  {:>11} {:>11}  {:>11} {:>11}  {:>11} {:>11}",
+        "mean KL", "std KL", "mean UKL", "std UKL", "mean L2^2", "std L2^2"
+    );
+    let mut csv = String::from(ErrorRow::CSV_HEADER);
+    csv.push('\n');
+    let mut chosen = None;
+    for l in 1..=max {
+        let model = Model::fit(args.method, l, args.seed, dist).with_context(|| format!("fitting {l} bases"))?;
+        let fitted = model.fitted();
+        let errors = reconstruction_errors(fitted, dist, Some(fitted.training_coordinates()))?;
+        print_row(l, &errors);
+        let _ = writeln!(csv, "{}", ErrorRow::new(args.method.name(), l, &errors).to_csv_line());
+        if l == args.bases {
+            chosen = Some(model);
+        }
+    }
+    let model = match chosen {
+        Some(m) => m,
+        None => Model::fit(args.method, args.bases, args.seed, dist)
+            .with_context(|| format!("fitting {} bases", args.bases))?,
+    };
+    let l = args.bases;
+    let names = |prefix: &str| (1..=l).map(|a| format!("{prefix}{a}")).collect::<Vec<_>>();
+    let basis = model.basis();
+    let coords = model.fitted().training_coordinates();
+    write_atomic(&args.out.join("errors.csv"), &csv)?;
+    write_atomic(
+        &args.out.join("bases.csv"),
+        &matrix_csv(&names("basis_"), dim, |i, a| basis[a * dim + i]),
+    )?;
+    write_atomic(
+        &args.out.join("coordinates.csv"),
+        &matrix_csv(&names("coord_"), n, |j, a| coords[j * l + a]),
+    )?;
+    println!(
+        "wrote {} (errors for 1..{max} bases), bases.csv ({dim} states x {l} bases) and coordinates.csv ({n} distributions x {l})",
+        args.out.join("errors.csv").display()
+    );
+    Ok(())
 }

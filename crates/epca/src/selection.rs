@@ -65,7 +65,7 @@ fn errors_of(b: &[f64], log_x: &[f64]) -> (f64, f64, f64) {
 /// Errors of `model` on `data`. With `coordinates` (l × n, column-major),
 /// those are reconstructed (e.g. the training coordinates); without, every
 /// column is first projected.
-pub fn reconstruction_errors<M: FittedModel>(
+pub fn reconstruction_errors<M: FittedModel + ?Sized>(
     model: &M,
     data: Distributions<'_>,
     coordinates: Option<&[f64]>,

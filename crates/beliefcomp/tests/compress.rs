@@ -1,0 +1,125 @@
+//! `beliefcomp compress` on hand-made CSV files, including malformed ones.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("beliefcomp-compress-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp")).arg("compress").args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// 12 states × 10 distributions (blobs), one distribution per column.
+fn blob_csv() -> String {
+    let (d, n) = (12, 10);
+    let mut cols = Vec::new();
+    for j in 0..n {
+        let c = 1.0 + j as f64;
+        let mut col: Vec<f64> = (0..d).map(|i| (-0.5 * ((i as f64 - c) / 1.5).powi(2)).exp()).collect();
+        let s: f64 = col.iter().sum();
+        col.iter_mut().for_each(|v| *v /= s);
+        cols.push(col);
+    }
+    (0..d)
+        .map(|i| cols.iter().map(|c| format!("{}", c[i])).collect::<Vec<_>>().join(","))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn parse_csv(path: &PathBuf) -> (String, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().to_string();
+    (header, lines.map(|l| l.split(',').map(str::to_string).collect()).collect())
+}
+
+#[test]
+fn writes_the_error_table_bases_and_coordinates_for_each_method() {
+    let dir = scratch("ok");
+    let input = dir.join("beliefs.csv");
+    std::fs::write(&input, blob_csv()).unwrap();
+    for method in ["pca", "epca", "epca-normalized"] {
+        let out = dir.join(method);
+        let (ok, stdout, stderr) = run(&[
+            "--input", input.to_str().unwrap(), "--method", method, "--bases", "3", "--max-bases", "4",
+            "--seed", "5", "--out", out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{method}: {stderr}");
+        assert!(stdout.contains("10 distributions over 12 states"), "{stdout}");
+        let (header, rows) = parse_csv(&out.join("errors.csv"));
+        assert_eq!(header, "method,bases,mean_kl,std_kl,mean_l2,std_l2");
+        assert_eq!(rows.len(), 4);
+        for (k, row) in rows.iter().enumerate() {
+            assert_eq!(row[0], method);
+            assert_eq!(row[1], (k + 1).to_string());
+            let values: Vec<f64> = row[2..].iter().map(|v| v.parse().unwrap()).collect();
+            assert!(values.iter().all(|v| v.is_finite() && *v >= 0.0));
+        }
+        // KL with 4 bases is well below KL with 1 basis.
+        let kl = |r: &Vec<String>| r[2].parse::<f64>().unwrap();
+        assert!(kl(&rows[3]) < 0.5 * kl(&rows[0]), "{method}: {rows:?}");
+        let (bh, bases) = parse_csv(&out.join("bases.csv"));
+        assert_eq!(bh, "basis_1,basis_2,basis_3");
+        assert_eq!(bases.len(), 12);
+        let (ch, coords) = parse_csv(&out.join("coordinates.csv"));
+        assert_eq!(ch, "coord_1,coord_2,coord_3");
+        assert_eq!(coords.len(), 10);
+        assert!(coords.iter().all(|r| r.len() == 3 && r.iter().all(|v| v.parse::<f64>().is_ok())));
+    }
+}
+
+#[test]
+fn reads_one_distribution_per_row() {
+    let dir = scratch("rows");
+    let input = dir.join("rows.csv");
+    std::fs::write(&input, "# two distributions over 3 states\n0.2,0.3,0.5\n\n1,0,0\n").unwrap();
+    let (ok, stdout, stderr) = run(&[
+        "--input", input.to_str().unwrap(), "--method", "pca", "--bases", "2", "--rows", "--out", dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("2 distributions over 3 states"), "{stdout}");
+    let (_, coords) = parse_csv(&dir.join("coordinates.csv"));
+    assert_eq!(coords.len(), 2);
+}
+
+#[test]
+fn malformed_csv_is_a_clear_error_with_its_line() {
+    let dir = scratch("bad");
+    let cases = [
+        ("ragged", "0.5,0.5\n0.5\n", false, "line 2 has 1 fields but line 1 has 2"),
+        ("text", "0.5,0.5\n0.5,abc\n", false, "line 2, field 2: `abc` is not a number"),
+        ("negative", "0.5,0.5\n-0.5,0.5\n", false, "line 2, field 1: negative entry -0.5"),
+        ("nan", "0.5,NaN\n0.5,0.5\n", false, "line 1, field 2: `NaN` is not a finite number"),
+        ("zero column", "0.5,0\n0.5,0\n", false, "column 2 (field 2 of lines 1-2) sums to 0"),
+        ("zero row", "0.5,0.5\n0,0\n", true, "line 2: the distribution sums to 0"),
+        ("empty", "# nothing\n\n", false, "no data lines"),
+    ];
+    for (name, text, rows, expected) in cases {
+        let input = dir.join(format!("{}.csv", name.replace(' ', "_")));
+        std::fs::write(&input, text).unwrap();
+        let mut args = vec!["--input", input.to_str().unwrap(), "--method", "epca", "--bases", "1", "--out", dir.to_str().unwrap()];
+        if rows {
+            args.push("--rows");
+        }
+        let (ok, _, stderr) = run(&args);
+        assert!(!ok, "{name} should fail");
+        assert!(stderr.contains(expected), "{name}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+    }
+    let (ok, _, stderr) = run(&["--input", "/nonexistent/x.csv", "--method", "pca", "--bases", "1"]);
+    assert!(!ok && stderr.contains("cannot read"), "{stderr}");
+    let input = dir.join("ok.csv");
+    std::fs::write(&input, "0.5,0.5\n0.5,0.5\n").unwrap();
+    let (ok, _, stderr) = run(&["--input", input.to_str().unwrap(), "--method", "pca", "--bases", "5", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && stderr.contains("bases"), "{stderr}");
+}
