@@ -347,3 +347,59 @@ fn absurd_declared_sizes_are_errors_not_aborts() {
     assert_eq!(line, 3);
     assert!(msg.contains("between 1 and"), "{msg}");
 }
+
+/// One random `R: a : s : s' : o v` statement: `None` is `*`.
+type RandomReward = (
+    Option<usize>,
+    Option<usize>,
+    Option<usize>,
+    Option<usize>,
+    i32,
+);
+
+fn position(p: Option<usize>) -> String {
+    p.map_or("*".to_string(), |i| i.to_string())
+}
+
+proptest::proptest! {
+    /// The reduction to R(s,a) equals a brute-force oracle: for every
+    /// (a, s, s', o) the last matching statement decides, then average over
+    /// the uniform T and O.
+    #[test]
+    fn reward_reduction_matches_a_brute_force_oracle(
+        statements in proptest::collection::vec(
+            (
+                proptest::option::of(0usize..3),
+                proptest::option::of(0usize..4),
+                proptest::option::of(0usize..4),
+                proptest::option::of(0usize..2),
+                -20i32..20,
+            ),
+            0..25,
+        )
+    ) {
+        let (na, ns, nz) = (3, 4, 2);
+        let mut text = format!(
+            "discount: 0.9\nvalues: reward\nstates: {ns}\nactions: {na}\nobservations: {nz}\nT: * uniform\nO: * uniform\n"
+        );
+        for &(a, s, n, o, v) in &statements {
+            text += &format!("R: {} : {} : {} : {} {v}\n", position(a), position(s), position(n), position(o));
+        }
+        let m = parse(&text);
+        let matches = |p: Option<usize>, i: usize| p.is_none_or(|j| j == i);
+        let decide = |a: usize, s: usize, n: usize, o: usize| -> f64 {
+            statements
+                .iter()
+                .rev()
+                .find(|st: &&RandomReward| matches(st.0, a) && matches(st.1, s) && matches(st.2, n) && matches(st.3, o))
+                .map_or(0.0, |st| f64::from(st.4))
+        };
+        for a in 0..na {
+            for s in 0..ns {
+                let values: Vec<f64> = (0..ns).flat_map(|n| (0..nz).map(move |o| (n, o))).map(|(n, o)| decide(a, s, n, o)).collect();
+                let want = values.iter().sum::<f64>() / (ns * nz) as f64;
+                proptest::prop_assert!((m.reward(s, a) - want).abs() < 1e-12, "R({}, {}) = {} want {}", s, a, m.reward(s, a), want);
+            }
+        }
+    }
+}

@@ -5,12 +5,10 @@
 //! keeps the expected immediate reward
 //! `R(s,a) = Σ_{s'} T(s'|s,a) Σ_o O(o|s',a) r(a,s,s',o)` (the quantity of the
 //! paper's eq. 31-32), computed here once T and O are known. Only the
-//! reachable (s', o) pairs are visited. Statements are indexed by their
-//! (action, state) patterns; when the latest statement for (s, a) covers
-//! every outcome with one value (the usual `R: a : s : * : * v`) the cost is
-//! constant, otherwise each reachable (s', o) scans the statements matching
-//! (a, s), latest first, so files that give many next-state-specific rewards
-//! for the same (a, s) pay in proportion to their number.
+//! reachable (s', o) pairs are visited. When the latest statement for (s, a)
+//! covers every outcome with one value (the usual `R: a : s : * : * v`) the
+//! cost is a few lookups; otherwise each reachable (s', o) looks at the
+//! statements indexed under its (a, s, s') patterns, latest first.
 
 use std::collections::HashMap;
 
@@ -89,35 +87,55 @@ impl RewardStatement {
     }
 }
 
-/// The `R:` statements of a file, indexed by their (action, state) patterns.
+/// An action or state position of a statement: `Some(i)`, or `None` for `*`.
+type Key = Option<usize>;
+
+fn key(p: Pattern) -> Key {
+    match p {
+        Pattern::All => None,
+        Pattern::One(i) => Some(i),
+    }
+}
+
+/// The statements sharing one (action, state) pattern, by next-state pattern.
+/// Ids are in file order, so the latest statement is last in each list.
+#[derive(Debug, Default)]
+struct Group {
+    any_next: Vec<u32>,
+    by_next: HashMap<usize, Vec<u32>>,
+    latest: u32,
+}
+
+/// The `R:` statements of a file, indexed by their (action, state) and then
+/// next-state patterns, so finding the statement that decides r(a, s, s', o)
+/// looks at a handful of short lists whatever the number of statements.
 #[derive(Debug, Default)]
 pub(crate) struct RewardStatements {
     statements: Vec<RewardStatement>,
-    by_action_state: HashMap<(usize, usize), Vec<u32>>,
-    by_action: HashMap<usize, Vec<u32>>,
-    by_state: HashMap<usize, Vec<u32>>,
-    by_neither: Vec<u32>,
+    groups: HashMap<(Key, Key), Group>,
 }
 
 impl RewardStatements {
     /// Appends a statement (later statements take precedence).
     pub(crate) fn push(&mut self, statement: RewardStatement) {
         let id = self.statements.len() as u32;
-        let list = match (statement.action, statement.state) {
-            (Pattern::One(a), Pattern::One(s)) => self.by_action_state.entry((a, s)).or_default(),
-            (Pattern::One(a), Pattern::All) => self.by_action.entry(a).or_default(),
-            (Pattern::All, Pattern::One(s)) => self.by_state.entry(s).or_default(),
-            (Pattern::All, Pattern::All) => &mut self.by_neither,
-        };
-        list.push(id);
+        let group = self
+            .groups
+            .entry((key(statement.action), key(statement.state)))
+            .or_default();
+        match statement.next_state {
+            Pattern::All => group.any_next.push(id),
+            Pattern::One(n) => group.by_next.entry(n).or_default().push(id),
+        }
+        group.latest = id;
         self.statements.push(statement);
     }
 
     /// R(s,a) at `s * |A| + a`, from the final transition and observation matrices.
     ///
-    /// When one statement decides r for every reachable (s', o) of (s, a), and its
-    /// value does not depend on them, R(s,a) is that value exactly (Σ T·O = 1 for
-    /// a valid model); otherwise it is the sum Σ T·O·r.
+    /// When the latest statement matching (a, s) decides r for every (s', o)
+    /// with one value, R(s,a) is that value exactly (Σ T·O = 1 for a valid
+    /// model); otherwise it is the sum Σ T·O·r over the reachable (s', o).
     pub(crate) fn expected(
         &self,
         transitions: &[CsrMatrix],
@@ -126,37 +144,61 @@ impl RewardStatements {
         let na = transitions.len();
         let ns = transitions.first().map_or(0, CsrMatrix::n_rows);
         let mut rewards = vec![0.0; ns * na];
-        let empty = Vec::new();
-        let mut candidates: Vec<u32> = Vec::new();
+        if self.statements.is_empty() {
+            return rewards;
+        }
+        let mut groups: Vec<&Group> = Vec::with_capacity(4);
         for s in 0..ns {
             for a in 0..na {
-                candidates.clear();
-                for list in [
-                    self.by_action_state.get(&(a, s)).unwrap_or(&empty),
-                    self.by_action.get(&a).unwrap_or(&empty),
-                    self.by_state.get(&s).unwrap_or(&empty),
-                    &self.by_neither,
-                ] {
-                    candidates.extend_from_slice(list);
-                }
-                if candidates.is_empty() {
+                groups.clear();
+                groups.extend(
+                    [
+                        (Some(a), Some(s)),
+                        (Some(a), None),
+                        (None, Some(s)),
+                        (None, None),
+                    ]
+                    .iter()
+                    .filter_map(|k| self.groups.get(k)),
+                );
+                let Some(latest) = groups.iter().map(|g| g.latest).max() else {
                     continue;
-                }
-                candidates.sort_unstable_by(|x, y| y.cmp(x));
-                rewards[s * na + a] =
-                    self.reduce(s, &candidates, &transitions[a], &observations[a]);
+                };
+                let latest = &self.statements[latest as usize];
+                rewards[s * na + a] = if latest.covers_all_outcomes() {
+                    latest.value(s, 0, 0)
+                } else {
+                    self.reduce(s, &groups, &transitions[a], &observations[a])
+                };
             }
         }
         rewards
     }
 
-    /// Σ_{s'} T(s'|s,a) Σ_o O(o|s',a) r(a,s,s',o), where r comes from the first
-    /// matching statement of `candidates` (latest first).
-    fn reduce(&self, s: usize, candidates: &[u32], t: &CsrMatrix, o: &CsrMatrix) -> f64 {
-        let latest = &self.statements[candidates[0] as usize];
-        if latest.covers_all_outcomes() {
-            return latest.value(s, 0, 0);
+    /// The latest statement among `groups` matching next state `next` and observation `z`.
+    fn decide(&self, groups: &[&Group], next: usize, z: usize) -> Option<&RewardStatement> {
+        let mut best: Option<u32> = None;
+        for g in groups {
+            for list in [Some(&g.any_next), g.by_next.get(&next)]
+                .into_iter()
+                .flatten()
+            {
+                let found = list
+                    .iter()
+                    .rev()
+                    .take_while(|&&id| best.is_none_or(|b| id > b))
+                    .find(|&&id| self.statements[id as usize].observation.matches(z));
+                if let Some(&id) = found {
+                    best = Some(id);
+                }
+            }
         }
+        best.map(|id| &self.statements[id as usize])
+    }
+
+    /// Σ_{s'} T(s'|s,a) Σ_o O(o|s',a) r(a,s,s',o), r from the deciding statement
+    /// (0 where none matches); exactly r when r is the same everywhere.
+    fn reduce(&self, s: usize, groups: &[&Group], t: &CsrMatrix, o: &CsrMatrix) -> f64 {
         let mut total = 0.0;
         let mut first: Option<f64> = None;
         let mut constant = true;
@@ -166,10 +208,8 @@ impl RewardStatements {
             let (zs, o_probs) = o.row(next);
             for (&z, &po) in zs.iter().zip(o_probs) {
                 let z = z as usize;
-                let r = candidates
-                    .iter()
-                    .map(|&id| &self.statements[id as usize])
-                    .find(|st| st.next_state.matches(next) && st.observation.matches(z))
+                let r = self
+                    .decide(groups, next, z)
                     .map_or(0.0, |st| st.value(s, next, z));
                 match first {
                     None => first = Some(r),
