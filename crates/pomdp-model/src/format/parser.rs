@@ -73,14 +73,8 @@ impl Preamble {
             }
             lex.next_token()?;
             expect_colon(lex, &format!("'{}'", k.as_str()))?;
-            let twice = || {
-                lex_error(
-                    lex,
-                    line,
-                    column,
-                    format!("'{}:' is declared twice", k.as_str()),
-                )
-            };
+            let twice =
+                || lex.error_at(line, column, format!("'{}:' is declared twice", k.as_str()));
             match k {
                 Keyword::Discount => {
                     if pre.discount.is_some() {
@@ -187,15 +181,6 @@ fn declare<R: BufRead>(lex: &mut Lexer<R>, kind: Kind) -> Result<Declared, Model
             ),
         )),
     }
-}
-
-fn lex_error<R: BufRead>(
-    lex: &Lexer<R>,
-    line: usize,
-    column: usize,
-    message: String,
-) -> ModelError {
-    lex.error_at(line, column, message)
 }
 
 fn expect_colon<R: BufRead>(lex: &mut Lexer<R>, after: &str) -> Result<(), ModelError> {
