@@ -11,7 +11,7 @@ use crate::files::write_atomic;
 
 /// Bumped when a stage's output format or meaning changes, so older stamps
 /// no longer match.
-const STAMP_VERSION: u32 = 1;
+const STAMP_VERSION: u32 = 2;
 
 /// The stamps of one output folder, kept in `<out>/.stages/<stage>.json`.
 #[derive(Debug, Clone)]

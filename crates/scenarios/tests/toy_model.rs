@@ -91,6 +91,16 @@ fn motion_wraps_around_and_sensing_reports_the_corridor() {
 }
 
 #[test]
+fn the_model_round_trips_through_the_pomdp_format() {
+    // The run writes the model as `.pomdp` so other solvers see the same problem.
+    let toy = Toy::new(config(20)).unwrap();
+    let text = pomdp_model::format::to_pomdp_string(toy.pomdp()).unwrap();
+    let back = pomdp_model::format::read_pomdp_str(&text).unwrap();
+    assert_eq!(&back, toy.pomdp());
+    assert!(back.resets(0, DECLARE));
+}
+
+#[test]
 fn bad_constants_are_errors_that_name_the_value() {
     type Edit = fn(&mut ToyConfig);
     let cases: [(Edit, &str); 5] = [

@@ -43,8 +43,14 @@ pub fn draw_all(m: &Measured, out: &Path) -> Result<()> {
 }
 
 fn fig08(m: &Measured, out: &Path) -> Result<()> {
+    let n = m.big.positions();
     let mut fig = Figure::new(
-        "Figure 8: sample beliefs of the toy problem (states 0-N-1: corridor 0)",
+        format!(
+            "Figure 8: sample beliefs (states 0-{}: corridor 0, {}-{}: corridor 1)",
+            n - 1,
+            n,
+            2 * n - 1
+        ),
         2,
     );
     let indices = sample_indices(m);

@@ -68,6 +68,9 @@ pub struct PolicyResult {
     pub support_points: Option<usize>,
     /// Planned value at b̃₀ (compressed controllers only).
     pub initial_value: Option<f64>,
+    /// Mean KL(b ‖ r) of the compressor on its training beliefs (compressed
+    /// controllers only).
+    pub training_kl: Option<f64>,
     /// Wall-clock seconds of planning and evaluation.
     pub seconds: f64,
 }
@@ -246,17 +249,42 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         )?;
         let result = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
             let t = Instant::now();
-            let compressed: CompressedPolicy = if method == "epca" {
+            let (compressed, kl): (CompressedPolicy, f64) = if method == "epca" {
                 let model = fit_epca(&training, bases, &p.epca, seeds.policy_epca)?;
-                evaluate_compressed(&small, method, &model, &training, support, p, seeds.trials)?
+                let kl = error_row(method, &model, &training)?.mean_kl;
+                (
+                    evaluate_compressed(
+                        &small,
+                        method,
+                        &model,
+                        &training,
+                        support,
+                        p,
+                        seeds.trials,
+                    )?,
+                    kl,
+                )
             } else {
                 let model = fit_pca(&training, bases)?;
-                evaluate_compressed(&small, method, &model, &training, support, p, seeds.trials)?
+                let kl = error_row(method, &model, &training)?.mean_kl;
+                (
+                    evaluate_compressed(
+                        &small,
+                        method,
+                        &model,
+                        &training,
+                        support,
+                        p,
+                        seeds.trials,
+                    )?,
+                    kl,
+                )
             };
             Ok(PolicyResult {
                 row: compressed.row,
                 support_points: Some(compressed.support_points),
                 initial_value: Some(compressed.initial_value),
+                training_kl: Some(kl),
                 seconds: t.elapsed().as_secs_f64(),
             })
         })?;
@@ -284,6 +312,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                     row,
                     support_points: None,
                     initial_value: None,
+                    training_kl: None,
                     seconds: t.elapsed().as_secs_f64(),
                 })
             },

@@ -159,7 +159,7 @@ pub fn render(m: &Measured) -> String {
     {
         let _ = writeln!(
             s,
-            "| {} | {support} | {} | {} to {} | {:.3} | {:.1} | {} | {} | {:.1} |",
+            "| {} | {support} | {} | {} to {} | {:.3} | {:.1} | {} | {} | {} | {:.1} |",
             label(r),
             num(r.row.mean_reward),
             num(r.row.ci95_low),
@@ -170,6 +170,7 @@ pub fn render(m: &Measured) -> String {
                 .map(|n| n.to_string())
                 .unwrap_or_else(|| "-".into()),
             r.initial_value.map(num).unwrap_or_else(|| "-".into()),
+            r.training_kl.map(num).unwrap_or_else(|| "-".into()),
             r.seconds
         );
     }
@@ -224,14 +225,25 @@ fn compression_claims(m: &Measured, claims: &mut Vec<Claim>) {
             first_below(e.mean_kl)
         );
     }
-    let verdict = match (pca_kl(4), pca_kl(10)) {
-        (Some(k4), Some(k10)) if k10 < k4 => format!(
-            "PCA improves slowly: from 4 to 10 bases its KL only falls by a factor {:.1}, while \
-             the beliefs have 3 degrees of freedom. Whether this matches \"10-15 bases\" depends on \
-             the threshold one calls low; the first-below numbers above are the honest answer.",
-            k4 / k10
+    let verdict = match (pca_kl(4), pca_kl(10), pca_kl(max)) {
+        (Some(k4), Some(k10), Some(kmax)) if kmax > 0.05 => format!(
+            "The claim that PCA needs many bases holds, more strongly than in the paper: from 4 \
+             to 10 bases PCA's KL falls only by a factor {:.1}, and at {max} bases it is still \
+             {} (E-PCA reaches {} with 4). The paper's Figure 9b has PCA's error low by 10-15 \
+             bases; ours is not. Our beliefs are not the paper's (the noise constants are ours, \
+             and half of our beliefs have one corridor exactly empty), and footnote 4's \
+             shift-then-renormalise rule is harsh wherever a reconstruction dips below zero; the \
+             paper gives no numbers for its curve to compare with.",
+            k4 / k10,
+            num(kmax),
+            epca4.map_or("-".into(), |e| num(e.mean_kl))
         ),
-        (Some(_), Some(_)) => "PCA does not improve from 4 to 10 bases on these beliefs.".into(),
+        (Some(k4), Some(k10), Some(_)) => format!(
+            "Holds: PCA's KL falls by a factor {:.1} from 4 to 10 bases and drops below 0.05 at \
+             {}, within the paper's 10-15 range or near it.",
+            k4 / k10,
+            first_below(0.05)
+        ),
         _ => "not measured in this run (too few bases).".into(),
     };
     claims.push(Claim {
@@ -395,7 +407,14 @@ fn policy_claims(m: &Measured, claims: &mut Vec<Claim>) {
             verdict: if pc.row.ci95_low > l.row.ci95_high {
                 "Holds: PCA beats the ML heuristic.".into()
             } else {
-                "PCA does no better than the ML heuristic here: its low-dimensional beliefs lose the corridor information (it never learns to sense usefully), so \"reasonably\" is only true in the sense that it does not fail as badly as AMDP.".into()
+                format!(
+                    "Does not hold in this run: the best PCA policy does no better than the ML heuristic (success rate {:.3}, against E-PCA's {}). PCA's mean KL on the 40-state training beliefs is {} with {} bases, against {} for E-PCA's best, and the planner works on reconstructed beliefs.",
+                    pc.row.success_rate,
+                    best_epca.map_or("-".into(), |e| format!("{:.3}", e.row.success_rate)),
+                    pc.training_kl.map_or("-".into(), num),
+                    pc.row.bases.unwrap_or(0),
+                    best_epca.and_then(|e| e.training_kl).map_or("-".into(), num)
+                )
             },
         });
     }
@@ -414,7 +433,14 @@ fn policy_claims(m: &Measured, claims: &mut Vec<Claim>) {
                 best_epca.map_or("-".into(), ci)
             ),
             verdict: if best_epca.is_some_and(|e| e.row.ci95_low > g.row.ci95_high) {
-                "Our regular grid does worse than the training-belief support, which is why policy.csv uses the latter. With exact corridor sensing, beliefs that know their corridor have a corridor's probability exactly 0, which E-PCA can only approach with very large coordinates; the bounding box of the coordinates is then huge, a grid of a few thousand nodes is coarse along every axis, and interpolation mixes beliefs that know their corridor with beliefs that do not. The planned value at b0 is optimistic and the online controller gets stuck (sensing again and again). The paper gives no grid resolution; this is a deviation we report rather than tune away.".into()
+                format!(
+                    "Our regular grid does worse than the training-belief support, which is why policy.csv uses the latter. The grid plan promises {} at b0 but achieves {}, with {:.1} steps per trial against {:.1}: the planned values are optimistic and the online controller wastes steps. Our explanation: exact corridor sensing makes one corridor's probability exactly 0, which E-PCA approaches only with very large coordinates, so the bounding box of the coordinates is huge, a grid of {} nodes is coarse along every axis, and interpolation mixes beliefs that know their corridor with beliefs that do not. The paper gives no grid resolution; we report the deviation rather than tune it away.",
+                    g.initial_value.map_or("-".into(), num),
+                    num(g.row.mean_reward),
+                    g.row.mean_steps,
+                    best_epca.map_or(0.0, |e| e.row.mean_steps),
+                    g.support_points.unwrap_or(0)
+                )
             } else {
                 "The regular grid does as well as the training-belief support in this run.".into()
             },
@@ -424,7 +450,16 @@ fn policy_claims(m: &Measured, claims: &mut Vec<Claim>) {
         claims.push(Claim {
             paper: "(Not in the paper.) QMDP, today's standard baseline.".into(),
             measured: format!("QMDP: {}, success rate {:.3}, {:.1} steps per trial.", ci(q), q.row.success_rate, q.row.mean_steps),
-            verdict: "QMDP never values information, but with the start equidistant from both goals it finds moving no better than staying, and sense_corridor (which costs the same as a move and keeps the belief) wins the tie; after that it behaves like the MDP policy. That accident of symmetry, not information gathering, is why it does well here.".into(),
+            verdict: if q.row.success_rate == 0.0 {
+                format!(
+                    "QMDP assumes all uncertainty vanishes after one step, so it never pays for sense_corridor (which costs more than a move), and with both corridors equally likely declaring is worth less than moving on: it never declares and every trial runs to the {}-step horizon. The textbook QMDP failure on a problem that needs information gathering.",
+                    m.settings.policy.horizon
+                )
+            } else if ml.is_some_and(|l| q.row.ci95_low > l.row.ci95_high) {
+                "QMDP beats the ML heuristic here. QMDP never values information for its own sake; when sensing costs no more than a move, at the symmetric start staying put (sensing) avoids the motion noise and wins, so QMDP learns its corridor by accident (docs/toy.md, sense_reward).".into()
+            } else {
+                "QMDP does no better than the ML heuristic.".into()
+            },
         });
     }
 }
