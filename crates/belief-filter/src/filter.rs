@@ -57,8 +57,9 @@ pub fn update<M: FilterModel>(
             observation,
         });
     }
-    let inv = 1.0 / total;
-    out.iter_mut().for_each(|p| *p *= inv);
+    // Divide rather than multiply by 1/total: for a subnormal total the
+    // reciprocal overflows to infinity and would turn the belief into NaN.
+    out.iter_mut().for_each(|p| *p /= total);
     Ok(out)
 }
 
@@ -96,4 +97,34 @@ fn check_sizes<M: FilterModel>(
         )));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use pomdp_model::{CsrMatrix, Pomdp, Space};
+
+    use super::*;
+
+    /// An observation whose probability is subnormal (≈ 1e-310): its
+    /// reciprocal overflows, yet the posterior must still be a distribution.
+    #[test]
+    fn a_subnormal_observation_probability_still_gives_a_distribution() {
+        let tiny = 1e-310;
+        let model = Pomdp::builder(Space::numbered(2), Space::numbered(1), Space::numbered(2))
+            .observation(
+                0,
+                CsrMatrix::from_triplets(
+                    2,
+                    2,
+                    [(0, 0, tiny), (0, 1, 1.0), (1, 0, 2.0 * tiny), (1, 1, 1.0)],
+                )
+                .unwrap(),
+            )
+            .build()
+            .unwrap();
+        let posterior = update(&model, &(), &[0.5, 0.5], 0, 0).unwrap();
+        assert!(posterior.iter().all(|p| p.is_finite()));
+        assert!((posterior[0] - 1.0 / 3.0).abs() < 1e-12);
+        assert!((posterior[1] - 2.0 / 3.0).abs() < 1e-12);
+    }
 }
