@@ -66,7 +66,8 @@ struct Table {
 }
 
 fn read_table(path: &Path) -> anyhow::Result<Table> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut table = Table {
         rows: Vec::new(),
         lines: Vec::new(),
@@ -81,10 +82,18 @@ fn read_table(path: &Path) -> anyhow::Result<Table> {
         for (f, field) in trimmed.split(',').enumerate() {
             let field = field.trim();
             let value: f64 = field.parse().map_err(|_| {
-                anyhow::anyhow!("{}: line {line_no}, field {}: `{field}` is not a number", path.display(), f + 1)
+                anyhow::anyhow!(
+                    "{}: line {line_no}, field {}: `{field}` is not a number",
+                    path.display(),
+                    f + 1
+                )
             })?;
             if !value.is_finite() {
-                bail!("{}: line {line_no}, field {}: `{field}` is not a finite number", path.display(), f + 1);
+                bail!(
+                    "{}: line {line_no}, field {}: `{field}` is not a finite number",
+                    path.display(),
+                    f + 1
+                );
             }
             if value < 0.0 {
                 bail!(
@@ -122,7 +131,10 @@ fn to_matrix(table: &Table, rows: bool, path: &Path) -> anyhow::Result<(Vec<f64>
     if rows {
         for (row, line) in table.rows.iter().zip(&table.lines) {
             if row.iter().sum::<f64>() <= 0.0 {
-                bail!("{}: line {line}: the distribution sums to 0", path.display());
+                bail!(
+                    "{}: line {line}: the distribution sums to 0",
+                    path.display()
+                );
             }
         }
         Ok((table.rows.concat(), n_fields))
@@ -192,7 +204,9 @@ fn matrix_csv(header: &[String], rows: usize, value: impl Fn(usize, usize) -> f6
     let mut s = header.join(",");
     s.push('\n');
     for i in 0..rows {
-        let line: Vec<String> = (0..header.len()).map(|c| format!("{:e}", value(i, c))).collect();
+        let line: Vec<String> = (0..header.len())
+            .map(|c| format!("{:e}", value(i, c)))
+            .collect();
         s.push_str(&line.join(","));
         s.push('\n');
     }
@@ -219,7 +233,8 @@ pub fn run(args: &CompressArgs) -> anyhow::Result<()> {
     let (data, dim) = to_matrix(&table, args.rows, &args.input)?;
     let dist = Distributions::new(&data, dim)?;
     let n = dist.n_cols();
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
     println!(
         "{} distributions over {dim} states, method {}",
         n,
@@ -233,11 +248,16 @@ pub fn run(args: &CompressArgs) -> anyhow::Result<()> {
     csv.push('\n');
     let mut chosen = None;
     for l in 1..=max {
-        let model = Model::fit(args.method, l, args.seed, dist).with_context(|| format!("fitting {l} bases"))?;
+        let model = Model::fit(args.method, l, args.seed, dist)
+            .with_context(|| format!("fitting {l} bases"))?;
         let fitted = model.fitted();
         let errors = reconstruction_errors(fitted, dist, Some(fitted.training_coordinates()))?;
         print_row(l, &errors);
-        let _ = writeln!(csv, "{}", ErrorRow::new(args.method.name(), l, &errors).to_csv_line());
+        let _ = writeln!(
+            csv,
+            "{}",
+            ErrorRow::new(args.method.name(), l, &errors).to_csv_line()
+        );
         if l == args.bases {
             chosen = Some(model);
         }

@@ -4,14 +4,19 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("beliefcomp-compress-{}-{name}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("beliefcomp-compress-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
 
 fn run(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp")).arg("compress").args(args).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
+        .arg("compress")
+        .args(args)
+        .output()
+        .unwrap();
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -25,13 +30,20 @@ fn blob_csv() -> String {
     let mut cols = Vec::new();
     for j in 0..n {
         let c = 1.0 + j as f64;
-        let mut col: Vec<f64> = (0..d).map(|i| (-0.5 * ((i as f64 - c) / 1.5).powi(2)).exp()).collect();
+        let mut col: Vec<f64> = (0..d)
+            .map(|i| (-0.5 * ((i as f64 - c) / 1.5).powi(2)).exp())
+            .collect();
         let s: f64 = col.iter().sum();
         col.iter_mut().for_each(|v| *v /= s);
         cols.push(col);
     }
     (0..d)
-        .map(|i| cols.iter().map(|c| format!("{}", c[i])).collect::<Vec<_>>().join(","))
+        .map(|i| {
+            cols.iter()
+                .map(|c| format!("{}", c[i]))
+                .collect::<Vec<_>>()
+                .join(",")
+        })
         .collect::<Vec<_>>()
         .join("\n")
 }
@@ -40,7 +52,12 @@ fn parse_csv(path: &PathBuf) -> (String, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap().to_string();
-    (header, lines.map(|l| l.split(',').map(str::to_string).collect()).collect())
+    (
+        header,
+        lines
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect(),
+    )
 }
 
 #[test]
@@ -51,11 +68,24 @@ fn writes_the_error_table_bases_and_coordinates_for_each_method() {
     for method in ["pca", "epca", "epca-normalized"] {
         let out = dir.join(method);
         let (ok, stdout, stderr) = run(&[
-            "--input", input.to_str().unwrap(), "--method", method, "--bases", "3", "--max-bases", "4",
-            "--seed", "5", "--out", out.to_str().unwrap(),
+            "--input",
+            input.to_str().unwrap(),
+            "--method",
+            method,
+            "--bases",
+            "3",
+            "--max-bases",
+            "4",
+            "--seed",
+            "5",
+            "--out",
+            out.to_str().unwrap(),
         ]);
         assert!(ok, "{method}: {stderr}");
-        assert!(stdout.contains("10 distributions over 12 states"), "{stdout}");
+        assert!(
+            stdout.contains("10 distributions over 12 states"),
+            "{stdout}"
+        );
         let (header, rows) = parse_csv(&out.join("errors.csv"));
         assert_eq!(header, "method,bases,mean_kl,std_kl,mean_l2,std_l2");
         assert_eq!(rows.len(), 4);
@@ -74,7 +104,11 @@ fn writes_the_error_table_bases_and_coordinates_for_each_method() {
         let (ch, coords) = parse_csv(&out.join("coordinates.csv"));
         assert_eq!(ch, "coord_1,coord_2,coord_3");
         assert_eq!(coords.len(), 10);
-        assert!(coords.iter().all(|r| r.len() == 3 && r.iter().all(|v| v.parse::<f64>().is_ok())));
+        assert!(
+            coords
+                .iter()
+                .all(|r| r.len() == 3 && r.iter().all(|v| v.parse::<f64>().is_ok()))
+        );
     }
 }
 
@@ -82,9 +116,21 @@ fn writes_the_error_table_bases_and_coordinates_for_each_method() {
 fn reads_one_distribution_per_row() {
     let dir = scratch("rows");
     let input = dir.join("rows.csv");
-    std::fs::write(&input, "# two distributions over 3 states\n0.2,0.3,0.5\n\n1,0,0\n").unwrap();
+    std::fs::write(
+        &input,
+        "# two distributions over 3 states\n0.2,0.3,0.5\n\n1,0,0\n",
+    )
+    .unwrap();
     let (ok, stdout, stderr) = run(&[
-        "--input", input.to_str().unwrap(), "--method", "pca", "--bases", "2", "--rows", "--out", dir.to_str().unwrap(),
+        "--input",
+        input.to_str().unwrap(),
+        "--method",
+        "pca",
+        "--bases",
+        "2",
+        "--rows",
+        "--out",
+        dir.to_str().unwrap(),
     ]);
     assert!(ok, "{stderr}");
     assert!(stdout.contains("2 distributions over 3 states"), "{stdout}");
@@ -96,18 +142,57 @@ fn reads_one_distribution_per_row() {
 fn malformed_csv_is_a_clear_error_with_its_line() {
     let dir = scratch("bad");
     let cases = [
-        ("ragged", "0.5,0.5\n0.5\n", false, "line 2 has 1 fields but line 1 has 2"),
-        ("text", "0.5,0.5\n0.5,abc\n", false, "line 2, field 2: `abc` is not a number"),
-        ("negative", "0.5,0.5\n-0.5,0.5\n", false, "line 2, field 1: negative entry -0.5"),
-        ("nan", "0.5,NaN\n0.5,0.5\n", false, "line 1, field 2: `NaN` is not a finite number"),
-        ("zero column", "0.5,0\n0.5,0\n", false, "column 2 (field 2 of lines 1-2) sums to 0"),
-        ("zero row", "0.5,0.5\n0,0\n", true, "line 2: the distribution sums to 0"),
+        (
+            "ragged",
+            "0.5,0.5\n0.5\n",
+            false,
+            "line 2 has 1 fields but line 1 has 2",
+        ),
+        (
+            "text",
+            "0.5,0.5\n0.5,abc\n",
+            false,
+            "line 2, field 2: `abc` is not a number",
+        ),
+        (
+            "negative",
+            "0.5,0.5\n-0.5,0.5\n",
+            false,
+            "line 2, field 1: negative entry -0.5",
+        ),
+        (
+            "nan",
+            "0.5,NaN\n0.5,0.5\n",
+            false,
+            "line 1, field 2: `NaN` is not a finite number",
+        ),
+        (
+            "zero column",
+            "0.5,0\n0.5,0\n",
+            false,
+            "column 2 (field 2 of lines 1-2) sums to 0",
+        ),
+        (
+            "zero row",
+            "0.5,0.5\n0,0\n",
+            true,
+            "line 2: the distribution sums to 0",
+        ),
         ("empty", "# nothing\n\n", false, "no data lines"),
     ];
     for (name, text, rows, expected) in cases {
         let input = dir.join(format!("{}.csv", name.replace(' ', "_")));
         std::fs::write(&input, text).unwrap();
-        let mut args = vec!["--input", input.to_str().unwrap(), "--method", "epca", "--bases", "1", "--out", dir.to_str().unwrap()];
+        let mut args = vec![
+            "--input",
+            input.to_str().unwrap(),
+            "--method",
+            "epca",
+            "--bases",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ];
         if rows {
             args.push("--rows");
         }
@@ -116,10 +201,26 @@ fn malformed_csv_is_a_clear_error_with_its_line() {
         assert!(stderr.contains(expected), "{name}: {stderr}");
         assert!(!stderr.contains("panicked"), "{name}: {stderr}");
     }
-    let (ok, _, stderr) = run(&["--input", "/nonexistent/x.csv", "--method", "pca", "--bases", "1"]);
+    let (ok, _, stderr) = run(&[
+        "--input",
+        "/nonexistent/x.csv",
+        "--method",
+        "pca",
+        "--bases",
+        "1",
+    ]);
     assert!(!ok && stderr.contains("cannot read"), "{stderr}");
     let input = dir.join("ok.csv");
     std::fs::write(&input, "0.5,0.5\n0.5,0.5\n").unwrap();
-    let (ok, _, stderr) = run(&["--input", input.to_str().unwrap(), "--method", "pca", "--bases", "5", "--out", dir.to_str().unwrap()]);
+    let (ok, _, stderr) = run(&[
+        "--input",
+        input.to_str().unwrap(),
+        "--method",
+        "pca",
+        "--bases",
+        "5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(!ok && stderr.contains("bases"), "{stderr}");
 }

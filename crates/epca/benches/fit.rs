@@ -26,10 +26,14 @@ fn bench_fit(c: &mut Criterion) {
     group.sample_size(10).warm_up_time(Duration::from_secs(1));
     let p50 = params(50);
     group.measurement_time(Duration::from_secs(40));
-    group.bench_function("batched_50_sweeps", |b| b.iter(|| p50.fit(dist).expect("fit")));
+    group.bench_function("batched_50_sweeps", |b| {
+        b.iter(|| p50.fit(dist).expect("fit"))
+    });
     let p5 = params(5);
     group.measurement_time(Duration::from_secs(5));
-    group.bench_function("batched_5_sweeps", |b| b.iter(|| p5.fit(dist).expect("fit")));
+    group.bench_function("batched_5_sweeps", |b| {
+        b.iter(|| p5.fit(dist).expect("fit"))
+    });
     group.measurement_time(Duration::from_secs(60));
     group.bench_function("straightforward_5_sweeps", |b| {
         b.iter(|| p5.fit_unbatched(dist, |_| {}).expect("fit"))

@@ -17,7 +17,10 @@ pub fn blobs(n: usize, seed: u64) -> Vec<f64> {
     for col in out.chunks_exact_mut(d) {
         let modes = rng.random_range(1..=2);
         for _ in 0..modes {
-            let (cx, cy) = (rng.random_range(0.0..WIDTH as f64), rng.random_range(0.0..HEIGHT as f64));
+            let (cx, cy) = (
+                rng.random_range(0.0..WIDTH as f64),
+                rng.random_range(0.0..HEIGHT as f64),
+            );
             let sigma: f64 = rng.random_range(1.5..6.0);
             let weight: f64 = rng.random_range(0.3..1.0);
             let r = (3.0 * sigma).ceil() as i64;

@@ -68,7 +68,11 @@ pub(crate) fn evaluate<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (f64
             let mut x = bt[j * l..(j + 1) * l].to_vec();
             x.push(offsets[j]);
             let pot = column_means::<F>(u, l, &x, col);
-            let sum = if F::POTENTIAL_IS_MEAN { pot } else { col.iter().sum() };
+            let sum = if F::POTENTIAL_IS_MEAN {
+                pot
+            } else {
+                col.iter().sum()
+            };
             let obj = pot - dot(&utb[j * l..(j + 1) * l], &x[..l]) - p.col_mass[j] * x[l];
             (obj, sum)
         })
@@ -134,7 +138,10 @@ fn b_block<F: Family>(
         (at_b(kmat, d, q, m_c, cc), None)
     } else {
         let v: Vec<f64> = m_c.iter().map(|&m| F::variance(m)).collect();
-        (at_b(kmat, d, q, &v, cc), Some(at_b(uaug, d, l + 1, m_c, cc)))
+        (
+            at_b(kmat, d, q, &v, cc),
+            Some(at_b(uaug, d, l + 1, m_c, cc)),
+        )
     };
     let mut olds = vec![0.0; (l + 1) * cc];
     let mut deltas = vec![0.0; (l + 1) * cc];
@@ -153,8 +160,8 @@ fn b_block<F: Family>(
         let utb_j = &utb[j * l..(j + 1) * l];
         let mass = p.col_mass[j];
         let pot = F::potential_sum(&m_c[jj * d..(jj + 1) * d], gmj[l]);
-        baselines[jj] = pot - dot(utb_j, &x_old[..l]) - mass * x_old[l]
-            + half_ridge(&x_old[..l], s.ridge);
+        baselines[jj] =
+            pot - dot(utb_j, &x_old[..l]) - mass * x_old[l] + half_ridge(&x_old[..l], s.ridge);
         // Newton system of eq. 26 (plus the offset row for footnote 5).
         unpack_into(&ghj[..ps], l, &mut h, k);
         let mut g = vec![0.0; k];
@@ -282,7 +289,10 @@ pub(crate) fn u_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> UStep 
     out
 }
 
-fn col_segment<'m>(m: &'m mut MatMut<'_, f64, usize, usize, isize, isize>, j: usize) -> &'m mut [f64] {
+fn col_segment<'m>(
+    m: &'m mut MatMut<'_, f64, usize, usize, isize, isize>,
+    j: usize,
+) -> &'m mut [f64] {
     m.rb_mut()
         .col_mut(j)
         .try_as_col_major_mut()
@@ -379,7 +389,13 @@ fn u_block<F: Family>(
     let mut trial = vec![0.0; rc];
     for j in 0..n {
         let x = &xaug[j * (l + 1)..(j + 1) * (l + 1)];
-        F::affine_means(&ublock, &x[..l], x[l], col_segment(&mut m, j), Some(&mut trial));
+        F::affine_means(
+            &ublock,
+            &x[..l],
+            x[l],
+            col_segment(&mut m, j),
+            Some(&mut trial),
+        );
     }
     let mut objectives = vec![0.0; rc];
     let mut backtracked = 0;
@@ -416,7 +432,9 @@ fn u_block<F: Family>(
         objectives[ii] = value;
     }
     let col_sums = if s.normalized {
-        (0..n).map(|j| col_segment(&mut m, j).iter().sum()).collect()
+        (0..n)
+            .map(|j| col_segment(&mut m, j).iter().sum())
+            .collect()
     } else {
         Vec::new()
     };

@@ -16,8 +16,11 @@ pub trait Compressor: Send + Sync {
 
     /// Coordinates b̃ of one distribution (for E-PCA: iterate eq. 26 with U
     /// fixed), optionally warm-started from earlier coordinates.
-    fn project(&self, distribution: &[f64], warm_start: Option<&[f64]>)
-    -> Result<Vec<f64>, EpcaError>;
+    fn project(
+        &self,
+        distribution: &[f64],
+        warm_start: Option<&[f64]>,
+    ) -> Result<Vec<f64>, EpcaError>;
 
     /// The distribution that coordinates stand for (eq. 28 for E-PCA),
     /// non-negative and summing to one.

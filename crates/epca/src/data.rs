@@ -22,7 +22,7 @@ impl<'a> Distributions<'a> {
         if n_rows == 0 || values.is_empty() {
             return Err(EpcaError::Empty);
         }
-        if values.len() % n_rows != 0 {
+        if !values.len().is_multiple_of(n_rows) {
             return Err(EpcaError::Size(format!(
                 "{} values do not fill whole columns of {n_rows} rows",
                 values.len()
@@ -127,11 +127,19 @@ mod tests {
         ));
         assert!(matches!(
             Distributions::new(&[1.0, f64::NAN], 2),
-            Err(EpcaError::NonFinite { row: 1, column: 0, .. })
+            Err(EpcaError::NonFinite {
+                row: 1,
+                column: 0,
+                ..
+            })
         ));
         assert!(matches!(
             Distributions::new(&[1.0, 0.0, -0.1, 1.0], 2),
-            Err(EpcaError::Negative { row: 0, column: 1, .. })
+            Err(EpcaError::Negative {
+                row: 0,
+                column: 1,
+                ..
+            })
         ));
         assert!(matches!(
             Distributions::new(&[1.0, 0.0, 0.0, 0.0], 2),

@@ -8,7 +8,9 @@ pub enum EpcaError {
     Size(String),
 
     /// The data matrix has no rows or no columns.
-    #[error("the data matrix is empty: it needs at least one row (state) and one column (distribution)")]
+    #[error(
+        "the data matrix is empty: it needs at least one row (state) and one column (distribution)"
+    )]
     Empty,
 
     /// An entry of the data is NaN or infinite.
@@ -23,7 +25,9 @@ pub enum EpcaError {
     },
 
     /// An entry of the data is negative.
-    #[error("entry (row {row}, column {column}) is negative ({value}); distributions and counts must be >= 0")]
+    #[error(
+        "entry (row {row}, column {column}) is negative ({value}); distributions and counts must be >= 0"
+    )]
     Negative {
         /// Row (state) index, from 0.
         row: usize,

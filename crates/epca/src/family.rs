@@ -45,7 +45,13 @@ pub trait Family: Copy + Default + Send + Sync + std::fmt::Debug + 'static {
 
     /// `out ← f(basis · coeffs + offset)` (basis: `out.len() × coeffs.len()`,
     /// column-major); returns Σ F(θ) and, when given, adds F(θ_i) to `acc[i]`.
-    fn affine_means(basis: &[f64], coeffs: &[f64], offset: f64, out: &mut [f64], acc: Option<&mut [f64]>) -> f64 {
+    fn affine_means(
+        basis: &[f64],
+        coeffs: &[f64],
+        offset: f64,
+        out: &mut [f64],
+        acc: Option<&mut [f64]>,
+    ) -> f64 {
         let rows = out.len();
         out.fill(offset);
         for (a, &c) in coeffs.iter().enumerate() {
@@ -124,7 +130,13 @@ impl Family for Exponential {
         vexp::exp_in_place(values)
     }
 
-    fn affine_means(basis: &[f64], coeffs: &[f64], offset: f64, out: &mut [f64], acc: Option<&mut [f64]>) -> f64 {
+    fn affine_means(
+        basis: &[f64],
+        coeffs: &[f64],
+        offset: f64,
+        out: &mut [f64],
+        acc: Option<&mut [f64]>,
+    ) -> f64 {
         vexp::affine_exp(basis, coeffs, offset, out, acc)
     }
 

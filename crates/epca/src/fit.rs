@@ -46,7 +46,14 @@ impl<F: Family> EpcaValidParams<F> {
     }
 }
 
-fn initial_state(rng: &mut ChaCha8Rng, d: usize, n: usize, l: usize, scale: f64, batched: bool) -> State {
+fn initial_state(
+    rng: &mut ChaCha8Rng,
+    d: usize,
+    n: usize,
+    l: usize,
+    scale: f64,
+    batched: bool,
+) -> State {
     let normal = Normal::new(0.0, scale).expect("scale was checked to be finite and > 0");
     let u = (0..d * l).map(|_| normal.sample(rng)).collect();
     let bt = (0..l * n).map(|_| normal.sample(rng)).collect();
@@ -54,7 +61,11 @@ fn initial_state(rng: &mut ChaCha8Rng, d: usize, n: usize, l: usize, scale: f64,
         u,
         bt,
         offsets: vec![0.0; n],
-        means: if batched { vec![0.0; d * n] } else { Vec::new() },
+        means: if batched {
+            vec![0.0; d * n]
+        } else {
+            Vec::new()
+        },
     }
 }
 
@@ -160,13 +171,15 @@ fn unbatched_total<F: Family>(p: &Problem, st: &State, s: Sweep) -> f64 {
     let (d, l) = (p.d, s.l);
     let mut total = 0.0;
     for j in 0..p.n {
-        let b = p.data.column(j);
-        for i in 0..d {
-            let mut theta = st.offsets[j];
-            for a in 0..l {
-                theta += st.u[a * d + i] * st.bt[j * l + a];
-            }
-            total += F::potential(F::mean(theta)) - b[i] * theta;
+        let bt_j = &st.bt[j * l..(j + 1) * l];
+        for (i, &b) in p.data.column(j).iter().enumerate() {
+            let theta = st.offsets[j]
+                + bt_j
+                    .iter()
+                    .enumerate()
+                    .map(|(a, &x)| st.u[a * d + i] * x)
+                    .sum::<f64>();
+            total += F::potential(F::mean(theta)) - b * theta;
         }
     }
     total
@@ -191,14 +204,23 @@ fn run<F: Family>(
     let mut best: Option<(State, Vec<f64>, f64, f64, StopReason, usize)> = None;
     let mut finals = Vec::with_capacity(params.restarts());
     for restart in 0..params.restarts() {
-        let st = initial_state(&mut rng, d, n, l, params.init_scale(), path == Path::Batched);
-        let (st, history, last, divergence, stop) = run_start(params, &p, st, restart, path, &mut observer);
+        let st = initial_state(
+            &mut rng,
+            d,
+            n,
+            l,
+            params.init_scale(),
+            path == Path::Batched,
+        );
+        let (st, history, last, divergence, stop) =
+            run_start(params, &p, st, restart, path, &mut observer);
         finals.push(last);
         if best.as_ref().is_none_or(|b| last < b.2) {
             best = Some((st, history, last, divergence, stop, restart));
         }
     }
-    let (st, history, objective, divergence, stop, best_restart) = best.expect("at least one restart ran");
+    let (st, history, objective, divergence, stop, best_restart) =
+        best.expect("at least one restart ran");
     let info = FitInfo {
         iterations: history.len() - 1,
         objective_history: history,
@@ -208,5 +230,14 @@ fn run<F: Family>(
         restart_objectives: finals,
         best_restart,
     };
-    Ok(EpcaModel::from_fit(d, l, params.is_normalized(), params.ridge(), st.u, st.bt, st.offsets, info))
+    Ok(EpcaModel::from_fit(
+        d,
+        l,
+        params.is_normalized(),
+        params.ridge(),
+        st.u,
+        st.bt,
+        st.offsets,
+        info,
+    ))
 }

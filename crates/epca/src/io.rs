@@ -15,7 +15,11 @@ pub const MAGIC: &[u8; 8] = b"EPCAMODL";
 /// Version of the layout after the magic.
 pub const FORMAT_VERSION: u32 = 1;
 
-pub(crate) fn write_model<T: Serialize>(mut w: impl Write, kind: &str, body: &T) -> Result<(), EpcaError> {
+pub(crate) fn write_model<T: Serialize>(
+    mut w: impl Write,
+    kind: &str,
+    body: &T,
+) -> Result<(), EpcaError> {
     w.write_all(MAGIC)?;
     w.write_all(&FORMAT_VERSION.to_le_bytes())?;
     let k = kind.as_bytes();
@@ -29,16 +33,23 @@ pub(crate) fn write_model<T: Serialize>(mut w: impl Write, kind: &str, body: &T)
 
 fn read_exact(r: &mut impl Read, buf: &mut [u8], what: &str) -> Result<(), EpcaError> {
     r.read_exact(buf).map_err(|e| match e.kind() {
-        std::io::ErrorKind::UnexpectedEof => EpcaError::Format(format!("the file ends inside the {what}")),
+        std::io::ErrorKind::UnexpectedEof => {
+            EpcaError::Format(format!("the file ends inside the {what}"))
+        }
         _ => EpcaError::Io(e),
     })
 }
 
-pub(crate) fn read_model<T: DeserializeOwned>(mut r: impl Read, kind: &str) -> Result<T, EpcaError> {
+pub(crate) fn read_model<T: DeserializeOwned>(
+    mut r: impl Read,
+    kind: &str,
+) -> Result<T, EpcaError> {
     let mut magic = [0u8; 8];
     read_exact(&mut r, &mut magic, "header")?;
     if &magic != MAGIC {
-        return Err(EpcaError::Format("it does not start with the epca magic bytes".into()));
+        return Err(EpcaError::Format(
+            "it does not start with the epca magic bytes".into(),
+        ));
     }
     let mut version = [0u8; 4];
     read_exact(&mut r, &mut version, "header")?;

@@ -67,7 +67,11 @@ pub use family::{Exponential, Family, Gaussian};
 pub use fitted::FittedModel;
 pub use io::{FORMAT_VERSION, MAGIC};
 pub use model::EpcaModel;
-pub use params::{DEFAULT_RIDGE, Epca, EpcaParams, EpcaValidParams, FitInfo, IterationReport, StopReason};
+pub use params::{
+    DEFAULT_RIDGE, Epca, EpcaParams, EpcaValidParams, FitInfo, IterationReport, StopReason,
+};
 pub use pca::{Pca, PcaModel};
 pub use recon::RECONSTRUCTION_FLOOR;
-pub use selection::{ErrorRow, ReconstructionErrors, SelectionEntry, Summary, error_table, reconstruction_errors};
+pub use selection::{
+    ErrorRow, ReconstructionErrors, SelectionEntry, Summary, error_table, reconstruction_errors,
+};

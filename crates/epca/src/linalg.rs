@@ -15,7 +15,10 @@ pub(crate) fn packed_kron_columns(src: &[f64], rows: usize, k: usize, out: &mut 
     let mut idx = 0;
     for a in 0..k {
         for b in a..k {
-            let (ca, cb) = (&src[a * rows..(a + 1) * rows], &src[b * rows..(b + 1) * rows]);
+            let (ca, cb) = (
+                &src[a * rows..(a + 1) * rows],
+                &src[b * rows..(b + 1) * rows],
+            );
             let dst = &mut out[idx * rows..(idx + 1) * rows];
             for ((d, x), y) in dst.iter_mut().zip(ca).zip(cb) {
                 *d = x * y;

@@ -220,9 +220,9 @@ impl<F: Family> EpcaModel<F> {
         let bt = MatRef::from_column_major_slice(&self.data.coordinates, l, n);
         let w = r * bt;
         let gram = &w * w.transpose();
-        let eig = gram
-            .self_adjoint_eigen(Side::Lower)
-            .map_err(|_| EpcaError::Decomposition("eigendecomposition of the coordinates' Gram matrix"))?;
+        let eig = gram.self_adjoint_eigen(Side::Lower).map_err(|_| {
+            EpcaError::Decomposition("eigendecomposition of the coordinates' Gram matrix")
+        })?;
         // Eigenvalues ascend; reverse to put the largest first.
         let p = eig.U().reverse_cols().to_owned();
         let u_new = &q * &p;
@@ -273,7 +273,9 @@ impl<F: Family> EpcaModel<F> {
             && data.ridge > 0.0
             && data.basis.iter().all(|v| v.is_finite());
         if !consistent {
-            return Err(EpcaError::Format("the stored sizes or values are inconsistent".into()));
+            return Err(EpcaError::Format(
+                "the stored sizes or values are inconsistent".into(),
+            ));
         }
         Ok(Self::from_data(data))
     }
@@ -321,7 +323,11 @@ impl<F: Family> Compressor for EpcaModel<F> {
     /// by guarded Newton steps (eq. 26; for the normalised link jointly with
     /// the column's offset). Starts from `warm_start`, or else from the mean
     /// training coordinates.
-    fn project(&self, distribution: &[f64], warm_start: Option<&[f64]>) -> Result<Vec<f64>, EpcaError> {
+    fn project(
+        &self,
+        distribution: &[f64],
+        warm_start: Option<&[f64]>,
+    ) -> Result<Vec<f64>, EpcaError> {
         let (d, l) = (self.data.dim, self.data.n_bases);
         let mass = validate_distribution(distribution, d)?;
         if let Some(w) = warm_start {

@@ -6,7 +6,7 @@ use std::marker::PhantomData;
 use serde::{Deserialize, Serialize};
 
 use crate::family::{Exponential, Family};
-use crate::{EpcaError, EpcaModel, Distributions};
+use crate::{Distributions, EpcaError, EpcaModel};
 
 /// The ridge λ of eq. 26/27: the penalised objective is
 /// L + (λ/2)(‖U‖² + ‖B̃‖²).

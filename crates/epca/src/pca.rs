@@ -72,7 +72,9 @@ impl Pca {
             .flat_map(|c| c.iter().zip(&mean).map(|(v, m)| v - m))
             .collect();
         let b = MatRef::from_column_major_slice(&centred, d, n);
-        let svd = b.thin_svd().map_err(|_| EpcaError::Decomposition("singular value decomposition"))?;
+        let svd = b
+            .thin_svd()
+            .map_err(|_| EpcaError::Decomposition("singular value decomposition"))?;
         let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
         let mut basis = vec![0.0; d * l];
         let mut coordinates = vec![0.0; l * n];
@@ -160,7 +162,9 @@ impl PcaModel {
             && m.coordinates.len() == n * m.n_bases
             && m.singular_values.len() == m.n_bases;
         if !consistent {
-            return Err(EpcaError::Format("the stored sizes are inconsistent".into()));
+            return Err(EpcaError::Format(
+                "the stored sizes are inconsistent".into(),
+            ));
         }
         Ok(m)
     }
@@ -186,7 +190,11 @@ impl Compressor for PcaModel {
     }
 
     /// b̃ = Uᵀ(b − μ): exact, so `warm_start` is not needed (it is ignored).
-    fn project(&self, distribution: &[f64], _warm_start: Option<&[f64]>) -> Result<Vec<f64>, EpcaError> {
+    fn project(
+        &self,
+        distribution: &[f64],
+        _warm_start: Option<&[f64]>,
+    ) -> Result<Vec<f64>, EpcaError> {
         validate_distribution(distribution, self.dim)?;
         let d = self.dim;
         Ok((0..self.n_bases)

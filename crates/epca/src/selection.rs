@@ -129,7 +129,8 @@ pub fn error_table<M: FittedModel>(
     (1..=max_bases)
         .map(|bases| {
             let model = fit(bases)?;
-            let train = reconstruction_errors(&model, training, Some(model.training_coordinates()))?;
+            let train =
+                reconstruction_errors(&model, training, Some(model.training_coordinates()))?;
             let held_out = held_out
                 .map(|h| reconstruction_errors(&model, h, None))
                 .transpose()?;
@@ -202,15 +203,24 @@ mod tests {
 
     #[test]
     fn csv_row_has_the_schema_columns() {
-        let s = Summary { mean: 0.5, std: 0.25 };
+        let s = Summary {
+            mean: 0.5,
+            std: 0.25,
+        };
         let e = ReconstructionErrors {
             kl: s,
             unnormalized_kl: s,
-            l2: Summary { mean: 1e-3, std: 0.0 },
+            l2: Summary {
+                mean: 1e-3,
+                std: 0.0,
+            },
         };
         let row = ErrorRow::new("epca", 3, &e);
         let line = row.to_csv_line();
-        assert_eq!(line.split(',').count(), ErrorRow::CSV_HEADER.split(',').count());
+        assert_eq!(
+            line.split(',').count(),
+            ErrorRow::CSV_HEADER.split(',').count()
+        );
         assert!(line.starts_with("epca,3,5e-1,2.5e-1,1e-3,0e0"));
     }
 }

@@ -25,7 +25,11 @@ fn random_case(seed: u64, d: usize, n: usize, l: usize) -> (Vec<f64>, State) {
         let s: f64 = col.iter().sum();
         col.iter_mut().for_each(|v| *v /= s);
     }
-    let mut r = |k: usize| (0..k).map(|_| rng.random_range(-1.0..1.0)).collect::<Vec<f64>>();
+    let mut r = |k: usize| {
+        (0..k)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect::<Vec<f64>>()
+    };
     let st = State {
         u: r(d * l),
         bt: r(l * n),
@@ -74,7 +78,15 @@ fn fd_check<F: Family>(normalized: bool, seed: u64) {
 
 /// Gradient and Hessian against central differences, the Hessian PSD, and
 /// the midpoint inequality along random chords.
-fn check_block(f: &mut dyn FnMut(&[f64]) -> f64, x: &[f64], k: usize, f0: f64, h: &[f64], g: &[f64], eps: f64) {
+fn check_block(
+    f: &mut dyn FnMut(&[f64]) -> f64,
+    x: &[f64],
+    k: usize,
+    f0: f64,
+    h: &[f64],
+    g: &[f64],
+    eps: f64,
+) {
     let scale = f0.abs().max(1.0);
     for a in 0..k {
         let mut xp = x.to_vec();
@@ -83,9 +95,17 @@ fn check_block(f: &mut dyn FnMut(&[f64]) -> f64, x: &[f64], k: usize, f0: f64, h
         xm[a] -= eps;
         let (fp, fm) = (f(&xp), f(&xm));
         let grad = (fp - fm) / (2.0 * eps);
-        assert!((grad - g[a]).abs() <= 1e-5 * scale, "gradient {a}: fd {grad} vs {}", g[a]);
+        assert!(
+            (grad - g[a]).abs() <= 1e-5 * scale,
+            "gradient {a}: fd {grad} vs {}",
+            g[a]
+        );
         let second = (fp - 2.0 * f0 + fm) / (eps * eps);
-        assert!((second - h[a * k + a]).abs() <= 1e-3 * scale, "hessian {a}: fd {second} vs {}", h[a * k + a]);
+        assert!(
+            (second - h[a * k + a]).abs() <= 1e-3 * scale,
+            "hessian {a}: fd {second} vs {}",
+            h[a * k + a]
+        );
         for c in 0..k {
             assert!((h[a * k + c] - h[c * k + a]).abs() <= 1e-12 * scale);
         }
@@ -93,9 +113,17 @@ fn check_block(f: &mut dyn FnMut(&[f64]) -> f64, x: &[f64], k: usize, f0: f64, h
     // vᵀ H v ≥ 0 and midpoint convexity for a few directions.
     for t in 0..6 {
         let v: Vec<f64> = (0..x.len())
-            .map(|a| if a < k { ((a * 7 + t * 3) % 5) as f64 - 2.0 } else { 0.0 })
+            .map(|a| {
+                if a < k {
+                    ((a * 7 + t * 3) % 5) as f64 - 2.0
+                } else {
+                    0.0
+                }
+            })
             .collect();
-        let vhv: f64 = (0..k).map(|a| (0..k).map(|c| v[a] * h[a * k + c] * v[c]).sum::<f64>()).sum();
+        let vhv: f64 = (0..k)
+            .map(|a| (0..k).map(|c| v[a] * h[a * k + c] * v[c]).sum::<f64>())
+            .sum();
         assert!(vhv >= -1e-12 * scale);
         let y: Vec<f64> = x.iter().zip(&v).map(|(a, b)| a + 0.7 * b).collect();
         let mid: Vec<f64> = x.iter().zip(&y).map(|(a, b)| 0.5 * (a + b)).collect();
@@ -137,13 +165,29 @@ fn batched_sweep_matches_the_straightforward_one() {
         let (d, n, l) = (300, 37, 3);
         let (data, _) = random_case(5, d, n, l);
         let dist = Distributions::new(&data, d).unwrap();
-        let params = Epca::params(l).normalized(normalized).seed(9).max_iterations(15).tolerance(0.0).check().unwrap();
+        let params = Epca::params(l)
+            .normalized(normalized)
+            .seed(9)
+            .max_iterations(15)
+            .tolerance(0.0)
+            .check()
+            .unwrap();
         let mut reports: Vec<IterationReport> = Vec::new();
-        let a = params.fit_with_observer(dist, |r| reports.push(*r)).unwrap();
+        let a = params
+            .fit_with_observer(dist, |r| reports.push(*r))
+            .unwrap();
         let b = params.fit_unbatched(dist, |_| {}).unwrap();
         assert_eq!(reports.len(), 15);
-        assert_eq!(a.info().objective_history.len(), b.info().objective_history.len());
-        for (x, y) in a.info().objective_history.iter().zip(&b.info().objective_history) {
+        assert_eq!(
+            a.info().objective_history.len(),
+            b.info().objective_history.len()
+        );
+        for (x, y) in a
+            .info()
+            .objective_history
+            .iter()
+            .zip(&b.info().objective_history)
+        {
             assert!((x - y).abs() <= 1e-8 * x.abs().max(1.0), "{x} vs {y}");
         }
         for (x, y) in a.basis().iter().zip(b.basis()) {

@@ -6,10 +6,17 @@
 use crate::batched::Sweep;
 use crate::family::Family;
 use crate::linalg::newton_direction;
-use crate::problem::{Problem, State, backtrack, half_ridge};
+use crate::problem::{Problem, State, backtrack, dot, half_ridge};
 
 /// Penalised objective of column j at x = [b̃_j; c_j] and f(θ) into `means`.
-pub(crate) fn column_objective<F: Family>(p: &Problem, u: &[f64], s: Sweep, j: usize, x: &[f64], means: &mut [f64]) -> f64 {
+pub(crate) fn column_objective<F: Family>(
+    p: &Problem,
+    u: &[f64],
+    s: Sweep,
+    j: usize,
+    x: &[f64],
+    means: &mut [f64],
+) -> f64 {
     let (d, l) = (p.d, s.l);
     let b = p.data.column(j);
     let mut value = 0.0;
@@ -25,17 +32,21 @@ pub(crate) fn column_objective<F: Family>(p: &Problem, u: &[f64], s: Sweep, j: u
 }
 
 /// Penalised objective of row i of U at x and f(θ) into `means`.
-pub(crate) fn row_objective<F: Family>(p: &Problem, st: &State, s: Sweep, i: usize, x: &[f64], means: &mut [f64]) -> f64 {
+pub(crate) fn row_objective<F: Family>(
+    p: &Problem,
+    st: &State,
+    s: Sweep,
+    i: usize,
+    x: &[f64],
+    means: &mut [f64],
+) -> f64 {
     let (d, l) = (p.d, s.l);
     let values = p.data.values();
     let mut value = 0.0;
-    for j in 0..p.n {
-        let mut theta = st.offsets[j];
-        for a in 0..l {
-            theta += x[a] * st.bt[j * l + a];
-        }
-        means[j] = F::mean(theta);
-        value += F::potential(means[j]) - values[j * d + i] * theta;
+    for (j, mean) in means.iter_mut().enumerate().take(p.n) {
+        let theta = st.offsets[j] + dot(x, &st.bt[j * l..(j + 1) * l]);
+        *mean = F::mean(theta);
+        value += F::potential(*mean) - values[j * d + i] * theta;
     }
     value + half_ridge(x, s.ridge)
 }

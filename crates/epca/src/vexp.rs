@@ -19,8 +19,8 @@ const LOG2E: f64 = std::f64::consts::LOG2_E;
 /// 1.5 · 2^52: adding it rounds to an integer held in the low mantissa bits.
 const MAGIC: f64 = 6_755_399_441_055_744.0;
 /// ln 2 split in a high part with trailing zero bits and a low part (fdlibm).
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76);
 /// Taylor coefficients 1/k!, k = 13 down to 0 (|r| ≤ ln2/2, error < 1e-17).
 const COEFFS: [f64; 14] = [
     1.0 / 6_227_020_800.0,
@@ -87,7 +87,10 @@ fn exp_lanes4<S: Simd>(simd: S, x: [S::f64s; 4]) -> [S::f64s; 4] {
     }
     let mut out = p;
     for i in 0..4 {
-        let k_bits = simd.sub_u64s(simd.transmute_u64s_f64s(t[i]), simd.splat_u64s(MAGIC.to_bits()));
+        let k_bits = simd.sub_u64s(
+            simd.transmute_u64s_f64s(t[i]),
+            simd.splat_u64s(MAGIC.to_bits()),
+        );
         let scale = simd.mul_u64s(
             simd.add_u64s(k_bits, simd.splat_u64s(1023)),
             simd.splat_u64s(1 << 52),
@@ -188,7 +191,9 @@ impl WithSimd for AffineExp<'_> {
             }
             Some(acc) => {
                 let (acc_head, acc_tail) = S::as_mut_simd_f64s(acc);
-                let mut blocks = out_head.chunks_exact_mut(4).zip(acc_head.chunks_exact_mut(4));
+                let mut blocks = out_head
+                    .chunks_exact_mut(4)
+                    .zip(acc_head.chunks_exact_mut(4));
                 let mut k = 0;
                 for (o, a) in &mut blocks {
                     let t = [theta(k), theta(k + 1), theta(k + 2), theta(k + 3)];
@@ -222,7 +227,12 @@ impl WithSimd for AffineExp<'_> {
 }
 
 #[inline(always)]
-fn tail_exp<S: Simd>(simd: S, cols: &[(&[S::f64s], &[f64])], coeffs: &[S::f64s], offset: S::f64s) -> S::f64s {
+fn tail_exp<S: Simd>(
+    simd: S,
+    cols: &[(&[S::f64s], &[f64])],
+    coeffs: &[S::f64s],
+    offset: S::f64s,
+) -> S::f64s {
     let mut t = offset;
     for ((_, tail), &c) in cols.iter().zip(coeffs) {
         t = simd.mul_add_f64s(simd.partial_load_f64s(tail), c, t);
@@ -273,7 +283,16 @@ mod tests {
         let mut xs: Vec<f64> = (0..n)
             .map(|k| -750.0 + 1500.0 * k as f64 / (n - 1) as f64)
             .collect();
-        xs.extend([EXP_MIN_ARG, EXP_MAX_ARG, 0.0, -0.0, 1e-300, -1e-300, 0.5, -0.34657359]);
+        xs.extend([
+            EXP_MIN_ARG,
+            EXP_MAX_ARG,
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            0.5,
+            -0.34657359,
+        ]);
         let mut ys = xs.clone();
         exp_in_place(&mut ys);
         let mut worst = 0;
@@ -307,7 +326,9 @@ mod tests {
         let mut out = vec![0.0; 37];
         let mut acc = vec![1.0; 37];
         let s = affine_exp(&basis, &coeffs, 0.25, &mut out, Some(&mut acc));
-        let mut plain: Vec<f64> = (0..37).map(|i| 0.25 + 0.5 * basis[i] + -1.5 * basis[37 + i]).collect();
+        let mut plain: Vec<f64> = (0..37)
+            .map(|i| 0.25 + 0.5 * basis[i] + -1.5 * basis[37 + i])
+            .collect();
         let s2 = exp_in_place(&mut plain);
         assert!((s - s2).abs() <= 1e-13 * s2);
         for i in 0..37 {

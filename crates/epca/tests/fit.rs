@@ -10,7 +10,10 @@ use epca::{
 };
 
 fn mean_kl<M: FittedModel>(m: &M, data: Distributions<'_>) -> f64 {
-    reconstruction_errors(m, data, Some(m.training_coordinates())).unwrap().kl.mean
+    reconstruction_errors(m, data, Some(m.training_coordinates()))
+        .unwrap()
+        .kl
+        .mean
 }
 
 #[test]
@@ -28,7 +31,11 @@ fn recovers_exact_low_rank_exponential_data() {
     let kl = mean_kl(&model, dist);
     assert!(kl < 1e-6, "mean KL {kl} after {:?}", model.info().stop);
     // One basis fewer than the rank + constant cannot do it.
-    let small = Epca::params(1).max_iterations(300).seed(7).fit(dist).unwrap();
+    let small = Epca::params(1)
+        .max_iterations(300)
+        .seed(7)
+        .fit(dist)
+        .unwrap();
     assert!(mean_kl(&small, dist) > 100.0 * kl);
 }
 
@@ -69,8 +76,18 @@ fn gaussian_family_equals_uncentred_pca() {
             .unwrap();
         let ep = reconstruction_errors(&pca, dist, Some(pca.coordinates())).unwrap();
         let eg = reconstruction_errors(&g, dist, Some(g.coordinates())).unwrap();
-        assert!((ep.l2.mean - eg.l2.mean).abs() < 1e-8, "l={l}: {} vs {}", ep.l2.mean, eg.l2.mean);
-        assert!((ep.kl.mean - eg.kl.mean).abs() < 1e-6 * ep.kl.mean.max(1e-3), "l={l}: {} vs {}", ep.kl.mean, eg.kl.mean);
+        assert!(
+            (ep.l2.mean - eg.l2.mean).abs() < 1e-8,
+            "l={l}: {} vs {}",
+            ep.l2.mean,
+            eg.l2.mean
+        );
+        assert!(
+            (ep.kl.mean - eg.kl.mean).abs() < 1e-6 * ep.kl.mean.max(1e-3),
+            "l={l}: {} vs {}",
+            ep.kl.mean,
+            eg.kl.mean
+        );
     }
 }
 
@@ -80,8 +97,18 @@ fn projecting_a_training_column_reproduces_its_reconstruction() {
     let data = common::low_rank_exp(5, d, n, r);
     let dist = Distributions::new(&data, d).unwrap();
     for model in [
-        Epca::params(r + 1).max_iterations(1000).tolerance(1e-13).seed(2).fit(dist).unwrap(),
-        Epca::normalized(r).max_iterations(1000).tolerance(1e-13).seed(2).fit(dist).unwrap(),
+        Epca::params(r + 1)
+            .max_iterations(1000)
+            .tolerance(1e-13)
+            .seed(2)
+            .fit(dist)
+            .unwrap(),
+        Epca::normalized(r)
+            .max_iterations(1000)
+            .tolerance(1e-13)
+            .seed(2)
+            .fit(dist)
+            .unwrap(),
     ] {
         let l = model.n_bases();
         for j in [0, 7, 39] {
@@ -112,17 +139,36 @@ fn degenerate_data_gives_a_result_or_an_error_never_nan() {
         col[3] = 0.5;
         col[4] = 0.5;
     }
-    let single: Vec<f64> = (0..d).map(|i| if i < 3 { 1.0 / 3.0 } else { 0.0 }).collect();
-    let cases: [(&str, &[f64]); 3] = [("one-hot", &one_hot), ("duplicates", &duplicates), ("single", &single)];
+    let single: Vec<f64> = (0..d)
+        .map(|i| if i < 3 { 1.0 / 3.0 } else { 0.0 })
+        .collect();
+    let cases: [(&str, &[f64]); 3] = [
+        ("one-hot", &one_hot),
+        ("duplicates", &duplicates),
+        ("single", &single),
+    ];
     for (name, data) in cases {
         let dist = Distributions::new(data, d).unwrap();
         for l in [1, 3, 8] {
             for normalized in [false, true] {
-                let m = Epca::params(l).normalized(normalized).max_iterations(60).fit(dist).unwrap();
-                assert!(m.basis().iter().chain(m.coordinates()).all(|v| v.is_finite()), "{name} l={l}");
+                let m = Epca::params(l)
+                    .normalized(normalized)
+                    .max_iterations(60)
+                    .fit(dist)
+                    .unwrap();
+                assert!(
+                    m.basis()
+                        .iter()
+                        .chain(m.coordinates())
+                        .all(|v| v.is_finite()),
+                    "{name} l={l}"
+                );
                 assert!(m.info().objective_history.iter().all(|v| v.is_finite()));
                 let e = reconstruction_errors(&m, dist, Some(m.coordinates())).unwrap();
-                assert!(e.kl.mean.is_finite() && e.l2.mean.is_finite(), "{name} l={l}");
+                assert!(
+                    e.kl.mean.is_finite() && e.l2.mean.is_finite(),
+                    "{name} l={l}"
+                );
                 let p = m.project(dist.column(0), None).unwrap();
                 assert!(p.iter().all(|v| v.is_finite()));
             }
@@ -131,7 +177,10 @@ fn degenerate_data_gives_a_result_or_an_error_never_nan() {
                     let e = reconstruction_errors(&p, dist, Some(p.coordinates())).unwrap();
                     assert!(e.kl.mean.is_finite());
                 }
-                Err(err) => assert!(matches!(err, EpcaError::TooManyBases { .. }), "{name}: {err}"),
+                Err(err) => assert!(
+                    matches!(err, EpcaError::TooManyBases { .. }),
+                    "{name}: {err}"
+                ),
             }
         }
     }
@@ -147,8 +196,18 @@ fn same_seed_same_bits_whatever_the_thread_count() {
     let data = common::blobs(8, d, n);
     let dist = Distributions::new(&data, d).unwrap();
     let run = |threads: usize, normalized: bool| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| Epca::params(3).normalized(normalized).max_iterations(12).seed(11).fit(dist).unwrap())
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            Epca::params(3)
+                .normalized(normalized)
+                .max_iterations(12)
+                .seed(11)
+                .fit(dist)
+                .unwrap()
+        })
     };
     for normalized in [false, true] {
         let a = run(1, normalized);
@@ -158,7 +217,11 @@ fn same_seed_same_bits_whatever_the_thread_count() {
         assert_eq!(a.info().objective_history, b.info().objective_history);
     }
     let c = run(2, false);
-    let other = Epca::params(3).max_iterations(12).seed(12).fit(dist).unwrap();
+    let other = Epca::params(3)
+        .max_iterations(12)
+        .seed(12)
+        .fit(dist)
+        .unwrap();
     assert_ne!(c.basis(), other.basis());
 }
 
@@ -172,14 +235,20 @@ fn orthonormalisation_keeps_the_product_and_makes_u_orthonormal() {
     let l = 3;
     for a in 0..l {
         for b in 0..l {
-            let dotp: f64 = (0..d).map(|i| o.basis()[a * d + i] * o.basis()[b * d + i]).sum();
+            let dotp: f64 = (0..d)
+                .map(|i| o.basis()[a * d + i] * o.basis()[b * d + i])
+                .sum();
             assert!((dotp - f64::from(u8::from(a == b))).abs() < 1e-10);
         }
     }
     for j in 0..n {
         for i in 0..d {
-            let x: f64 = (0..l).map(|a| m.basis()[a * d + i] * m.coordinates()[j * l + a]).sum();
-            let y: f64 = (0..l).map(|a| o.basis()[a * d + i] * o.coordinates()[j * l + a]).sum();
+            let x: f64 = (0..l)
+                .map(|a| m.basis()[a * d + i] * m.coordinates()[j * l + a])
+                .sum();
+            let y: f64 = (0..l)
+                .map(|a| o.basis()[a * d + i] * o.coordinates()[j * l + a])
+                .sum();
             assert!((x - y).abs() < 1e-9 * (1.0 + x.abs()));
         }
     }
@@ -190,23 +259,48 @@ fn stop_reasons_and_observer() {
     let (d, n) = (20, 15);
     let data = common::blobs(3, d, n);
     let dist = Distributions::new(&data, d).unwrap();
-    let p = Epca::params(2).max_iterations(5).tolerance(0.0).check().unwrap();
+    let p = Epca::params(2)
+        .max_iterations(5)
+        .tolerance(0.0)
+        .check()
+        .unwrap();
     let mut seen = Vec::new();
-    let m = p.fit_with_observer(dist, |r| seen.push((r.iteration, r.objective))).unwrap();
+    let m = p
+        .fit_with_observer(dist, |r| seen.push((r.iteration, r.objective)))
+        .unwrap();
     assert_eq!(m.info().stop, StopReason::MaxIterations);
     assert_eq!(m.info().iterations, 5);
     assert_eq!(seen.len(), 5);
-    assert_eq!(seen.last().unwrap().1, *m.info().objective_history.last().unwrap());
-    let loose = Epca::params(2).max_iterations(1000).tolerance(1e-3).fit(dist).unwrap();
+    assert_eq!(
+        seen.last().unwrap().1,
+        *m.info().objective_history.last().unwrap()
+    );
+    let loose = Epca::params(2)
+        .max_iterations(1000)
+        .tolerance(1e-3)
+        .fit(dist)
+        .unwrap();
     assert_eq!(loose.info().stop, StopReason::Converged);
     assert!(loose.info().iterations < 1000);
-    let eps = Epca::params(2).max_iterations(1000).min_loss(1e9).fit(dist).unwrap();
+    let eps = Epca::params(2)
+        .max_iterations(1000)
+        .min_loss(1e9)
+        .fit(dist)
+        .unwrap();
     assert_eq!(eps.info().stop, StopReason::MinLoss);
     assert_eq!(eps.info().iterations, 1);
-    let restarts = Epca::params(2).max_iterations(20).restarts(3).fit(dist).unwrap();
+    let restarts = Epca::params(2)
+        .max_iterations(20)
+        .restarts(3)
+        .fit(dist)
+        .unwrap();
     let info = restarts.info();
     assert_eq!(info.restart_objectives.len(), 3);
-    let best = info.restart_objectives.iter().cloned().fold(f64::INFINITY, f64::min);
+    let best = info
+        .restart_objectives
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
     assert_eq!(info.restart_objectives[info.best_restart], best);
 }
 
@@ -217,16 +311,47 @@ fn each_parameter_rule_is_checked() {
         other => panic!("expected an error for {name}, got {other:?}"),
     };
     bad(Epca::params(0).check().map(|_| ()), "n_bases");
-    bad(Epca::params(2).max_iterations(0).check().map(|_| ()), "max_iterations");
-    bad(Epca::params(2).tolerance(-1.0).check().map(|_| ()), "tolerance");
-    bad(Epca::params(2).tolerance(f64::NAN).check().map(|_| ()), "tolerance");
-    bad(Epca::params(2).min_loss(-1.0).check().map(|_| ()), "min_loss");
+    bad(
+        Epca::params(2).max_iterations(0).check().map(|_| ()),
+        "max_iterations",
+    );
+    bad(
+        Epca::params(2).tolerance(-1.0).check().map(|_| ()),
+        "tolerance",
+    );
+    bad(
+        Epca::params(2).tolerance(f64::NAN).check().map(|_| ()),
+        "tolerance",
+    );
+    bad(
+        Epca::params(2).min_loss(-1.0).check().map(|_| ()),
+        "min_loss",
+    );
     bad(Epca::params(2).restarts(0).check().map(|_| ()), "restarts");
     bad(Epca::params(2).ridge(0.0).check().map(|_| ()), "ridge");
-    bad(Epca::params(2).init_scale(f64::INFINITY).check().map(|_| ()), "init_scale");
-    let ok = Epca::params(2).max_iterations(3).tolerance(0.5).restarts(2).seed(4).ridge(1e-3).check().unwrap();
-    assert_eq!((ok.n_bases(), ok.max_iterations(), ok.restarts(), ok.seed()), (2, 3, 2, 4));
-    assert_eq!(Pca::params(0).fit(Distributions::new(&[1.0], 1).unwrap()).err().map(|e| e.to_string()).is_some(), true);
+    bad(
+        Epca::params(2)
+            .init_scale(f64::INFINITY)
+            .check()
+            .map(|_| ()),
+        "init_scale",
+    );
+    let ok = Epca::params(2)
+        .max_iterations(3)
+        .tolerance(0.5)
+        .restarts(2)
+        .seed(4)
+        .ridge(1e-3)
+        .check()
+        .unwrap();
+    assert_eq!(
+        (ok.n_bases(), ok.max_iterations(), ok.restarts(), ok.seed()),
+        (2, 3, 2, 4)
+    );
+    assert!(matches!(
+        Pca::params(0).fit(Distributions::new(&[1.0], 1).unwrap()),
+        Err(EpcaError::InvalidParameter { name: "n_bases", .. })
+    ));
 }
 
 #[test]
@@ -235,12 +360,27 @@ fn project_and_reconstruct_reject_bad_input() {
     let data = common::blobs(1, d, 8);
     let dist = Distributions::new(&data, d).unwrap();
     let m = Epca::params(2).max_iterations(10).fit(dist).unwrap();
-    assert!(matches!(m.project(&[0.5; 9], None), Err(EpcaError::Size(_))));
-    assert!(matches!(m.project(&[0.0; 10], None), Err(EpcaError::ZeroColumn { .. })));
+    assert!(matches!(
+        m.project(&[0.5; 9], None),
+        Err(EpcaError::Size(_))
+    ));
+    assert!(matches!(
+        m.project(&[0.0; 10], None),
+        Err(EpcaError::ZeroColumn { .. })
+    ));
     let mut neg = vec![0.1; 10];
     neg[2] = -0.1;
-    assert!(matches!(m.project(&neg, None), Err(EpcaError::Negative { row: 2, .. })));
-    assert!(matches!(m.project(dist.column(0), Some(&[1.0])), Err(EpcaError::Size(_))));
-    assert!(matches!(m.reconstruct(&[1.0, f64::NAN]), Err(EpcaError::Size(_))));
+    assert!(matches!(
+        m.project(&neg, None),
+        Err(EpcaError::Negative { row: 2, .. })
+    ));
+    assert!(matches!(
+        m.project(dist.column(0), Some(&[1.0])),
+        Err(EpcaError::Size(_))
+    ));
+    assert!(matches!(
+        m.reconstruct(&[1.0, f64::NAN]),
+        Err(EpcaError::Size(_))
+    ));
     assert!(matches!(m.reconstruct(&[1.0]), Err(EpcaError::Size(_))));
 }

@@ -1,4 +1,5 @@
 //! Shared generators for the integration tests.
+#![allow(dead_code)] // each test binary uses a different subset
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
