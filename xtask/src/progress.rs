@@ -11,5 +11,7 @@ pub fn bar(stage: &str, len: u64) -> ProgressBar {
         bar.set_style(style.progress_chars("=> "));
     }
     bar.set_prefix(stage.to_string());
+    // One policy evaluation can take minutes: keep the clock moving.
+    bar.enable_steady_tick(std::time::Duration::from_millis(250));
     bar
 }

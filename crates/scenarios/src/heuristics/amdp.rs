@@ -166,17 +166,20 @@ impl Amdp {
                 residual = residual.max((best - values[x]).abs());
                 values[x] = best;
             }
+            if residual <= limits.tolerance {
+                return Ok(());
+            }
             if !residual.is_finite() || iteration == limits.max_iterations {
                 return Err(ScenarioError::NotConverged {
                     iterations: iteration,
                     residual,
                 });
             }
-            if residual <= limits.tolerance {
-                return Ok(());
-            }
         }
-        Ok(())
+        Err(ScenarioError::NotConverged {
+            iterations: 0,
+            residual: f64::INFINITY,
+        })
     }
 
     /// The augmented state `argmax b · bins + entropy bin`.

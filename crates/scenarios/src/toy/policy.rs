@@ -223,15 +223,8 @@ pub fn evaluate_compressed<C: Compressor>(
         )));
     }
     let initial_value = plan.value_at(mdp.initial_coordinates())?;
-    let values = plan.values();
-    // `new` only checks sizes, which do not change between trials: checked
-    // once here, the factory below cannot fail.
-    CompressedController::new(&mdp, &plan.averager, values)?;
-    let make = || {
-        CompressedController::new(&mdp, &plan.averager, values)
-            .expect("sizes were checked before the trials")
-    };
-    let eval = evaluate_with(toy, make, settings, seed)?;
+    let prototype = CompressedController::new(&mdp, &plan.averager, plan.values())?;
+    let eval = evaluate_with(toy, || prototype.clone(), settings, seed)?;
     Ok(CompressedPolicy {
         row: PolicyRow::from_evaluation(method, Some(compressor.n_bases()), &eval, toy),
         support_points: plan.averager.n_points(),
