@@ -19,6 +19,10 @@ use crate::{Compressor, EpcaError, io, recon};
 
 /// Newton iterations allowed when projecting one distribution.
 const PROJECT_MAX_ITERATIONS: usize = 100;
+/// Entries below this fraction of max b get this weight in the cold start.
+const START_WEIGHT_FLOOR: f64 = 1e-3;
+/// Entries below this fraction of max b are aimed at this value in the cold start.
+const START_TARGET_FLOOR: f64 = 1e-9;
 /// Largest increase of any natural parameter tried first by the
 /// projection's line search.
 const MAX_THETA_STEP: f64 = 4.0;
@@ -144,21 +148,22 @@ impl<F: Family> EpcaModel<F> {
     /// A starting point for projecting `b` without a warm start: the
     /// weighted least-squares fit of U x (+ c) to f⁻¹(b) with weights f'(θ)
     /// at θ = f⁻¹(b) — one IRLS step (eq. 25) taken from the data itself —
-    /// with entries below 1e-3 · max b raised to that floor. Falls back to
-    /// the mean training coordinates.
+    /// with small entries weighted as 1e-3 · max b and aimed at 1e-9 · max b
+    /// (so the many empty cells neither dominate nor carry much mass). Falls
+    /// back to the mean training coordinates.
     fn cold_start(&self, b: &[f64]) -> Vec<f64> {
         let (d, l) = (self.data.dim, self.data.n_bases);
         let normalized = self.data.normalized;
         let k = l + usize::from(normalized);
         let ps = packed_len(l);
         let q = ps + l + 1;
-        let floor = 1e-3 * b.iter().copied().fold(0.0, f64::max);
+        let max = b.iter().copied().fold(0.0, f64::max);
+        let (weight_floor, target_floor) = (START_WEIGHT_FLOOR * max, START_TARGET_FLOOR * max);
         let mut w = vec![0.0; d];
         let mut wt = vec![0.0; d];
         for ((wi, wti), &bi) in w.iter_mut().zip(wt.iter_mut()).zip(b) {
-            let m = bi.max(floor);
-            *wi = F::variance(m);
-            *wti = *wi * F::natural_of_mean(m);
+            *wi = F::variance(bi.max(weight_floor));
+            *wti = *wi * F::natural_of_mean(bi.max(target_floor));
         }
         let kref = MatRef::from_column_major_slice(&self.kmat, d, q);
         let mut g = vec![0.0; q];
