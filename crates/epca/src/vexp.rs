@@ -1,4 +1,4 @@
-//! A vectorised, clamped exponential (range reduction plus a degree-13
+//! A vectorised, clamped exponential (range reduction plus a degree-12
 //! polynomial) over pulp's safe SIMD layer. E-PCA evaluates about 20 M
 //! exponentials per sweep on the people problem, so this is where much of
 //! the fit's speed is won (DESIGN numerics notes).
@@ -21,9 +21,9 @@ const MAGIC: f64 = 6_755_399_441_055_744.0;
 /// ln 2 split in a high part with trailing zero bits and a low part (fdlibm).
 const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
 const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76);
-/// Taylor coefficients 1/k!, k = 13 down to 0 (|r| ≤ ln2/2, error < 1e-17).
-const COEFFS: [f64; 14] = [
-    1.0 / 6_227_020_800.0,
+/// Taylor coefficients 1/k!, k = 12 down to 0 (|r| ≤ ln2/2: truncation
+/// error < 2e-16 relative; within 2 ulp of `f64::exp` in total, tested).
+const COEFFS: [f64; 13] = [
     1.0 / 479_001_600.0,
     1.0 / 39_916_800.0,
     1.0 / 3_628_800.0,
@@ -133,6 +133,9 @@ pub(crate) fn exp_in_place(values: &mut [f64]) -> f64 {
     Arch::new().dispatch(ExpInPlace { values })
 }
 
+/// Bases handled without a heap allocation in [`affine_exp`].
+const INLINE_BASES: usize = 12;
+
 struct AffineExp<'a> {
     basis: &'a [f64],
     coeffs: &'a [f64],
@@ -148,16 +151,31 @@ impl WithSimd for AffineExp<'_> {
     fn with_simd<S: Simd>(self, simd: S) -> f64 {
         let rows = self.out.len();
         let l = self.coeffs.len();
-        let cols: Vec<(&[S::f64s], &[f64])> = (0..l)
-            .map(|a| S::as_simd_f64s(&self.basis[a * rows..(a + 1) * rows]))
-            .collect();
-        let coeffs: Vec<S::f64s> = self.coeffs.iter().map(|&c| simd.splat_f64s(c)).collect();
+        // Up to INLINE_BASES columns live on the stack (this runs once per
+        // column segment, tens of thousands of times per sweep).
+        let empty: (&[S::f64s], &[f64]) = (&[], &[]);
+        let mut cols_inline = [empty; INLINE_BASES];
+        let mut coeffs_inline = [simd.splat_f64s(0.0); INLINE_BASES];
+        let (cols_heap, coeffs_heap): (Vec<(&[S::f64s], &[f64])>, Vec<S::f64s>);
+        let (cols, coeffs): (&[(&[S::f64s], &[f64])], &[S::f64s]) = if l <= INLINE_BASES {
+            for a in 0..l {
+                cols_inline[a] = S::as_simd_f64s(&self.basis[a * rows..(a + 1) * rows]);
+                coeffs_inline[a] = simd.splat_f64s(self.coeffs[a]);
+            }
+            (&cols_inline[..l], &coeffs_inline[..l])
+        } else {
+            cols_heap = (0..l)
+                .map(|a| S::as_simd_f64s(&self.basis[a * rows..(a + 1) * rows]))
+                .collect();
+            coeffs_heap = self.coeffs.iter().map(|&c| simd.splat_f64s(c)).collect();
+            (&cols_heap, &coeffs_heap)
+        };
         let offset = simd.splat_f64s(self.offset);
         let (out_head, out_tail) = S::as_mut_simd_f64s(self.out);
         let mut sum = simd.splat_f64s(0.0);
         let theta = |k: usize| {
             let mut t = offset;
-            for ((col, _), &c) in cols.iter().zip(&coeffs) {
+            for ((col, _), &c) in cols.iter().zip(coeffs) {
                 t = simd.mul_add_f64s(col[k], c, t);
             }
             t
@@ -183,7 +201,7 @@ impl WithSimd for AffineExp<'_> {
                 }
                 let mut total = simd.reduce_sum_f64s(sum);
                 if !out_tail.is_empty() {
-                    let e = tail_exp(simd, &cols, &coeffs, offset);
+                    let e = tail_exp(simd, cols, coeffs, offset);
                     simd.partial_store_f64s(out_tail, e);
                     total += out_tail.iter().sum::<f64>();
                 }
@@ -214,7 +232,7 @@ impl WithSimd for AffineExp<'_> {
                 }
                 let mut total = simd.reduce_sum_f64s(sum);
                 if !out_tail.is_empty() {
-                    let e = tail_exp(simd, &cols, &coeffs, offset);
+                    let e = tail_exp(simd, cols, coeffs, offset);
                     simd.partial_store_f64s(out_tail, e);
                     let a = simd.partial_load_f64s(acc_tail);
                     simd.partial_store_f64s(acc_tail, simd.add_f64s(a, e));
@@ -334,6 +352,18 @@ mod tests {
         for i in 0..37 {
             assert!(ulps(out[i], plain[i]) <= 2);
             assert_eq!(acc[i], 1.0 + out[i]);
+        }
+        // More bases than fit on the stack take the heap path, same results.
+        let many = INLINE_BASES + 1;
+        let wide: Vec<f64> = (0..37 * many)
+            .map(|k| (k as f64 * 0.11).cos() * 0.1)
+            .collect();
+        let cs: Vec<f64> = (0..many).map(|a| a as f64 * 0.3 - 1.0).collect();
+        let mut o2 = vec![0.0; 37];
+        affine_exp(&wide, &cs, -0.5, &mut o2, None);
+        for (i, &v) in o2.iter().enumerate() {
+            let t: f64 = -0.5 + (0..many).map(|a| wide[a * 37 + i] * cs[a]).sum::<f64>();
+            assert!(ulps(v, t.exp()) <= 4, "{v} vs {}", t.exp());
         }
     }
 
