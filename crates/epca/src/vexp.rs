@@ -133,6 +133,9 @@ pub(crate) fn exp_in_place(values: &mut [f64]) -> f64 {
     Arch::new().dispatch(ExpInPlace { values })
 }
 
+/// One basis column split into SIMD vectors and a scalar tail.
+type Column<'a, S> = (&'a [<S as Simd>::f64s], &'a [f64]);
+
 /// Bases handled without a heap allocation in [`affine_exp`].
 const INLINE_BASES: usize = 12;
 
@@ -153,11 +156,12 @@ impl WithSimd for AffineExp<'_> {
         let l = self.coeffs.len();
         // Up to INLINE_BASES columns live on the stack (this runs once per
         // column segment, tens of thousands of times per sweep).
-        let empty: (&[S::f64s], &[f64]) = (&[], &[]);
+        let empty: Column<'_, S> = (&[], &[]);
         let mut cols_inline = [empty; INLINE_BASES];
         let mut coeffs_inline = [simd.splat_f64s(0.0); INLINE_BASES];
-        let (cols_heap, coeffs_heap): (Vec<(&[S::f64s], &[f64])>, Vec<S::f64s>);
-        let (cols, coeffs): (&[(&[S::f64s], &[f64])], &[S::f64s]) = if l <= INLINE_BASES {
+        let cols_heap: Vec<Column<'_, S>>;
+        let coeffs_heap: Vec<S::f64s>;
+        let (cols, coeffs): (&[Column<'_, S>], &[S::f64s]) = if l <= INLINE_BASES {
             for a in 0..l {
                 cols_inline[a] = S::as_simd_f64s(&self.basis[a * rows..(a + 1) * rows]);
                 coeffs_inline[a] = simd.splat_f64s(self.coeffs[a]);
@@ -247,7 +251,7 @@ impl WithSimd for AffineExp<'_> {
 #[inline(always)]
 fn tail_exp<S: Simd>(
     simd: S,
-    cols: &[(&[S::f64s], &[f64])],
+    cols: &[Column<'_, S>],
     coeffs: &[S::f64s],
     offset: S::f64s,
 ) -> S::f64s {
