@@ -139,9 +139,9 @@ pub fn render(m: &Measured) -> String {
     let _ = writeln!(s, "\n\n## Policies (policy.csv, policy-grid.csv)\n");
     let _ = writeln!(
         s,
-        "| controller | support | mean reward | 95% CI | success rate | mean steps | support points | planned V(b0) | seconds |"
+        "| controller | support | mean reward | 95% CI | success rate | mean steps | support points | planned V(b0) | training KL | seconds |"
     );
-    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (r, support) in m
         .policy
         .iter()
