@@ -144,11 +144,34 @@ fn fig10(m: &Measured, out: &Path) -> Result<()> {
     .save(&out.join("fig10"))
 }
 
-fn fig11(m: &Measured, out: &Path) -> Result<()> {
+/// The belief of Figures 10-11 and its E-PCA reconstructions with 3 and 4
+/// bases (or the most bases fitted, when fewer), with the windows of panels
+/// (c) and (d) and the largest absolute error in the low-probability window.
+pub struct Example {
+    /// Index of the belief.
+    pub index: usize,
+    /// Bases of the first reconstruction (3) and of the second (4).
+    pub bases: (usize, usize),
+    /// The two reconstructions.
+    pub reconstructions: (Vec<f64>, Vec<f64>),
+    /// States around the highest peak.
+    pub peak_window: (f64, f64),
+    /// States around the least likely state.
+    pub low_window: (f64, f64),
+    /// Largest |b − r| in the low window, for each reconstruction.
+    pub low_errors: (f64, f64),
+}
+
+/// Computes the [`Example`] from the fitted E-PCA models.
+pub fn example(m: &Measured) -> Result<Example> {
     let j = example_index(m);
     let b = m.beliefs.belief(j);
     let (l, epca) = with_bases(&m.epca, 3);
     let r = epca.reconstruct(training_column(epca, j))?;
+    // The paper does not show 4 bases ("indistinguishable to the naked
+    // eye"); we draw it beside the 3-basis reconstruction.
+    let (l4, epca4) = with_bases(&m.epca, l + 1);
+    let r4 = epca4.reconstruct(training_column(epca4, j))?;
     let n = b.len();
     let peak = (0..n)
         .max_by(|&a, &c| b[a].total_cmp(&b[c]))
@@ -159,13 +182,30 @@ fn fig11(m: &Measured, out: &Path) -> Result<()> {
     let window = |centre: usize, half: usize| {
         let lo = centre.saturating_sub(half);
         let hi = (centre + half).min(n - 1);
-        (lo as f64, hi as f64)
+        (lo, hi)
     };
     let (pl, ph) = window(peak, 8);
     let (ll, lh) = window(low, 10);
-    let max_low_error = (ll as usize..=lh as usize)
-        .map(|s| (b[s] - r[s]).abs())
-        .fold(0.0, f64::max);
+    let max_error = |rec: &[f64]| (ll..=lh).map(|s| (b[s] - rec[s]).abs()).fold(0.0, f64::max);
+    Ok(Example {
+        index: j,
+        bases: (l, l4),
+        low_errors: (max_error(&r), max_error(&r4)),
+        reconstructions: (r, r4),
+        peak_window: (pl as f64, ph as f64),
+        low_window: (ll as f64, lh as f64),
+    })
+}
+
+fn fig11(m: &Measured, out: &Path) -> Result<()> {
+    let ex = example(m)?;
+    let j = ex.index;
+    let b = m.beliefs.belief(j);
+    let (l, l4) = ex.bases;
+    let (r, r4) = (&ex.reconstructions.0, &ex.reconstructions.1);
+    let (pl, ph) = ex.peak_window;
+    let (ll, lh) = ex.low_window;
+    let (e3, e4) = ex.low_errors;
     let kl = Panel::new(
         "(a) average KL divergence (bars: one std)",
         "number of bases",
@@ -177,8 +217,9 @@ fn fig11(m: &Measured, out: &Path) -> Result<()> {
     let pair = |title: String| {
         Panel::new(title, "state", "probability")
             .series(Series::profile("original belief", b))
+            .series(Series::profile(format!("E-PCA, {l} bases"), r).with_style(SeriesStyle::Dashed))
             .series(
-                Series::profile(format!("E-PCA, {l} bases"), &r).with_style(SeriesStyle::Dashed),
+                Series::profile(format!("E-PCA, {l4} bases"), r4).with_style(SeriesStyle::Dashed),
             )
     };
     Figure::new("Figure 11: E-PCA on the toy beliefs", 2)
@@ -187,7 +228,7 @@ fn fig11(m: &Measured, out: &Path) -> Result<()> {
         .panel(pair("(c) near the peak".into()).x_range(pl, ph))
         .panel(
             pair(format!(
-                "(d) low-probability region (max |error| {max_low_error:.1e})"
+                "(d) low-probability region (max |error|: {l} bases {e3:.1e}, {l4} bases {e4:.1e})"
             ))
             .x_range(ll, lh)
             .log_y(),

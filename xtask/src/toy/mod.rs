@@ -357,7 +357,10 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     measured
         .timings
         .push(("total".into(), start.elapsed().as_secs_f64(), false));
-    write_atomic(&out.join("report.md"), report::render(&measured).as_bytes())?;
+    write_atomic(
+        &out.join("report.md"),
+        report::render(&measured)?.as_bytes(),
+    )?;
     eprintln!(
         "toy: wrote {} in {:.1} s",
         out.display(),

@@ -3,9 +3,10 @@
 
 use std::fmt::Write as _;
 
+use anyhow::Result;
 use epca::ErrorRow;
 
-use crate::toy::{Measured, PolicyResult};
+use crate::toy::{Measured, PolicyResult, figures};
 
 /// A number in a readable form at any magnitude.
 fn num(x: f64) -> String {
@@ -60,9 +61,10 @@ struct Claim {
 }
 
 /// The whole report as Markdown.
-pub fn render(m: &Measured) -> String {
+pub fn render(m: &Measured) -> Result<String> {
     let mut claims = Vec::new();
     compression_claims(m, &mut claims);
+    low_probability_claim(m, &mut claims)?;
     policy_claims(m, &mut claims);
 
     let mut s = String::new();
@@ -186,7 +188,40 @@ pub fn render(m: &Measured) -> String {
             }
         );
     }
-    s
+    Ok(s)
+}
+
+fn low_probability_claim(m: &Measured, claims: &mut Vec<Claim>) -> Result<()> {
+    let ex = figures::example(m)?;
+    let (l3, l4) = ex.bases;
+    let (e3, e4) = ex.low_errors;
+    claims.push(Claim {
+        paper: "In the low-probability region the E-PCA reconstruction error is approximately 2e-9; with 3 bases there are small errors at the peaks, with 4 the reconstruction is indistinguishable from the belief (Figure 11b-d).".into(),
+        measured: format!(
+            "Belief {} of Figures 10-11, states {} to {} around its least likely state: largest |b - r| {} with {l3} bases and {} with {l4} bases.",
+            ex.index, ex.low_window.0, ex.low_window.1, num(e3), num(e4)
+        ),
+        verdict: {
+            let b = m.beliefs.belief(ex.index);
+            let (lo, hi) = (ex.low_window.0 as usize, ex.low_window.1 as usize);
+            let r4 = &ex.reconstructions.1;
+            let relative = (lo..=hi)
+                .filter(|&s| b[s] > 0.0)
+                .map(|s| (b[s] - r4[s]).abs() / b[s])
+                .fold(0.0, f64::max);
+            format!(
+                "{} Relative to the belief there (about {}), the {l4}-basis error is up to {:.0}%: E-PCA's exponential link keeps the reconstruction positive and of the right order in the tail, but not accurate to a few digits. The {l3}-basis reconstruction is further off there and visibly off at the peaks (fig11). How small the tail error gets depends on how far the tail reaches, which depends on our noise constants; the paper does not give its tail values.",
+                if e4 <= 2e-9 * 10.0 {
+                    format!("Holds: {} is of the order of the paper's 2e-9.", num(e4))
+                } else {
+                    format!("Differs: {} is {:.0}x the paper's 2e-9 in absolute terms.", num(e4), e4 / 2e-9)
+                },
+                num(b[lo..=hi].iter().sum::<f64>() / (hi - lo + 1) as f64),
+                100.0 * relative
+            )
+        },
+    });
+    Ok(())
 }
 
 fn compression_claims(m: &Measured, claims: &mut Vec<Claim>) {
