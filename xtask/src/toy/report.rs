@@ -224,6 +224,18 @@ fn low_probability_claim(m: &Measured, claims: &mut Vec<Claim>) -> Result<()> {
     Ok(())
 }
 
+/// The fraction of the sample beliefs that put all their mass in one corridor.
+fn known_corridor_fraction(m: &Measured) -> f64 {
+    let n = m.beliefs.len();
+    let known = (0..n)
+        .filter(|&j| {
+            let [w0, w1] = m.big.corridor_probabilities(m.beliefs.belief(j));
+            w0 == 0.0 || w1 == 0.0
+        })
+        .count();
+    known as f64 / n.max(1) as f64
+}
+
 fn compression_claims(m: &Measured, claims: &mut Vec<Claim>) {
     let max = m.settings.compression.max_bases;
     let pca_kl = |l: usize| row(m, "pca", l).map(|r| r.mean_kl);
@@ -266,12 +278,13 @@ fn compression_claims(m: &Measured, claims: &mut Vec<Claim>) {
              to 10 bases PCA's KL falls only by a factor {:.1}, and at {max} bases it is still \
              {} (E-PCA reaches {} with 4). The paper's Figure 9b has PCA's error low by 10-15 \
              bases; ours is not. Our beliefs are not the paper's (the noise constants are ours, \
-             and half of our beliefs have one corridor exactly empty), and footnote 4's \
+             and {:.0}% of our beliefs have one corridor exactly empty), and footnote 4's \
              shift-then-renormalise rule is harsh wherever a reconstruction dips below zero; the \
              paper gives no numbers for its curve to compare with.",
             k4 / k10,
             num(kmax),
-            epca4.map_or("-".into(), |e| num(e.mean_kl))
+            epca4.map_or("-".into(), |e| num(e.mean_kl)),
+            100.0 * known_corridor_fraction(m)
         ),
         (Some(k4), Some(k10), Some(_)) => format!(
             "Holds: PCA's KL falls by a factor {:.1} from 4 to 10 bases and drops below 0.05 at \
