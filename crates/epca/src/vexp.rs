@@ -65,17 +65,23 @@ fn exp_lanes<S: Simd>(simd: S, x: S::f64s) -> S::f64s {
     simd.mul_f64s(p, simd.transmute_f64s_u64s(scale))
 }
 
-/// [`exp_lanes`] on four independent vectors, interleaved.
+/// [`exp_lanes`] on four independent vectors, interleaved. Plain loops
+/// only: closures (e.g. `array::map`) would not inherit the SIMD target
+/// features and turn every intrinsic into a call.
 #[inline(always)]
 fn exp_lanes4<S: Simd>(simd: S, x: [S::f64s; 4]) -> [S::f64s; 4] {
     let lo = simd.splat_f64s(EXP_MIN_ARG);
     let hi = simd.splat_f64s(EXP_MAX_ARG);
-    let x = x.map(|v| simd.min_f64s(simd.max_f64s(v, lo), hi));
-    let t = x.map(|v| simd.mul_add_f64s(v, simd.splat_f64s(LOG2E), simd.splat_f64s(MAGIC)));
-    let mut r = [x[0]; 4];
+    let log2e = simd.splat_f64s(LOG2E);
+    let magic = simd.splat_f64s(MAGIC);
+    let mut xc = x;
+    let mut t = x;
+    let mut r = x;
     for i in 0..4 {
-        let k = simd.sub_f64s(t[i], simd.splat_f64s(MAGIC));
-        let ri = simd.negate_mul_add_f64s(k, simd.splat_f64s(LN2_HI), x[i]);
+        xc[i] = simd.min_f64s(simd.max_f64s(x[i], lo), hi);
+        t[i] = simd.mul_add_f64s(xc[i], log2e, magic);
+        let k = simd.sub_f64s(t[i], magic);
+        let ri = simd.negate_mul_add_f64s(k, simd.splat_f64s(LN2_HI), xc[i]);
         r[i] = simd.negate_mul_add_f64s(k, simd.splat_f64s(LN2_LO), ri);
     }
     let mut p = [simd.splat_f64s(COEFFS[0]); 4];
@@ -177,20 +183,18 @@ impl WithSimd for AffineExp<'_> {
         let offset = simd.splat_f64s(self.offset);
         let (out_head, out_tail) = S::as_mut_simd_f64s(self.out);
         let mut sum = simd.splat_f64s(0.0);
-        let theta = |k: usize| {
-            let mut t = offset;
-            for ((col, _), &c) in cols.iter().zip(coeffs) {
-                t = simd.mul_add_f64s(col[k], c, t);
-            }
-            t
-        };
         match self.acc {
             None => {
                 // Four independent vectors per step, for instruction-level parallelism.
                 let mut blocks = out_head.chunks_exact_mut(4);
                 let mut k = 0;
                 for o in &mut blocks {
-                    let t = [theta(k), theta(k + 1), theta(k + 2), theta(k + 3)];
+                    let t = [
+                        affine_lanes(simd, cols, coeffs, offset, k),
+                        affine_lanes(simd, cols, coeffs, offset, k + 1),
+                        affine_lanes(simd, cols, coeffs, offset, k + 2),
+                        affine_lanes(simd, cols, coeffs, offset, k + 3),
+                    ];
                     let e = exp_lanes4(simd, t);
                     for (oi, ei) in o.iter_mut().zip(e) {
                         *oi = ei;
@@ -199,7 +203,7 @@ impl WithSimd for AffineExp<'_> {
                     k += 4;
                 }
                 for o in blocks.into_remainder() {
-                    *o = exp_lanes(simd, theta(k));
+                    *o = exp_lanes(simd, affine_lanes(simd, cols, coeffs, offset, k));
                     sum = simd.add_f64s(sum, *o);
                     k += 1;
                 }
@@ -218,7 +222,12 @@ impl WithSimd for AffineExp<'_> {
                     .zip(acc_head.chunks_exact_mut(4));
                 let mut k = 0;
                 for (o, a) in &mut blocks {
-                    let t = [theta(k), theta(k + 1), theta(k + 2), theta(k + 3)];
+                    let t = [
+                        affine_lanes(simd, cols, coeffs, offset, k),
+                        affine_lanes(simd, cols, coeffs, offset, k + 1),
+                        affine_lanes(simd, cols, coeffs, offset, k + 2),
+                        affine_lanes(simd, cols, coeffs, offset, k + 3),
+                    ];
                     let e = exp_lanes4(simd, t);
                     for ((oi, ai), ei) in o.iter_mut().zip(a.iter_mut()).zip(e) {
                         *oi = ei;
@@ -229,7 +238,7 @@ impl WithSimd for AffineExp<'_> {
                 }
                 let done = k;
                 for (o, a) in out_head[done..].iter_mut().zip(acc_head[done..].iter_mut()) {
-                    *o = exp_lanes(simd, theta(k));
+                    *o = exp_lanes(simd, affine_lanes(simd, cols, coeffs, offset, k));
                     *a = simd.add_f64s(*a, *o);
                     sum = simd.add_f64s(sum, *o);
                     k += 1;
@@ -246,6 +255,22 @@ impl WithSimd for AffineExp<'_> {
             }
         }
     }
+}
+
+/// offset + Σ_a coeffs[a] · cols[a][k], one SIMD vector.
+#[inline(always)]
+fn affine_lanes<S: Simd>(
+    simd: S,
+    cols: &[Column<'_, S>],
+    coeffs: &[S::f64s],
+    offset: S::f64s,
+    k: usize,
+) -> S::f64s {
+    let mut t = offset;
+    for a in 0..cols.len() {
+        t = simd.mul_add_f64s(cols[a].0[k], coeffs[a], t);
+    }
+    t
 }
 
 #[inline(always)]
