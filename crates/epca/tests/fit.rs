@@ -350,7 +350,10 @@ fn each_parameter_rule_is_checked() {
     );
     assert!(matches!(
         Pca::params(0).fit(Distributions::new(&[1.0], 1).unwrap()),
-        Err(EpcaError::InvalidParameter { name: "n_bases", .. })
+        Err(EpcaError::InvalidParameter {
+            name: "n_bases",
+            ..
+        })
     ));
 }
 
