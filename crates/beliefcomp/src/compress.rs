@@ -233,6 +233,17 @@ pub fn run(args: &CompressArgs) -> anyhow::Result<()> {
     let (data, dim) = to_matrix(&table, args.rows, &args.input)?;
     let dist = Distributions::new(&data, dim)?;
     let n = dist.n_cols();
+    let limit = match args.method {
+        Method::Pca => dim.min(n),
+        Method::Epca | Method::EpcaNormalized => dim,
+    };
+    let wanted = max.max(args.bases);
+    if wanted > limit {
+        bail!(
+            "{wanted} bases requested but {} allows at most {limit} here ({n} distributions over {dim} states)",
+            args.method.name()
+        );
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     println!(

@@ -222,5 +222,8 @@ fn malformed_csv_is_a_clear_error_with_its_line() {
         "--out",
         dir.to_str().unwrap(),
     ]);
-    assert!(!ok && stderr.contains("bases"), "{stderr}");
+    assert!(
+        !ok && stderr.contains("5 bases requested but pca allows at most 2"),
+        "{stderr}"
+    );
 }
