@@ -216,7 +216,20 @@ impl<F: Family> EpcaModel<F> {
     /// U' B̃' = U B̃ (the fit is unchanged) and the rows of B̃' are uncorrelated.
     /// The ridge penalty of the new factors differs, so later projections
     /// find the ridge optimum for U', which is close to but not exactly B̃'.
+    ///
+    /// The decompositions run on one thread (faer splits work by the current
+    /// rayon pool, and its rounding would then depend on the thread count),
+    /// so the result is the same bits whatever the caller's pool.
     pub fn orthonormalized(&self) -> Result<Self, EpcaError> {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .map_err(|_| EpcaError::Decomposition("a one-thread pool for orthonormalisation"))?
+            .install(|| self.orthonormalized_here())
+    }
+
+    /// [`Self::orthonormalized`] in the current rayon pool.
+    fn orthonormalized_here(&self) -> Result<Self, EpcaError> {
         let (d, l, n) = (self.data.dim, self.data.n_bases, self.n_train());
         let u = MatRef::from_column_major_slice(&self.data.basis, d, l);
         let qr = u.qr();

@@ -9,7 +9,10 @@
 use std::io::{Read, Write};
 use std::path::Path;
 
-use faer::MatRef;
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::svd::{self, ComputeSvdVectors};
+use faer::{Mat, MatRef, Par};
 use serde::{Deserialize, Serialize};
 
 use crate::data::{validate_coordinates, validate_distribution};
@@ -72,10 +75,7 @@ impl Pca {
             .flat_map(|c| c.iter().zip(&mean).map(|(v, m)| v - m))
             .collect();
         let b = MatRef::from_column_major_slice(&centred, d, n);
-        let svd = b
-            .thin_svd()
-            .map_err(|_| EpcaError::Decomposition("singular value decomposition"))?;
-        let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
+        let ThinSvd(u, s, v) = thin_svd_sequential(b)?;
         let mut basis = vec![0.0; d * l];
         let mut coordinates = vec![0.0; l * n];
         for a in 0..l {
@@ -98,6 +98,35 @@ impl Pca {
         })
     }
 }
+
+/// Thin SVD `B = U S Vᵀ`, computed on one thread.
+///
+/// faer's parallel SVD splits its work by the current rayon pool, and the
+/// rounding (and so the signs and digits of the singular vectors) then
+/// depends on the thread count; one thread keeps a fit bit-for-bit
+/// reproducible. The SVD is a small part of any pipeline here.
+fn thin_svd_sequential(b: MatRef<'_, f64>) -> Result<ThinSvd, EpcaError> {
+    let (m, n) = b.shape();
+    let k = m.min(n);
+    let (mut u, mut v, mut s) = (Mat::zeros(m, k), Mat::zeros(n, k), Diag::zeros(k));
+    let thin = ComputeSvdVectors::Thin;
+    let scratch = svd::svd_scratch::<f64>(m, n, thin, thin, Par::Seq, Default::default());
+    svd::svd(
+        b,
+        s.as_mut(),
+        Some(u.as_mut()),
+        Some(v.as_mut()),
+        Par::Seq,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+        Default::default(),
+    )
+    .map_err(|_| EpcaError::Decomposition("singular value decomposition"))?;
+    let s = (0..k).map(|i| s[i]).collect();
+    Ok(ThinSvd(u, s, v))
+}
+
+/// `(U, singular values, V)` of a thin SVD.
+struct ThinSvd(Mat<f64>, Vec<f64>, Mat<f64>);
 
 /// A fitted PCA model.
 #[derive(Debug, Clone, Serialize, Deserialize)]

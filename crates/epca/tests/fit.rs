@@ -387,3 +387,38 @@ fn project_and_reconstruct_reject_bad_input() {
     ));
     assert!(matches!(m.reconstruct(&[1.0]), Err(EpcaError::Size(_))));
 }
+
+#[test]
+fn pca_gives_the_same_bits_whatever_the_thread_count() {
+    let (d, n) = (200, 500);
+    let data = common::blobs(13, d, n);
+    let dist = Distributions::new(&data, d).unwrap();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| Pca::params(10).fit(dist).unwrap())
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.basis(), b.basis());
+    assert_eq!(a.coordinates(), b.coordinates());
+}
+
+#[test]
+fn orthonormalisation_gives_the_same_bits_whatever_the_thread_count() {
+    let (d, n) = (3000, 60);
+    let data = common::blobs(14, d, n);
+    let dist = Distributions::new(&data, d).unwrap();
+    let model = Epca::params(4).max_iterations(5).seed(3).fit(dist).unwrap();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| model.orthonormalized().unwrap())
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.basis(), b.basis());
+    assert_eq!(a.coordinates(), b.coordinates());
+}
