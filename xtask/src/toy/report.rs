@@ -240,10 +240,13 @@ fn compression_claims(m: &Measured, claims: &mut Vec<Claim>) {
     let max = m.settings.compression.max_bases;
     let pca_kl = |l: usize| row(m, "pca", l).map(|r| r.mean_kl);
     let epca4 = row(m, "epca", 4);
-    let first_below = |threshold: f64| {
+    let first_below = |threshold: f64, label: &str| {
         (1..=max)
             .find(|&l| pca_kl(l).is_some_and(|k| k < threshold))
-            .map_or(format!("not within {max} bases"), |l| format!("{l} bases"))
+            .map_or(
+                format!("PCA's KL stays above {label} through {max} bases"),
+                |l| format!("PCA's KL first falls below {label} at {l} bases"),
+            )
     };
 
     // 1. PCA needs 10-15 bases.
@@ -259,17 +262,15 @@ fn compression_claims(m: &Measured, claims: &mut Vec<Claim>) {
             pca_kl(l).map_or("not measured".into(), num)
         );
     }
-    let _ = write!(
-        measured,
-        ". PCA's KL first falls below 0.05 at {}",
-        first_below(0.05)
-    );
+    let _ = write!(measured, ". {}", first_below(0.05, "0.05"));
     if let Some(e) = epca4 {
         let _ = write!(
             measured,
-            ", and below E-PCA's 4-basis KL ({}) at {}",
-            num(e.mean_kl),
-            first_below(e.mean_kl)
+            "; {}",
+            first_below(
+                e.mean_kl,
+                &format!("E-PCA's 4-basis KL ({})", num(e.mean_kl))
+            )
         );
     }
     let verdict = match (pca_kl(4), pca_kl(10), pca_kl(max)) {
@@ -287,10 +288,10 @@ fn compression_claims(m: &Measured, claims: &mut Vec<Claim>) {
             100.0 * known_corridor_fraction(m)
         ),
         (Some(k4), Some(k10), Some(_)) => format!(
-            "Holds: PCA's KL falls by a factor {:.1} from 4 to 10 bases and drops below 0.05 at \
-             {}, within the paper's 10-15 range or near it.",
+            "Holds: PCA's KL falls by a factor {:.1} from 4 to 10 bases; {}, within the paper's \
+             10-15 range or near it.",
             k4 / k10,
-            first_below(0.05)
+            first_below(0.05, "0.05")
         ),
         _ => "not measured in this run (too few bases).".into(),
     };
