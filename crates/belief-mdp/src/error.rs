@@ -42,4 +42,15 @@ pub enum BeliefMdpError {
         /// The observation simulated.
         observation: usize,
     },
+    /// Value iteration on the fully observed MDP did not converge.
+    #[error(
+        "value iteration did not converge in {iterations} iterations (last change {residual:e}); \
+         with discount 1 every policy must reach a reset, so check that the goal is reachable"
+    )]
+    NotConverged {
+        /// Iterations run.
+        iterations: usize,
+        /// The max-norm change of the last sweep.
+        residual: f64,
+    },
 }

@@ -6,6 +6,7 @@ use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::BeliefMdpError;
+use crate::mdp::{ValueIteration, solve_mdp_with_discount};
 
 /// Discount used for the fully observable heuristic when the model has γ = 1
 /// (an undiscounted MDP value need not exist).
@@ -36,19 +37,13 @@ impl MdpGreedyExplorer {
                 "the exploration probability must lie in [0, 1], got {epsilon}"
             )));
         }
-        let q = mdp_q_values(model, 10_000, 1e-9);
+        let limits = ValueIteration {
+            max_iterations: 10_000,
+            tolerance: 1e-9,
+        };
+        let mdp = solve_mdp_with_discount(model, model.discount().min(HEURISTIC_DISCOUNT), limits)?;
         let na = model.n_actions();
-        let greedy = q
-            .chunks(na)
-            .map(|row| {
-                row.iter()
-                    .enumerate()
-                    .fold((0, f64::NEG_INFINITY), |(ba, bq), (a, &v)| {
-                        if v > bq { (a, v) } else { (ba, bq) }
-                    })
-                    .0
-            })
-            .collect();
+        let greedy = (0..model.n_states()).map(|s| mdp.action(s)).collect();
         Ok(Self {
             greedy,
             n_actions: na,
@@ -76,44 +71,6 @@ pub fn collect_default(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(u64::MAX);
     Ok(collect_beliefs(model, &mut explorer, samples, &mut rng)?)
-}
-
-/// Q(s,a) of the fully observable MDP at `s * |A| + a`, by value iteration
-/// until the max-norm change is below `tolerance` or `max_iterations`.
-fn mdp_q_values(model: &Pomdp, max_iterations: usize, tolerance: f64) -> Vec<f64> {
-    let (ns, na) = (model.n_states(), model.n_actions());
-    let gamma = model.discount().min(HEURISTIC_DISCOUNT);
-    let mut v = vec![0.0; ns];
-    let mut q = vec![0.0; ns * na];
-    for _ in 0..max_iterations {
-        for s in 0..ns {
-            for a in 0..na {
-                let future = if model.resets(s, a) {
-                    0.0
-                } else {
-                    let (cols, vals) = model.transition(a).row(s);
-                    cols.iter()
-                        .zip(vals)
-                        .map(|(&c, &p)| p * v[c as usize])
-                        .sum()
-                };
-                q[s * na + a] = model.reward(s, a) + gamma * future;
-            }
-        }
-        let mut change: f64 = 0.0;
-        for s in 0..ns {
-            let best = q[s * na..(s + 1) * na]
-                .iter()
-                .copied()
-                .fold(f64::NEG_INFINITY, f64::max);
-            change = change.max((best - v[s]).abs());
-            v[s] = best;
-        }
-        if change < tolerance {
-            break;
-        }
-    }
-    q
 }
 
 impl Controller<()> for MdpGreedyExplorer {

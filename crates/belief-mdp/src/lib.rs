@@ -19,6 +19,7 @@ mod error;
 mod evaluate;
 mod explore;
 mod identity;
+pub mod mdp;
 mod model;
 mod plan;
 pub mod refine;
