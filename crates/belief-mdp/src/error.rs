@@ -1,17 +1,18 @@
 //! The error type of this crate.
 
 use belief_filter::FilterError;
-use epca::EpcaError;
 
 /// What can go wrong building, solving, running or evaluating a belief MDP.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum BeliefMdpError {
     /// The Bayes filter refused a belief, action or observation.
     #[error("belief filter: {0}")]
     Filter(#[from] FilterError),
-    /// The compressor could not project or reconstruct a belief.
+    /// The compressor could not project or reconstruct a belief (its own
+    /// error, [`epca::Compressor::Error`], boxed).
     #[error("compressor: {0}")]
-    Compression(#[from] EpcaError),
+    Compression(Box<dyn std::error::Error + Send + Sync>),
     /// The compressor returned coordinates that are not finite numbers.
     #[error("the compressor projected a belief to non-finite coordinates {0:?}")]
     NonFiniteCoordinates(Vec<f64>),
@@ -25,6 +26,14 @@ pub enum BeliefMdpError {
     /// A setting outside its valid range, with the rule it breaks.
     #[error("invalid setting: {0}")]
     Settings(String),
+    /// A parameter outside its valid range (found by a `check()`).
+    #[error("invalid parameter `{name}`: {reason}")]
+    InvalidParameter {
+        /// The parameter's field name.
+        name: &'static str,
+        /// Why the value is rejected and what is allowed.
+        reason: String,
+    },
     /// During evaluation the simulator produced an observation that the
     /// exact filter gives probability zero (a model whose simulation and
     /// filter disagree, or a belief that lost the true state to rounding).
@@ -53,4 +62,11 @@ pub enum BeliefMdpError {
         /// The max-norm change of the last sweep.
         residual: f64,
     },
+}
+
+impl BeliefMdpError {
+    /// Wraps a compressor's own error.
+    pub fn compression(error: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Self::Compression(Box::new(error))
+    }
 }

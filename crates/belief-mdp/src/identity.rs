@@ -1,9 +1,33 @@
 //! The "no compression" compressor (`--compressor none`): a belief's own
 //! coordinates.
 
-use epca::{Compressor, EpcaError};
+use epca::Compressor;
 
 use crate::BeliefMdpError;
+
+/// What the [`IdentityCompressor`] refuses.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum IdentityError {
+    /// A distribution or coordinate vector of the wrong length.
+    #[error("{what} of {found} entries given to an identity compressor that expects {expected}")]
+    Length {
+        /// `"a distribution"` or `"coordinates"`.
+        what: &'static str,
+        /// The length expected (|S| for a distribution, |S| − 1 for coordinates).
+        expected: usize,
+        /// The length given.
+        found: usize,
+    },
+    /// A coordinate that is NaN or infinite.
+    #[error("coordinate {index} is {value}, not a finite number")]
+    NonFinite {
+        /// Its position.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+}
 
 /// Plans on the belief itself: the coordinates of a belief over |S| states
 /// are its first |S| − 1 entries (the last one is implied by Σ b = 1).
@@ -18,18 +42,24 @@ pub struct IdentityCompressor {
 }
 
 impl IdentityCompressor {
-    /// The identity compressor for beliefs over `n_states` states (at least one).
+    /// The identity compressor for beliefs over `n_states` states.
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::InvalidParameter`] for `n_states = 0`.
     pub fn new(n_states: usize) -> Result<Self, BeliefMdpError> {
         if n_states == 0 {
-            return Err(BeliefMdpError::Settings(
-                "the identity compressor needs at least one state".into(),
-            ));
+            return Err(BeliefMdpError::InvalidParameter {
+                name: "n_states",
+                reason: "the identity compressor needs at least one state".into(),
+            });
         }
         Ok(Self { n_states })
     }
 }
 
 impl Compressor for IdentityCompressor {
+    type Error = IdentityError;
+
     fn n_bases(&self) -> usize {
         self.n_states - 1
     }
@@ -42,29 +72,28 @@ impl Compressor for IdentityCompressor {
         &self,
         distribution: &[f64],
         _warm_start: Option<&[f64]>,
-    ) -> Result<Vec<f64>, EpcaError> {
+    ) -> Result<Vec<f64>, IdentityError> {
         if distribution.len() != self.n_states {
-            return Err(EpcaError::Size(format!(
-                "a distribution of {} entries given to an identity compressor over {} states",
-                distribution.len(),
-                self.n_states
-            )));
+            return Err(IdentityError::Length {
+                what: "a distribution",
+                expected: self.n_states,
+                found: distribution.len(),
+            });
         }
         Ok(distribution[..self.n_states - 1].to_vec())
     }
 
-    fn reconstruct(&self, coordinates: &[f64]) -> Result<Vec<f64>, EpcaError> {
+    fn reconstruct(&self, coordinates: &[f64]) -> Result<Vec<f64>, IdentityError> {
         if coordinates.len() != self.n_states - 1 {
-            return Err(EpcaError::Size(format!(
-                "{} coordinates given to an identity compressor with {} bases",
-                coordinates.len(),
-                self.n_states - 1
-            )));
+            return Err(IdentityError::Length {
+                what: "coordinates",
+                expected: self.n_states - 1,
+                found: coordinates.len(),
+            });
         }
-        if let Some(x) = coordinates.iter().find(|x| !x.is_finite()) {
-            return Err(EpcaError::Size(format!(
-                "coordinate {x} is not a finite number"
-            )));
+        if let Some((index, &value)) = coordinates.iter().enumerate().find(|(_, x)| !x.is_finite())
+        {
+            return Err(IdentityError::NonFinite { index, value });
         }
         let last = 1.0 - coordinates.iter().sum::<f64>();
         let mut b: Vec<f64> = coordinates
@@ -100,10 +129,33 @@ mod tests {
     #[test]
     fn wrong_sizes_and_non_finite_are_errors() {
         let c = IdentityCompressor::new(2).unwrap();
-        assert!(c.project(&[1.0], None).is_err());
-        assert!(c.reconstruct(&[0.1, 0.2]).is_err());
-        assert!(c.reconstruct(&[f64::NAN]).is_err());
-        assert!(IdentityCompressor::new(0).is_err());
+        assert_eq!(
+            c.project(&[1.0], None),
+            Err(IdentityError::Length {
+                what: "a distribution",
+                expected: 2,
+                found: 1
+            })
+        );
+        assert!(matches!(
+            c.reconstruct(&[0.1, 0.2]),
+            Err(IdentityError::Length {
+                expected: 1,
+                found: 2,
+                ..
+            })
+        ));
+        assert!(matches!(
+            c.reconstruct(&[f64::NAN]),
+            Err(IdentityError::NonFinite { index: 0, .. })
+        ));
+        assert!(matches!(
+            IdentityCompressor::new(0),
+            Err(BeliefMdpError::InvalidParameter {
+                name: "n_states",
+                ..
+            })
+        ));
     }
 
     #[test]

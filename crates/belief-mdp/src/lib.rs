@@ -29,6 +29,15 @@ pub use controller::CompressedController;
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, EvaluationSettings, Trial, evaluate, run_trial, trial_rng};
 pub use explore::{MdpGreedyExplorer, collect_default};
-pub use identity::IdentityCompressor;
+pub use identity::{IdentityCompressor, IdentityError};
 pub use model::{BeliefMdp, BeliefTransition, Successor};
 pub use plan::{Plan, PlanSettings, SupportAverager, estimated_bytes, solve, support_averager};
+
+// The types of the leaf crates that this crate's API shows, so a user needs
+// no direct dependency on them to name them.
+pub use belief_filter::{BeliefSet, Controller, GenerativeModel};
+pub use epca::Compressor;
+pub use fvi::{
+    ActionModel, Averager, ContinuousMdp, FviError, GridAverager, GridMode, KnnAverager,
+    KnnWeighting, StopReason, TabularMdp, ViInfo, ViSolution,
+};

@@ -100,7 +100,9 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
 
     /// Eq. 28: the belief that coordinates stand for.
     pub fn reconstruct(&self, coordinates: &[f64]) -> Result<Vec<f64>, BeliefMdpError> {
-        Ok(self.compressor.reconstruct(coordinates)?)
+        self.compressor
+            .reconstruct(coordinates)
+            .map_err(BeliefMdpError::compression)
     }
 
     /// Compresses a belief, warm-started from `warm_start` when given.
@@ -110,7 +112,10 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
         belief: &[f64],
         warm_start: Option<&[f64]>,
     ) -> Result<Vec<f64>, BeliefMdpError> {
-        let x = self.compressor.project(belief, warm_start)?;
+        let x = self
+            .compressor
+            .project(belief, warm_start)
+            .map_err(BeliefMdpError::compression)?;
         if x.iter().all(|v| v.is_finite()) {
             Ok(x)
         } else {

@@ -77,7 +77,11 @@ pub fn compress_beliefs<C: Compressor>(
     }
     (0..beliefs.len())
         .into_par_iter()
-        .map(|j| Ok(compressor.project(beliefs.belief(j), None)?))
+        .map(|j| {
+            compressor
+                .project(beliefs.belief(j), None)
+                .map_err(BeliefMdpError::compression)
+        })
         .collect()
 }
 

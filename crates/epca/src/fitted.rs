@@ -4,7 +4,7 @@ use crate::{Compressor, EpcaError};
 
 /// A model fitted to training data: its training coordinates, and its
 /// reconstruction in log space (so KL(b ‖ r) never sees an underflowed 0).
-pub trait FittedModel: Compressor {
+pub trait FittedModel: Compressor<Error = EpcaError> {
     /// ln x for the model's *unnormalised* reconstruction x of coordinates
     /// b̃ for a distribution of total mass `mass`: for the exponential link
     /// x = e^{U b̃} (eq. 28); for the normalised link x = mass · e^{U b̃}/Σ e^{U b̃};

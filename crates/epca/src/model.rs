@@ -329,6 +329,8 @@ pub(crate) fn column_mean(values: &[f64], l: usize) -> Vec<f64> {
 }
 
 impl<F: Family> Compressor for EpcaModel<F> {
+    type Error = EpcaError;
+
     fn n_bases(&self) -> usize {
         self.data.n_bases
     }

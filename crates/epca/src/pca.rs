@@ -210,6 +210,8 @@ impl PcaModel {
 }
 
 impl Compressor for PcaModel {
+    type Error = EpcaError;
+
     fn n_bases(&self) -> usize {
         self.n_bases
     }
