@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use belief_filter::BeliefSet;
 use belief_mdp::support::{self, SupportKind};
-use belief_mdp::{BeliefMdp, PlanSettings, collect_default, support_averager};
+use belief_mdp::{BeliefMdp, PlanParams, collect_default, support_averager};
 use criterion::{Criterion, criterion_group, criterion_main};
 use epca::{Compressor, Distributions, Epca, Pca};
 use fvi::{BuildParams, ViParams, build_tabular, value_iteration};
@@ -85,7 +85,7 @@ fn bench_compressor<C: Compressor>(
 ) {
     let training = support::compress_beliefs(compressor, beliefs).unwrap();
     let mdp = BeliefMdp::new(model, compressor).unwrap();
-    let settings = PlanSettings::new(SupportKind::Grid, POINTS);
+    let settings = PlanParams::new(SupportKind::Grid, POINTS).check().unwrap();
     let averager = support_averager(&training, mdp.initial_coordinates(), &settings).unwrap();
     assert_eq!(fvi::Averager::n_points(&averager), POINTS);
     let mut group = c.benchmark_group(name);

@@ -61,17 +61,18 @@ where
     ) -> Result<Self, BeliefMdpError> {
         let l = mdp.compressor().n_bases();
         if averager.dim() != l {
-            return Err(BeliefMdpError::Size(format!(
-                "the averager works in {} dimensions, the compressor has {l} bases",
-                averager.dim()
-            )));
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "the averager's dimension vs the compressor's bases",
+                expected: l,
+                found: averager.dim(),
+            });
         }
         if values.len() != averager.n_points() {
-            return Err(BeliefMdpError::Size(format!(
-                "{} values for {} support points",
-                values.len(),
-                averager.n_points()
-            )));
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "values vs support points",
+                expected: averager.n_points(),
+                found: values.len(),
+            });
         }
         Ok(Self {
             mdp,

@@ -21,11 +21,26 @@ pub enum BeliefMdpError {
     Fvi(#[from] fvi::FviError),
     /// Pieces that do not fit together (a compressor for another state
     /// count, values for another number of support points, ...).
-    #[error("size mismatch: {0}")]
-    Size(String),
-    /// A setting outside its valid range, with the rule it breaks.
-    #[error("invalid setting: {0}")]
-    Settings(String),
+    #[error("size mismatch: {what}: expected {expected}, found {found}")]
+    SizeMismatch {
+        /// What was measured against what.
+        what: &'static str,
+        /// The size the other piece dictates.
+        expected: usize,
+        /// The size found.
+        found: usize,
+    },
+    /// An action index the model does not have (asked for, or chosen by a controller).
+    #[error("action {action} is out of range: the model has {n_actions} actions")]
+    ActionOutOfRange {
+        /// The action.
+        action: usize,
+        /// The model's number of actions.
+        n_actions: usize,
+    },
+    /// A set of support points that is empty.
+    #[error("no support points: at least one compressed belief is needed")]
+    NoPoints,
     /// A parameter outside its valid range (found by a `check()`).
     #[error("invalid parameter `{name}`: {reason}")]
     InvalidParameter {

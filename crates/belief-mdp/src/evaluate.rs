@@ -6,33 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::BeliefMdpError;
-
-/// How to evaluate a controller.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct EvaluationSettings {
-    /// Number of independent trials (at least 1).
-    pub trials: usize,
-    /// Steps per trial at most (at least 1).
-    pub horizon: usize,
-    /// The master seed every trial's seed is derived from.
-    pub seed: u64,
-}
-
-impl EvaluationSettings {
-    /// The default horizon for a discount γ: for γ < 1 the first H with
-    /// γ^H ≤ 1e-4 (rewards later than that barely count; 180 for γ = 0.95);
-    /// for γ = 1, 1,000 steps (episodes are expected to end at a reset
-    /// long before).
-    pub fn default_horizon(discount: f64) -> usize {
-        if discount < 1.0 && discount > 0.0 {
-            ((1e-4f64).ln() / discount.ln()).ceil().max(1.0) as usize
-        } else if discount <= 0.0 {
-            1
-        } else {
-            1000
-        }
-    }
-}
+use crate::params::{Checked, EvaluationParams};
 
 /// One simulated trial.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,7 +71,7 @@ pub fn trial_rng(master: u64, trial: usize) -> ChaCha8Rng {
     rng
 }
 
-/// Runs `settings.trials` independent trials in parallel, each with a fresh
+/// Runs `params.trials` independent trials in parallel, each with a fresh
 /// controller from `factory` and its own random stream ([`trial_rng`]).
 ///
 /// A trial draws the true state from the initial belief, then for at most
@@ -113,24 +87,18 @@ pub fn trial_rng(master: u64, trial: usize) -> ChaCha8Rng {
 pub fn evaluate<M, K, F>(
     model: &M,
     factory: F,
-    settings: &EvaluationSettings,
+    params: &Checked<EvaluationParams>,
 ) -> Result<Evaluation, BeliefMdpError>
 where
     M: GenerativeModel,
     K: Controller<M::Visible>,
     F: Fn() -> K + Sync,
 {
-    if settings.trials == 0 || settings.horizon == 0 {
-        return Err(BeliefMdpError::Settings(format!(
-            "evaluation needs at least one trial and one step (got {} trials, horizon {})",
-            settings.trials, settings.horizon
-        )));
-    }
-    let trials = (0..settings.trials)
+    let trials = (0..params.trials)
         .into_par_iter()
         .map(|i| {
             let mut controller = factory();
-            run_trial(model, &mut controller, settings, i)
+            run_trial(model, &mut controller, params, i)
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Evaluation::from_trials(trials))
@@ -140,27 +108,27 @@ where
 pub fn run_trial<M, K>(
     model: &M,
     controller: &mut K,
-    settings: &EvaluationSettings,
+    params: &Checked<EvaluationParams>,
     trial: usize,
 ) -> Result<Trial, BeliefMdpError>
 where
     M: GenerativeModel,
     K: Controller<M::Visible> + ?Sized,
 {
-    let mut rng = trial_rng(settings.seed, trial);
+    let mut rng = trial_rng(params.seed, trial);
     let gamma = model.discount();
     let (mut visible, mut hidden) = model.sample_initial(&mut rng);
     let mut belief = model.initial().1;
     controller.reset();
     let mut reward = 0.0;
     let mut weight = 1.0;
-    for step in 0..settings.horizon {
+    for step in 0..params.horizon {
         let action = controller.act(&visible, &belief, &mut rng);
         if action >= model.n_actions() {
-            return Err(BeliefMdpError::Size(format!(
-                "the controller chose action {action}, the model has {}",
-                model.n_actions()
-            )));
+            return Err(BeliefMdpError::ActionOutOfRange {
+                action,
+                n_actions: model.n_actions(),
+            });
         }
         let outcome = model.step(&visible, hidden, action, &mut rng);
         reward += weight * outcome.reward;
@@ -200,7 +168,7 @@ where
     }
     Ok(Trial {
         reward,
-        steps: settings.horizon,
+        steps: params.horizon,
         ended: false,
     })
 }

@@ -33,9 +33,10 @@ impl MdpGreedyExplorer {
     /// Solves the underlying MDP of `model` and explores with `epsilon` ∈ [0, 1].
     pub fn new(model: &Pomdp, epsilon: f64) -> Result<Self, BeliefMdpError> {
         if !(0.0..=1.0).contains(&epsilon) {
-            return Err(BeliefMdpError::Settings(format!(
-                "the exploration probability must lie in [0, 1], got {epsilon}"
-            )));
+            return Err(BeliefMdpError::InvalidParameter {
+                name: "epsilon",
+                reason: format!("the exploration probability must lie in [0, 1], got {epsilon}"),
+            });
         }
         let limits = ValueIteration {
             max_iterations: 10_000,

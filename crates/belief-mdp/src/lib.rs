@@ -21,17 +21,19 @@ mod explore;
 mod identity;
 pub mod mdp;
 mod model;
+mod params;
 mod plan;
 pub mod refine;
 pub mod support;
 
 pub use controller::CompressedController;
 pub use error::BeliefMdpError;
-pub use evaluate::{Evaluation, EvaluationSettings, Trial, evaluate, run_trial, trial_rng};
+pub use evaluate::{Evaluation, Trial, evaluate, run_trial, trial_rng};
 pub use explore::{MdpGreedyExplorer, collect_default};
 pub use identity::{IdentityCompressor, IdentityError};
 pub use model::{BeliefMdp, BeliefTransition, Successor};
-pub use plan::{Plan, PlanSettings, SupportAverager, estimated_bytes, solve, support_averager};
+pub use params::{Checked, EvaluationParams, PlanParams, RefineParams};
+pub use plan::{Plan, SupportAverager, estimated_bytes, solve, support_averager};
 
 // The types of the leaf crates that this crate's API shows, so a user needs
 // no direct dependency on them to name them.

@@ -66,11 +66,11 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     /// fitted to distributions over the model's hidden states.
     pub fn new(model: &'a M, compressor: &'a C) -> Result<Self, BeliefMdpError> {
         if compressor.dim() != model.n_hidden() {
-            return Err(BeliefMdpError::Size(format!(
-                "the compressor works on distributions over {} states, the model has {} hidden states",
-                compressor.dim(),
-                model.n_hidden()
-            )));
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "the compressor's distribution length vs the model's hidden states",
+                expected: model.n_hidden(),
+                found: compressor.dim(),
+            });
         }
         let (initial_visible, b0) = model.initial();
         let mut mdp = Self {
@@ -140,17 +140,17 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     ) -> Result<BeliefTransition<M::Visible>, BeliefMdpError> {
         let model = self.model;
         if action >= model.n_actions() {
-            return Err(BeliefMdpError::Size(format!(
-                "action {action} out of range (the model has {})",
-                model.n_actions()
-            )));
+            return Err(BeliefMdpError::ActionOutOfRange {
+                action,
+                n_actions: model.n_actions(),
+            });
         }
         if belief.len() != model.n_hidden() {
-            return Err(BeliefMdpError::Size(format!(
-                "belief of {} entries for a model with {} hidden states",
-                belief.len(),
-                model.n_hidden()
-            )));
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "belief entries vs the model's hidden states",
+                expected: model.n_hidden(),
+                found: belief.len(),
+            });
         }
         let reward = model.expected_reward(visible, belief, action);
         let reset = model

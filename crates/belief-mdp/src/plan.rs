@@ -10,6 +10,7 @@ use fvi::{
     TabularMdp, ViParams, ViSolution, build_tabular, value_iteration,
 };
 
+use crate::params::{Checked, PlanParams};
 use crate::support::{self, BoundingBox, SupportKind};
 use crate::{BeliefMdp, BeliefMdpError};
 
@@ -80,39 +81,6 @@ impl SupportAverager {
     }
 }
 
-/// How to choose B̃* and solve.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlanSettings {
-    /// Where the support points come from.
-    pub support: SupportKind,
-    /// The size budget: a grid has at most this many nodes, and at most this
-    /// many distinct training points are used (evenly spread over them).
-    pub n_points: usize,
-    /// Grid weighting (the paper's cell representative, or multilinear).
-    pub grid_mode: GridMode,
-    /// k of the k-nearest-neighbour averager used for training-point supports.
-    pub neighbours: usize,
-    /// Value iteration stops at this max-norm Bellman residual.
-    pub tolerance: f64,
-    /// ... or after this many backups.
-    pub max_iterations: usize,
-}
-
-impl PlanSettings {
-    /// A multilinear grid of at most `n_points` nodes, 1-NN for point sets,
-    /// residual 1e-9, at most 100,000 backups.
-    pub fn new(support: SupportKind, n_points: usize) -> Self {
-        Self {
-            support,
-            n_points,
-            grid_mode: GridMode::Multilinear,
-            neighbours: 1,
-            tolerance: 1e-9,
-            max_iterations: 100_000,
-        }
-    }
-}
-
 /// A solved belief MDP.
 #[derive(Debug, Clone)]
 pub struct Plan {
@@ -147,49 +115,47 @@ impl Plan {
 
 /// Builds the averager over B̃* from the compressed training beliefs and
 /// b̃₀ (both are inside the grid's bounding box; b̃₀ is added to point sets).
+///
+/// # Errors
+/// No training point, points of different lengths or not finite, a grid
+/// budget too small for the dimension, or an averager fvi refuses.
 pub fn support_averager(
     training: &[Vec<f64>],
     initial: &[f64],
-    settings: &PlanSettings,
+    params: &Checked<PlanParams>,
 ) -> Result<SupportAverager, BeliefMdpError> {
-    if settings.n_points == 0 {
-        return Err(BeliefMdpError::Settings(
-            "at least one support point is needed".into(),
-        ));
-    }
     let mut all: Vec<Vec<f64>> = training.to_vec();
     all.push(initial.to_vec());
     let bounds = BoundingBox::of_points(&all)?;
-    let grid = || -> Result<Vec<usize>, BeliefMdpError> {
-        support::grid_counts(&bounds, settings.n_points)
-    };
+    let grid =
+        || -> Result<Vec<usize>, BeliefMdpError> { support::grid_counts(&bounds, params.n_points) };
     let spread = |points: Vec<Vec<f64>>| -> Vec<Vec<f64>> {
         let distinct = support::deduplicate(points);
         let n = distinct.len();
-        if n <= settings.n_points {
+        if n <= params.n_points {
             distinct
         } else {
-            (0..settings.n_points)
-                .map(|i| distinct[i * n / settings.n_points].clone())
+            (0..params.n_points)
+                .map(|i| distinct[i * n / params.n_points].clone())
                 .collect()
         }
     };
     let knn = |points: Vec<Vec<f64>>| -> Result<SupportAverager, BeliefMdpError> {
-        let k = settings.neighbours.min(points.len());
+        let k = params.neighbours.min(points.len());
         Ok(SupportAverager::Knn(KnnAverager::new(
             &points,
             k,
             KnnWeighting::Uniform,
         )?))
     };
-    match settings.support {
+    match params.support {
         SupportKind::Grid => {
             let counts = grid()?;
             Ok(SupportAverager::Grid(GridAverager::new(
                 &bounds.lower,
                 &bounds.upper,
                 &counts,
-                settings.grid_mode,
+                params.grid_mode,
             )?))
         }
         SupportKind::Training => {
@@ -226,10 +192,14 @@ pub fn estimated_bytes(
 /// Table 2 steps 2-4 on the given support: builds (T̃*, R̃*) with fvi's
 /// builder (in parallel, deterministic) and runs value iteration (eq. 30)
 /// with the model's discount.
+///
+/// # Errors
+/// The model or compressor failing at a support point, or fvi refusing
+/// the tabular MDP or the discount.
 pub fn solve<M, C>(
     mdp: &BeliefMdp<'_, M, C>,
     averager: SupportAverager,
-    settings: &PlanSettings,
+    params: &Checked<PlanParams>,
 ) -> Result<Plan, BeliefMdpError>
 where
     M: GenerativeModel<Visible = ()>,
@@ -240,8 +210,8 @@ where
     let build_seconds = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let params = ViParams::new(mdp.model().discount())
-        .tolerance(settings.tolerance)
-        .max_iterations(settings.max_iterations);
+        .tolerance(params.tolerance)
+        .max_iterations(params.max_iterations);
     let solution = value_iteration(&tabular, &params)?;
     let solve_seconds = start.elapsed().as_secs_f64();
     Ok(Plan {

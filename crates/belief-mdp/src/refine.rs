@@ -34,58 +34,9 @@ use epca::Compressor;
 use fvi::Averager;
 use rayon::prelude::*;
 
-use crate::plan::{Plan, PlanSettings, SupportAverager, solve};
+use crate::params::{Checked, PlanParams, RefineParams};
+use crate::plan::{Plan, SupportAverager, solve};
 use crate::{BeliefMdp, BeliefMdpError, CompressedController, trial_rng};
-
-/// Settings of [`refine`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct RefineSettings {
-    /// Refinement rounds at most.
-    pub rounds: usize,
-    /// Simulated episodes per round.
-    pub episodes: usize,
-    /// Steps per episode at most.
-    pub horizon: usize,
-    /// Total-variation distance above which a cell is split, in (0, 1].
-    pub threshold: f64,
-    /// Visits a (cell, action) pair needs before it is judged.
-    pub min_visits: usize,
-    /// New support points per round at most.
-    pub max_new_points: usize,
-    /// Master seed of the simulated episodes.
-    pub seed: u64,
-}
-
-impl RefineSettings {
-    /// `rounds` rounds of 200 episodes of at most `horizon` steps, threshold
-    /// 0.2, 30 visits, at most 100 new points per round.
-    pub fn new(rounds: usize, horizon: usize, seed: u64) -> Self {
-        Self {
-            rounds,
-            episodes: 200,
-            horizon,
-            threshold: 0.2,
-            min_visits: 30,
-            max_new_points: 100,
-            seed,
-        }
-    }
-
-    fn check(&self) -> Result<(), BeliefMdpError> {
-        if !(self.threshold > 0.0 && self.threshold <= 1.0) {
-            return Err(BeliefMdpError::Settings(format!(
-                "the disagreement threshold must lie in (0, 1], got {}",
-                self.threshold
-            )));
-        }
-        if self.episodes == 0 || self.horizon == 0 || self.min_visits == 0 {
-            return Err(BeliefMdpError::Settings(
-                "refinement needs at least one episode, one step and one visit per cell".into(),
-            ));
-        }
-        Ok(())
-    }
-}
 
 /// What one refinement round found.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,36 +73,35 @@ struct CellStats {
 
 /// Refines the support of `plan` (see the module documentation) and returns
 /// the final plan and one report per round. A grid support is first turned
-/// into a k-NN support over the same nodes (k = `plan_settings.neighbours`),
+/// into a k-NN support over the same nodes (k = `plan_params.neighbours`),
 /// since splitting cells needs a point set.
 pub fn refine<M, C>(
     mdp: &BeliefMdp<'_, M, C>,
     plan: Plan,
-    plan_settings: &PlanSettings,
-    settings: &RefineSettings,
+    plan_params: &Checked<PlanParams>,
+    params: &Checked<RefineParams>,
 ) -> Result<(Plan, Vec<RefineRound>), BeliefMdpError>
 where
     M: GenerativeModel<Visible = ()>,
     C: Compressor,
 {
-    settings.check()?;
     let mut plan = match plan.averager {
         SupportAverager::Knn(_) => plan,
         SupportAverager::Grid(_) => {
             let points = plan.averager.points();
-            solve(mdp, knn(&points, plan_settings)?, plan_settings)?
+            solve(mdp, knn(&points, plan_params)?, plan_params)?
         }
     };
     let mut rounds = Vec::new();
-    for round in 0..settings.rounds {
-        let records = simulate(mdp, &plan, settings, round)?;
-        let (judged, max_disagreement, new_points) = disagreements(&plan, &records, settings);
+    for round in 0..params.rounds {
+        let records = simulate(mdp, &plan, params, round)?;
+        let (judged, max_disagreement, new_points) = disagreements(&plan, &records, params);
         let points_before = plan.averager.n_points();
         let added = new_points.len();
         if added > 0 {
             let mut points = plan.averager.points();
             points.extend(new_points);
-            plan = solve(mdp, knn(&points, plan_settings)?, plan_settings)?;
+            plan = solve(mdp, knn(&points, plan_params)?, plan_params)?;
         }
         rounds.push(RefineRound {
             points_before,
@@ -167,8 +117,8 @@ where
     Ok((plan, rounds))
 }
 
-fn knn(points: &[Vec<f64>], settings: &PlanSettings) -> Result<SupportAverager, BeliefMdpError> {
-    let k = settings.neighbours.clamp(1, points.len());
+fn knn(points: &[Vec<f64>], params: &PlanParams) -> Result<SupportAverager, BeliefMdpError> {
+    let k = params.neighbours.clamp(1, points.len());
     Ok(SupportAverager::Knn(fvi::KnnAverager::new(
         points,
         k,
@@ -181,7 +131,7 @@ fn knn(points: &[Vec<f64>], settings: &PlanSettings) -> Result<SupportAverager, 
 fn simulate<M, C>(
     mdp: &BeliefMdp<'_, M, C>,
     plan: &Plan,
-    settings: &RefineSettings,
+    params: &Checked<RefineParams>,
     round: usize,
 ) -> Result<Vec<Record>, BeliefMdpError>
 where
@@ -189,10 +139,10 @@ where
     C: Compressor,
 {
     let prototype = CompressedController::new(mdp, &plan.averager, plan.values())?;
-    let seed = settings.seed ^ (round as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    let per_episode: Vec<Vec<Record>> = (0..settings.episodes)
+    let seed = params.seed ^ (round as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let per_episode: Vec<Vec<Record>> = (0..params.episodes)
         .into_par_iter()
-        .map(|e| episode(mdp, prototype.clone(), settings.horizon, seed, e))
+        .map(|e| episode(mdp, prototype.clone(), params.horizon, seed, e))
         .collect::<Result<_, _>>()?;
     Ok(per_episode.into_iter().flatten().collect())
 }
@@ -259,7 +209,7 @@ where
 fn disagreements(
     plan: &Plan,
     records: &[Record],
-    settings: &RefineSettings,
+    params: &Checked<RefineParams>,
 ) -> (usize, f64, Vec<Vec<f64>>) {
     let averager = &plan.averager;
     let mut cells: BTreeMap<(usize, usize), CellStats> = BTreeMap::new();
@@ -286,7 +236,7 @@ fn disagreements(
     let mut max_disagreement: f64 = 0.0;
     let mut split: Vec<(f64, usize, Vec<f64>)> = Vec::new();
     for (&(i, a), cell) in &cells {
-        if cell.visits < settings.min_visits {
+        if cell.visits < params.min_visits {
             continue;
         }
         judged += 1;
@@ -299,7 +249,7 @@ fn disagreements(
         tv += predicted.values().sum::<f64>();
         let tv = 0.5 * tv;
         max_disagreement = max_disagreement.max(tv);
-        if tv > settings.threshold {
+        if tv > params.threshold {
             let mean: Vec<f64> = cell.sum.iter().map(|s| s / n).collect();
             let d2: f64 = mean
                 .iter()
@@ -314,7 +264,7 @@ fn disagreements(
     split.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut new_points: Vec<Vec<f64>> = Vec::new();
     for (_, _, p) in split {
-        if new_points.len() >= settings.max_new_points {
+        if new_points.len() >= params.max_new_points {
             break;
         }
         if !new_points.contains(&p) {

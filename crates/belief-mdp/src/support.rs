@@ -31,25 +31,21 @@ pub struct BoundingBox {
 impl BoundingBox {
     /// The smallest box holding every point (at least one point, all of one dimension).
     pub fn of_points(points: &[Vec<f64>]) -> Result<Self, BeliefMdpError> {
-        let first = points
-            .first()
-            .ok_or_else(|| BeliefMdpError::Settings("no points to bound".into()))?;
+        let first = points.first().ok_or(BeliefMdpError::NoPoints)?;
         let mut lower = first.clone();
         let mut upper = first.clone();
         for p in points {
             if p.len() != lower.len() {
-                return Err(BeliefMdpError::Size(format!(
-                    "points of {} and {} coordinates",
-                    p.len(),
-                    lower.len()
-                )));
+                return Err(BeliefMdpError::SizeMismatch {
+                    what: "coordinates of a point vs the first point's",
+                    expected: lower.len(),
+                    found: p.len(),
+                });
+            }
+            if p.iter().any(|x| !x.is_finite()) {
+                return Err(BeliefMdpError::NonFiniteCoordinates(p.clone()));
             }
             for (k, &x) in p.iter().enumerate() {
-                if !x.is_finite() {
-                    return Err(BeliefMdpError::Settings(format!(
-                        "coordinate {x} of a support point is not finite"
-                    )));
-                }
                 lower[k] = lower[k].min(x);
                 upper[k] = upper[k].max(x);
             }
@@ -69,11 +65,11 @@ pub fn compress_beliefs<C: Compressor>(
     beliefs: &BeliefSet,
 ) -> Result<Vec<Vec<f64>>, BeliefMdpError> {
     if beliefs.n_states() != compressor.dim() {
-        return Err(BeliefMdpError::Size(format!(
-            "beliefs over {} states, a compressor over {}",
-            beliefs.n_states(),
-            compressor.dim()
-        )));
+        return Err(BeliefMdpError::SizeMismatch {
+            what: "the beliefs' states vs the compressor's distribution length",
+            expected: compressor.dim(),
+            found: beliefs.n_states(),
+        });
     }
     (0..beliefs.len())
         .into_par_iter()
@@ -102,9 +98,10 @@ pub fn deduplicate(mut points: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
 /// points in `dim` dimensions (`⌊n^(1/dim)⌋`), at least 2.
 pub fn grid_points_per_axis(n_points: usize, dim: usize) -> Result<usize, BeliefMdpError> {
     if dim == 0 {
-        return Err(BeliefMdpError::Settings(
-            "a grid needs at least one coordinate axis".into(),
-        ));
+        return Err(BeliefMdpError::InvalidParameter {
+            name: "dim",
+            reason: "a grid needs at least one coordinate axis".into(),
+        });
     }
     let mut k = (n_points as f64).powf(1.0 / dim as f64).floor() as usize;
     // Correct floating-point error in the root both ways.
@@ -118,10 +115,13 @@ pub fn grid_points_per_axis(n_points: usize, dim: usize) -> Result<usize, Belief
         k += 1;
     }
     if k < 2 {
-        return Err(BeliefMdpError::Settings(format!(
-            "{n_points} points cannot make a grid in {dim} dimensions (it needs at least 2^{dim}); \
-             use more points, fewer bases, or training-belief support points"
-        )));
+        return Err(BeliefMdpError::InvalidParameter {
+            name: "n_points",
+            reason: format!(
+                "{n_points} points cannot make a grid in {dim} dimensions (it needs at least \
+                 2^{dim}); use more points, fewer bases, or training-belief support points"
+            ),
+        });
     }
     Ok(k)
 }

@@ -2,11 +2,11 @@
 
 mod common;
 
-use belief_mdp::refine::{RefineSettings, refine};
+use belief_mdp::refine::refine;
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
-    BeliefMdp, CompressedController, EvaluationSettings, IdentityCompressor, PlanSettings,
-    evaluate, solve, support_averager,
+    BeliefMdp, CompressedController, EvaluationParams, IdentityCompressor, PlanParams,
+    RefineParams, evaluate, solve, support_averager,
 };
 use common::{tiger, training};
 use fvi::Averager;
@@ -17,15 +17,17 @@ fn refinement_adds_points_where_transitions_disagree_and_helps() {
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
     // A deliberately coarse support: 4 grid nodes, refined as a 1-NN set.
-    let settings = PlanSettings::new(SupportKind::Grid, 4);
+    let settings = PlanParams::new(SupportKind::Grid, 4).check().unwrap();
     let averager =
         support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
     let coarse = solve(&mdp, averager, &settings).unwrap();
-    let eval_settings = EvaluationSettings {
+    let eval_settings = EvaluationParams {
         trials: 2000,
         horizon: 100,
         seed: 5,
-    };
+    }
+    .check()
+    .unwrap();
     let score = |plan: &belief_mdp::Plan| {
         evaluate(
             &model,
@@ -37,8 +39,13 @@ fn refinement_adds_points_where_transitions_disagree_and_helps() {
     let before = score(&coarse);
     let n_before = coarse.averager.n_points();
     let v_before = coarse.value_at(mdp.initial_coordinates()).unwrap();
-    let (refined, rounds) =
-        refine(&mdp, coarse, &settings, &RefineSettings::new(5, 100, 9)).unwrap();
+    let (refined, rounds) = refine(
+        &mdp,
+        coarse,
+        &settings,
+        &RefineParams::new(5, 100, 9).check().unwrap(),
+    )
+    .unwrap();
     let after = score(&refined);
     let v_after = refined.value_at(mdp.initial_coordinates()).unwrap();
     assert!(rounds[0].added > 0);

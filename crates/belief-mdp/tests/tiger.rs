@@ -7,8 +7,8 @@ mod common;
 use belief_filter::{Controller, FilterModel, GenerativeModel, Outcome};
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
-    BeliefMdp, BeliefMdpError, CompressedController, EvaluationSettings, IdentityCompressor,
-    MdpGreedyExplorer, PlanSettings, evaluate, solve, support_averager,
+    BeliefMdp, BeliefMdpError, CompressedController, EvaluationParams, IdentityCompressor,
+    MdpGreedyExplorer, PlanParams, evaluate, solve, support_averager,
 };
 use common::{tiger, training};
 use fvi::{Averager, ContinuousMdp};
@@ -93,7 +93,11 @@ fn compressor_for_another_model_is_refused() {
     let c = IdentityCompressor::new(3).unwrap();
     assert!(matches!(
         BeliefMdp::new(&model, &c),
-        Err(BeliefMdpError::Size(_))
+        Err(BeliefMdpError::SizeMismatch {
+            expected: 2,
+            found: 3,
+            ..
+        })
     ));
 }
 
@@ -102,7 +106,7 @@ fn tiger_oracle_value_policy_and_simulation() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanSettings::new(SupportKind::Grid, 200);
+    let settings = PlanParams::new(SupportKind::Grid, 200).check().unwrap();
     let averager =
         support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
     let plan = solve(&mdp, averager, &settings).unwrap();
@@ -133,11 +137,13 @@ fn tiger_oracle_value_policy_and_simulation() {
     let eval = evaluate(
         &model,
         || CompressedController::new(&mdp, &plan.averager, values).unwrap(),
-        &EvaluationSettings {
+        &EvaluationParams {
             trials: 10_000,
-            horizon: EvaluationSettings::default_horizon(0.95),
+            horizon: EvaluationParams::default_horizon(0.95),
             seed: 2026,
-        },
+        }
+        .check()
+        .unwrap(),
     )
     .unwrap();
     let (lo, hi) = eval.ci95;
@@ -161,11 +167,13 @@ fn evaluation_does_not_depend_on_the_thread_count() {
             evaluate(
                 &model,
                 || MdpGreedyExplorer::new(&model, 0.3).unwrap(),
-                &EvaluationSettings {
+                &EvaluationParams {
                     trials: 300,
                     horizon: 50,
                     seed: 11,
-                },
+                }
+                .check()
+                .unwrap(),
             )
             .unwrap()
         })
@@ -176,11 +184,13 @@ fn evaluation_does_not_depend_on_the_thread_count() {
     let other = evaluate(
         &model,
         || MdpGreedyExplorer::new(&model, 0.3).unwrap(),
-        &EvaluationSettings {
+        &EvaluationParams {
             trials: 300,
             horizon: 50,
             seed: 12,
-        },
+        }
+        .check()
+        .unwrap(),
     )
     .unwrap();
     assert_ne!(one.trials, other.trials);
@@ -193,11 +203,13 @@ fn episodic_trials_end_at_the_reset() {
     let eval = evaluate(
         &model,
         || MdpGreedyExplorer::new(&model, 0.0).unwrap(),
-        &EvaluationSettings {
+        &EvaluationParams {
             trials: 2000,
             horizon: 10,
             seed: 3,
-        },
+        }
+        .check()
+        .unwrap(),
     )
     .unwrap();
     assert!(eval.trials.iter().all(|t| t.steps == 1 && t.ended));
@@ -282,11 +294,13 @@ fn an_impossible_observation_is_an_error() {
     let result = evaluate(
         &model,
         || Always(0),
-        &EvaluationSettings {
+        &EvaluationParams {
             trials: 4,
             horizon: 5,
             seed: 0,
-        },
+        }
+        .check()
+        .unwrap(),
     );
     assert!(matches!(
         result,
@@ -303,7 +317,7 @@ fn the_built_mdp_and_values_do_not_depend_on_the_thread_count() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanSettings::new(SupportKind::Both, 120);
+    let settings = PlanParams::new(SupportKind::Both, 120).check().unwrap();
     let points = training(&model);
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new()

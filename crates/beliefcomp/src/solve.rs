@@ -6,11 +6,12 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use belief_filter::BeliefSet;
-use belief_mdp::refine::{RefineSettings, refine};
+use belief_mdp::refine::refine;
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
-    BeliefMdp, CompressedController, EvaluationSettings, IdentityCompressor, PlanSettings,
-    SupportAverager, collect_default, estimated_bytes, evaluate, solve, support_averager,
+    BeliefMdp, CompressedController, EvaluationParams, IdentityCompressor, PlanParams,
+    RefineParams, SupportAverager, collect_default, estimated_bytes, evaluate, solve,
+    support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
 use fvi::{Averager, GridMode};
@@ -206,7 +207,7 @@ fn pipeline<C: Compressor>(
 ) -> anyhow::Result<()> {
     let mdp = BeliefMdp::new(model, compressor)?;
     let training = support::compress_beliefs(compressor, beliefs)?;
-    let mut settings = PlanSettings::new(
+    let mut settings = PlanParams::new(
         match args.support {
             SupportChoice::Grid => SupportKind::Grid,
             SupportChoice::Training => SupportKind::Training,
@@ -216,15 +217,16 @@ fn pipeline<C: Compressor>(
     );
     settings.grid_mode = GridMode::Multilinear;
     settings.neighbours = args.neighbours;
+    let settings = settings.check()?;
     let averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
     let mut plan = solve(&mdp, averager, &settings)?;
     let horizon = args
         .horizon
-        .unwrap_or_else(|| EvaluationSettings::default_horizon(model.discount()));
+        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
     let start = Instant::now();
     let mut rounds = Vec::new();
     if args.refine > 0 && !plan.is_unbounded() {
-        let refine_settings = RefineSettings::new(args.refine, horizon, args.seed);
+        let refine_settings = RefineParams::new(args.refine, horizon, args.seed).check()?;
         (plan, rounds) = refine(&mdp, plan, &settings, &refine_settings)?;
     }
     let refine_seconds = start.elapsed().as_secs_f64();
@@ -242,11 +244,12 @@ fn pipeline<C: Compressor>(
     let eval = evaluate(
         model,
         || prototype.clone(),
-        &EvaluationSettings {
+        &EvaluationParams {
             trials: args.trials,
             horizon,
             seed: args.seed,
-        },
+        }
+        .check()?,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
     let info = &plan.solution.info;

@@ -7,8 +7,8 @@ use std::sync::Arc;
 use belief_filter::{BeliefSet, Controller};
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
-    BeliefMdp, CompressedController, Evaluation, EvaluationSettings, PlanSettings, evaluate, solve,
-    support::compress_beliefs, support_averager,
+    BeliefMdp, BeliefMdpError, Checked, CompressedController, Evaluation, EvaluationParams,
+    PlanParams, evaluate, solve, support::compress_beliefs, support_averager,
 };
 use epca::Compressor;
 use fvi::Averager;
@@ -118,12 +118,16 @@ impl Heuristic {
     }
 }
 
-fn evaluation_settings(settings: &PolicySettings, seed: u64) -> EvaluationSettings {
-    EvaluationSettings {
+fn evaluation_settings(
+    settings: &PolicySettings,
+    seed: u64,
+) -> Result<Checked<EvaluationParams>, BeliefMdpError> {
+    EvaluationParams {
         trials: settings.trials,
         horizon: settings.horizon,
         seed,
     }
+    .check()
 }
 
 fn evaluate_with<K, F>(
@@ -139,7 +143,7 @@ where
     Ok(evaluate(
         toy.pomdp(),
         factory,
-        &evaluation_settings(settings, seed),
+        &evaluation_settings(settings, seed)?,
     )?)
 }
 
@@ -212,7 +216,7 @@ pub fn evaluate_compressed<C: Compressor>(
         Support::Training => SupportKind::Training,
         Support::Both => SupportKind::Both,
     };
-    let plan_settings = PlanSettings::new(kind, settings.grid_points);
+    let plan_settings = PlanParams::new(kind, settings.grid_points).check()?;
     let averager = support_averager(&coordinates, mdp.initial_coordinates(), &plan_settings)?;
     let plan = solve(&mdp, averager, &plan_settings)?;
     if plan.is_unbounded() {
