@@ -66,16 +66,19 @@ pub enum BeliefMdpError {
         /// The observation simulated.
         observation: usize,
     },
-    /// Value iteration on the fully observed MDP did not converge.
+    /// Value iteration on the fully observed MDP ([`crate::mdp::solve_mdp`])
+    /// stopped without converging: at its iteration cap, or with a
+    /// certificate that the values diverge (γ = 1 and a policy that never
+    /// reaches a reset).
     #[error(
-        "value iteration did not converge in {iterations} iterations (last change {residual:e}); \
-         with discount 1 every policy must reach a reset, so check that the goal is reachable"
+        "value iteration on the fully observed MDP stopped without converging ({:?} after {} \
+         iterations, last change {:e}); with discount 1 every policy must reach a reset, \
+         so check that the goal is reachable",
+        info.stop, info.iterations, info.residual
     )]
-    NotConverged {
-        /// Iterations run.
-        iterations: usize,
-        /// The max-norm change of the last sweep.
-        residual: f64,
+    MdpNotSolved {
+        /// How fvi's value iteration went.
+        info: fvi::ViInfo,
     },
 }
 

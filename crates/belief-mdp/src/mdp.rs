@@ -1,12 +1,14 @@
-//! Value iteration on the fully observed MDP underlying a POMDP: the policy
-//! the maximum-likelihood, QMDP and belief-collection controllers consult
-//! (here and in `scenarios`).
+//! The fully observed MDP underlying a POMDP, solved by fvi's value
+//! iteration: the policy the maximum-likelihood, QMDP and belief-collection
+//! controllers consult (here and in `scenarios`).
 
+use fvi::{StopReason, TabularMdp, TabularRow, ViParams, value_iteration};
 use pomdp_model::Pomdp;
 
 use crate::BeliefMdpError;
 
-/// The limits of [`solve_mdp`].
+/// The limits of [`solve_mdp`] (fvi's [`ViParams`] without the discount,
+/// which comes from the model or the caller).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ValueIteration {
     /// Sweeps before giving up.
@@ -66,72 +68,80 @@ impl MdpSolution {
     }
 }
 
-/// Solves the fully observed MDP by value iteration over the sparse T:
-/// `Q(s,a) = R(s,a) + γ Σ_s' T(s'|s,a) V(s')`, except that an action that
-/// resets the problem ([`Pomdp::resets`]) ends the episode, so its Q is
-/// R(s,a) alone. With γ = 1 (the paper's setting) this is the episodic
-/// value, finite when every policy that never resets pays a cost per step.
+/// The fully observed MDP (S, A, T, R) as an fvi tabular MDP: row (s, a)
+/// is T(·|s,a) with reward R(s,a), except that an action that resets the
+/// problem ([`Pomdp::resets`]) ends the episode (terminal probability 1).
+///
+/// # Errors
+/// [`BeliefMdpError::Fvi`] if fvi refuses the rows (a model with more states
+/// than fvi can index).
+pub fn tabular_mdp(pomdp: &Pomdp) -> Result<TabularMdp, BeliefMdpError> {
+    let (ns, na) = (pomdp.n_states(), pomdp.n_actions());
+    let rows = (0..ns)
+        .flat_map(|s| (0..na).map(move |a| (s, a)))
+        .map(|(s, a)| {
+            let reward = pomdp.reward(s, a);
+            if pomdp.resets(s, a) {
+                return TabularRow {
+                    reward,
+                    transitions: Vec::new(),
+                    terminal_probability: 1.0,
+                };
+            }
+            let (cols, probs) = pomdp.transition(a).row(s);
+            TabularRow {
+                reward,
+                transitions: cols
+                    .iter()
+                    .map(|&c| c as usize)
+                    .zip(probs.iter().copied())
+                    .collect(),
+                terminal_probability: 0.0,
+            }
+        })
+        .collect();
+    Ok(TabularMdp::new(ns, na, rows)?)
+}
+
+/// Solves the fully observed MDP by value iteration (eq. 30 on
+/// [`tabular_mdp`]): `Q(s,a) = R(s,a) + γ Σ_s' T(s'|s,a) V(s')`, except that
+/// an action that resets the problem ends the episode, so its Q is R(s,a)
+/// alone. With γ = 1 (the paper's setting) this is the episodic value,
+/// finite when every policy that never resets pays a cost per step.
+///
+/// # Errors
+/// [`BeliefMdpError::MdpNotSolved`] when value iteration stops other than
+/// by converging (the cap, or certified divergence with γ = 1).
 pub fn solve_mdp(pomdp: &Pomdp, limits: ValueIteration) -> Result<MdpSolution, BeliefMdpError> {
     solve_mdp_with_discount(pomdp, pomdp.discount(), limits)
 }
 
 /// [`solve_mdp`] with the discount `gamma` in place of the model's.
+///
+/// # Errors
+/// As [`solve_mdp`], and [`BeliefMdpError::Fvi`] for `gamma` outside [0, 1]
+/// or invalid limits.
 pub fn solve_mdp_with_discount(
     pomdp: &Pomdp,
     gamma: f64,
     limits: ValueIteration,
 ) -> Result<MdpSolution, BeliefMdpError> {
-    let (ns, na) = (pomdp.n_states(), pomdp.n_actions());
-    let mut values = vec![0.0; ns];
-    let mut q = vec![0.0; ns * na];
-    for iteration in 1..=limits.max_iterations {
-        for s in 0..ns {
-            for a in 0..na {
-                let future = if pomdp.resets(s, a) {
-                    0.0
-                } else {
-                    let (cols, probs) = pomdp.transition(a).row(s);
-                    cols.iter()
-                        .zip(probs)
-                        .map(|(&c, &p)| p * values[c as usize])
-                        .sum()
-                };
-                q[s * na + a] = pomdp.reward(s, a) + gamma * future;
-            }
-        }
-        let mut residual: f64 = 0.0;
-        for (s, v) in values.iter_mut().enumerate() {
-            let best = q[s * na..(s + 1) * na]
-                .iter()
-                .copied()
-                .fold(f64::NEG_INFINITY, f64::max);
-            residual = residual.max((best - *v).abs());
-            *v = best;
-        }
-        if !residual.is_finite() {
-            return Err(BeliefMdpError::NotConverged {
-                iterations: iteration,
-                residual,
-            });
-        }
-        if residual <= limits.tolerance {
-            return Ok(MdpSolution {
-                n_actions: na,
-                values,
-                q,
-                iterations: iteration,
-            });
-        }
-        if iteration == limits.max_iterations {
-            return Err(BeliefMdpError::NotConverged {
-                iterations: iteration,
-                residual,
-            });
-        }
+    let tabular = tabular_mdp(pomdp)?;
+    let params = ViParams::new(gamma)
+        .tolerance(limits.tolerance)
+        .max_iterations(limits.max_iterations);
+    let solution = value_iteration(&tabular, &params)?;
+    if solution.info.stop != StopReason::Converged {
+        return Err(BeliefMdpError::MdpNotSolved {
+            info: solution.info,
+        });
     }
-    Err(BeliefMdpError::NotConverged {
-        iterations: 0,
-        residual: f64::INFINITY,
+    let q = tabular.q_values(gamma, &solution.values)?;
+    Ok(MdpSolution {
+        n_actions: pomdp.n_actions(),
+        values: solution.values,
+        q,
+        iterations: solution.info.iterations,
     })
 }
 
@@ -191,10 +201,15 @@ mod tests {
             tolerance: 1e-9,
         };
         let err = solve_mdp(&m, limits).unwrap_err();
-        assert!(matches!(
-            err,
-            BeliefMdpError::NotConverged { iterations: 50, .. }
-        ));
+        // fvi certifies the divergence (at iteration 16) before the cap.
+        let BeliefMdpError::MdpNotSolved { info } = err else {
+            panic!("expected MdpNotSolved, got {err}");
+        };
+        assert!(
+            matches!(info.stop, StopReason::Unbounded { .. }),
+            "{info:?}"
+        );
+        assert!(info.iterations <= 50);
     }
 
     #[test]
