@@ -1,7 +1,8 @@
 //! The error type of this crate.
 
 /// What can go wrong filtering a belief.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum FilterError {
     /// The observation has probability zero under the predicted belief, so
     /// eq. 35 has no answer.
@@ -12,7 +13,22 @@ pub enum FilterError {
         /// The observation received.
         observation: usize,
     },
-    /// An index or vector length that does not fit the model.
-    #[error("size mismatch: {0}")]
-    Size(String),
+    /// A belief whose length is not the model's number of hidden states.
+    #[error("the belief has {found} entries, the model has {expected} hidden states")]
+    BeliefLength {
+        /// The model's number of hidden states.
+        expected: usize,
+        /// The belief's length.
+        found: usize,
+    },
+    /// An action or observation index the model does not have.
+    #[error("{what} {index} is out of range: the model has {count}")]
+    OutOfRange {
+        /// `"action"` or `"observation"`.
+        what: &'static str,
+        /// The index given.
+        index: usize,
+        /// How many the model has.
+        count: usize,
+    },
 }

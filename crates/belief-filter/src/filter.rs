@@ -43,10 +43,11 @@ pub fn update<M: FilterModel>(
 ) -> Result<Vec<f64>, FilterError> {
     check_sizes(model, predicted, action)?;
     if observation >= model.n_observations() {
-        return Err(FilterError::Size(format!(
-            "observation {observation} out of range (the model has {})",
-            model.n_observations()
-        )));
+        return Err(FilterError::OutOfRange {
+            what: "observation",
+            index: observation,
+            count: model.n_observations(),
+        });
     }
     let mut out = vec![0.0; model.n_hidden()];
     model.condition(next_visible, predicted, action, observation, &mut out);
@@ -84,17 +85,17 @@ fn check_sizes<M: FilterModel>(
     action: usize,
 ) -> Result<(), FilterError> {
     if belief.len() != model.n_hidden() {
-        return Err(FilterError::Size(format!(
-            "belief has {} entries, the model has {} hidden states",
-            belief.len(),
-            model.n_hidden()
-        )));
+        return Err(FilterError::BeliefLength {
+            expected: model.n_hidden(),
+            found: belief.len(),
+        });
     }
     if action >= model.n_actions() {
-        return Err(FilterError::Size(format!(
-            "action {action} out of range (the model has {})",
-            model.n_actions()
-        )));
+        return Err(FilterError::OutOfRange {
+            what: "action",
+            index: action,
+            count: model.n_actions(),
+        });
     }
     Ok(())
 }

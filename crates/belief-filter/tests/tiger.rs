@@ -107,15 +107,26 @@ fn bad_sizes_are_errors_not_panics() {
     let m = tiger();
     assert!(matches!(
         filter::predict(&m, &(), &[1.0], 0),
-        Err(FilterError::Size(_))
+        Err(FilterError::BeliefLength {
+            expected: 2,
+            found: 1
+        })
     ));
     assert!(matches!(
         filter::predict(&m, &(), &[0.5, 0.5], 3),
-        Err(FilterError::Size(_))
+        Err(FilterError::OutOfRange {
+            what: "action",
+            index: 3,
+            count: 3
+        })
     ));
     assert!(matches!(
         filter::update(&m, &(), &[0.5, 0.5], 0, 2),
-        Err(FilterError::Size(_))
+        Err(FilterError::OutOfRange {
+            what: "observation",
+            index: 2,
+            count: 2
+        })
     ));
 }
 

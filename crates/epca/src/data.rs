@@ -23,10 +23,11 @@ impl<'a> Distributions<'a> {
             return Err(EpcaError::Empty);
         }
         if !values.len().is_multiple_of(n_rows) {
-            return Err(EpcaError::Size(format!(
-                "{} values do not fill whole columns of {n_rows} rows",
-                values.len()
-            )));
+            return Err(EpcaError::SizeMismatch {
+                what: "values vs a whole number of columns of n_rows rows",
+                expected: values.len().div_ceil(n_rows) * n_rows,
+                found: values.len(),
+            });
         }
         let n_cols = values.len() / n_rows;
         for (column, col) in values.chunks_exact(n_rows).enumerate() {
@@ -82,10 +83,11 @@ pub(crate) fn validate_column(col: &[f64], column: usize) -> Result<f64, EpcaErr
 /// Checks a single distribution given to `project`: right length and valid.
 pub(crate) fn validate_distribution(b: &[f64], dim: usize) -> Result<f64, EpcaError> {
     if b.len() != dim {
-        return Err(EpcaError::Size(format!(
-            "the distribution has {} entries but the model has dimension {dim}",
-            b.len()
-        )));
+        return Err(EpcaError::SizeMismatch {
+            what: "distribution entries vs the model's dimension",
+            expected: dim,
+            found: b.len(),
+        });
     }
     validate_column(b, 0)
 }
@@ -93,15 +95,14 @@ pub(crate) fn validate_distribution(b: &[f64], dim: usize) -> Result<f64, EpcaEr
 /// Checks the length and finiteness of a coordinate vector.
 pub(crate) fn validate_coordinates(c: &[f64], n_bases: usize) -> Result<(), EpcaError> {
     if c.len() != n_bases {
-        return Err(EpcaError::Size(format!(
-            "{} coordinates given but the model has {n_bases} bases",
-            c.len()
-        )));
+        return Err(EpcaError::SizeMismatch {
+            what: "coordinates vs the model's bases",
+            expected: n_bases,
+            found: c.len(),
+        });
     }
-    if let Some(bad) = c.iter().find(|v| !v.is_finite()) {
-        return Err(EpcaError::Size(format!(
-            "coordinates must be finite, found {bad}"
-        )));
+    if let Some((index, &value)) = c.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(EpcaError::NonFiniteCoordinate { index, value });
     }
     Ok(())
 }
@@ -123,7 +124,7 @@ mod tests {
         assert!(matches!(Distributions::new(&[], 3), Err(EpcaError::Empty)));
         assert!(matches!(
             Distributions::new(&[1.0, 2.0], 3),
-            Err(EpcaError::Size(_))
+            Err(EpcaError::SizeMismatch { .. })
         ));
         assert!(matches!(
             Distributions::new(&[1.0, f64::NAN], 2),

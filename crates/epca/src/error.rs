@@ -2,10 +2,28 @@
 
 /// What can go wrong fitting, projecting, reconstructing or loading a model.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum EpcaError {
     /// A vector or matrix of the wrong size.
-    #[error("size mismatch: {0}")]
-    Size(String),
+    #[error("size mismatch: {what}: expected {expected}, found {found}")]
+    SizeMismatch {
+        /// What was measured against what.
+        what: &'static str,
+        /// The size the model or the other argument dictates.
+        expected: usize,
+        /// The size found.
+        found: usize,
+    },
+
+    /// A coordinate (given to `project` as a warm start, or to
+    /// `reconstruct`) that is NaN or infinite.
+    #[error("coordinate {index} is {value}; coordinates must be finite numbers")]
+    NonFiniteCoordinate {
+        /// Its position.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
 
     /// The data matrix has no rows or no columns.
     #[error(

@@ -72,20 +72,20 @@ pub fn reconstruction_errors<M: FittedModel + ?Sized>(
 ) -> Result<ReconstructionErrors, EpcaError> {
     let l = model.n_bases();
     if data.n_rows() != model.dim() {
-        return Err(EpcaError::Size(format!(
-            "the data has {} rows but the model has dimension {}",
-            data.n_rows(),
-            model.dim()
-        )));
+        return Err(EpcaError::SizeMismatch {
+            what: "data rows vs the model's dimension",
+            expected: model.dim(),
+            found: data.n_rows(),
+        });
     }
     if let Some(c) = coordinates
         && c.len() != l * data.n_cols()
     {
-        return Err(EpcaError::Size(format!(
-            "{} coordinates given for {} distributions of {l} bases",
-            c.len(),
-            data.n_cols()
-        )));
+        return Err(EpcaError::SizeMismatch {
+            what: "coordinates vs distributions x bases",
+            expected: l * data.n_cols(),
+            found: c.len(),
+        });
     }
     let per: Vec<(f64, f64, f64)> = (0..data.n_cols())
         .into_par_iter()

@@ -365,7 +365,7 @@ fn project_and_reconstruct_reject_bad_input() {
     let m = Epca::params(2).max_iterations(10).fit(dist).unwrap();
     assert!(matches!(
         m.project(&[0.5; 9], None),
-        Err(EpcaError::Size(_))
+        Err(EpcaError::SizeMismatch { .. })
     ));
     assert!(matches!(
         m.project(&[0.0; 10], None),
@@ -379,13 +379,16 @@ fn project_and_reconstruct_reject_bad_input() {
     ));
     assert!(matches!(
         m.project(dist.column(0), Some(&[1.0])),
-        Err(EpcaError::Size(_))
+        Err(EpcaError::SizeMismatch { .. })
     ));
     assert!(matches!(
         m.reconstruct(&[1.0, f64::NAN]),
-        Err(EpcaError::Size(_))
+        Err(EpcaError::NonFiniteCoordinate { index: 1, .. })
     ));
-    assert!(matches!(m.reconstruct(&[1.0]), Err(EpcaError::Size(_))));
+    assert!(matches!(
+        m.reconstruct(&[1.0]),
+        Err(EpcaError::SizeMismatch { .. })
+    ));
 }
 
 #[test]

@@ -112,16 +112,14 @@ pub(crate) fn check_point(
 /// Checks that a value vector has one entry per support point and no NaN or infinity.
 pub(crate) fn check_values(values: &[f64], n_points: usize) -> Result<(), FviError> {
     if values.len() != n_points {
-        return Err(FviError::Size(format!(
-            "{} values given for {} support points",
-            values.len(),
-            n_points
-        )));
+        return Err(FviError::SizeMismatch {
+            what: "values vs support points",
+            expected: n_points,
+            found: values.len(),
+        });
     }
-    if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(FviError::Size(format!(
-            "value {i} is {v}, not a finite number"
-        )));
+    if let Some((index, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(FviError::NonFiniteValue { index, value });
     }
     Ok(())
 }

@@ -47,11 +47,11 @@ impl TabularMdp {
     pub fn backup(&self, gamma: f64, values: &[f64], out: &mut [f64]) -> Result<(), FviError> {
         self.check_backup_input(gamma, values)?;
         if out.len() != self.n_states() {
-            return Err(FviError::Size(format!(
-                "output of length {} for {} states",
-                out.len(),
-                self.n_states()
-            )));
+            return Err(FviError::SizeMismatch {
+                what: "output length vs states",
+                expected: self.n_states(),
+                found: out.len(),
+            });
         }
         let mut actions = vec![0; self.n_states()];
         self.backup_unchecked(gamma, values, out, &mut actions);

@@ -3,6 +3,7 @@
 /// Everything that can go wrong building an averager, building the tabular
 /// MDP, solving it or acting on it.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum FviError {
     /// An averager was given no support points.
     #[error("the point set is empty: an averager needs at least one support point")]
@@ -97,8 +98,26 @@ pub enum FviError {
         reason: String,
     },
     /// Sizes of a tabular MDP or of a value vector that disagree.
-    #[error("size mismatch: {0}")]
-    Size(String),
+    #[error("size mismatch: {what}: expected {expected}, found {found}")]
+    SizeMismatch {
+        /// What was measured against what.
+        what: &'static str,
+        /// The size the MDP or averager dictates.
+        expected: usize,
+        /// The size found.
+        found: usize,
+    },
+    /// A value (one per support point or state) that is NaN or infinite.
+    #[error("value {index} is {value}, not a finite number")]
+    NonFiniteValue {
+        /// The state's index.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// A saved tabular MDP whose arrays do not fit together.
+    #[error("saved tabular MDP: array sizes disagree (truncated or damaged data)")]
+    DamagedTable,
     /// A discount outside [0, 1].
     #[error("discount {0} is outside [0, 1]")]
     Discount(f64),

@@ -91,11 +91,11 @@ pub fn nearest_action<A: Averager + ?Sized>(
     x: &[f64],
 ) -> Result<usize, FviError> {
     if actions.len() != averager.n_points() {
-        return Err(FviError::Size(format!(
-            "{} actions given for {} support points",
-            actions.len(),
-            averager.n_points()
-        )));
+        return Err(FviError::SizeMismatch {
+            what: "actions vs support points",
+            expected: averager.n_points(),
+            found: actions.len(),
+        });
     }
     check_query(x, averager.dim())?;
     Ok(actions[averager.nearest_point(x)])

@@ -67,10 +67,11 @@ impl TabularMdp {
             return Err(FviError::NoActions);
         }
         if Some(rows.len()) != n_states.checked_mul(n_actions) {
-            return Err(FviError::Size(format!(
-                "{} rows given for {n_states} states and {n_actions} actions (expected one per pair)",
-                rows.len()
-            )));
+            return Err(FviError::SizeMismatch {
+                what: "rows vs states x actions (one per pair)",
+                expected: n_states.saturating_mul(n_actions),
+                found: rows.len(),
+            });
         }
         let mut assembler = RowAssembler::with_capacity(rows.len(), 0);
         for (r, mut row) in rows.into_iter().enumerate() {
@@ -321,9 +322,7 @@ impl TryFrom<TabularParts> for TabularMdp {
             && p.row_ptr.last() == Some(&p.cols.len())
             && p.cols.len() == p.probs.len();
         if !sizes_ok {
-            return Err(FviError::Size(
-                "saved tabular MDP: array sizes disagree (truncated or damaged data)".to_string(),
-            ));
+            return Err(FviError::DamagedTable);
         }
         for r in 0..p.rewards.len() {
             let location = || {

@@ -310,7 +310,7 @@ fn knn_input_errors() {
     ));
     assert!(matches!(
         knn.try_interpolate(&[0.0], &[1.0]),
-        Err(FviError::Size(_))
+        Err(FviError::SizeMismatch { .. })
     ));
     assert_eq!(knn.try_interpolate(&[0.9], &[1.0, 5.0]).unwrap(), 5.0);
 }

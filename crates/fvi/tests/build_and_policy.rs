@@ -282,7 +282,7 @@ fn lookahead_input_errors() {
     ));
     assert!(matches!(
         lookahead(&walk, &avg, &v[..3], 1.0, &[0.2, 0.2]),
-        Err(FviError::Size(_))
+        Err(FviError::SizeMismatch { .. })
     ));
     assert!(matches!(
         lookahead(&walk, &avg, &v, -0.1, &[0.2, 0.2]),
@@ -294,6 +294,6 @@ fn lookahead_input_errors() {
     ));
     assert!(matches!(
         nearest_action(&avg, &[0, 1], &[0.2, 0.2]),
-        Err(FviError::Size(_))
+        Err(FviError::SizeMismatch { .. })
     ));
 }

@@ -313,7 +313,7 @@ fn parameter_and_input_errors() {
     ));
     assert!(matches!(
         value_iteration_from(&mdp, &ViParams::new(0.9), vec![0.0; 2], |_, _| {}),
-        Err(FviError::Size(_))
+        Err(FviError::SizeMismatch { .. })
     ));
     assert!(matches!(
         value_iteration_from(
@@ -322,11 +322,11 @@ fn parameter_and_input_errors() {
             vec![0.0, f64::NAN, 0.0],
             |_, _| {}
         ),
-        Err(FviError::Size(_))
+        Err(FviError::NonFiniteValue { index: 1, .. })
     ));
     assert!(matches!(
         mdp.backup(0.9, &[0.0; 3], &mut [0.0; 2]),
-        Err(FviError::Size(_))
+        Err(FviError::SizeMismatch { .. })
     ));
 }
 
@@ -368,7 +368,10 @@ fn tabular_rows_are_checked_and_merged() {
         bad(vec![row(vec![], 1.5), row(vec![], 1.0)]),
         FviError::InvalidTransition { .. }
     ));
-    assert!(matches!(bad(vec![row(vec![], 1.0)]), FviError::Size(_)));
+    assert!(matches!(
+        bad(vec![row(vec![], 1.0)]),
+        FviError::SizeMismatch { .. }
+    ));
     let mut nan_reward = row(vec![], 1.0);
     nan_reward.reward = f64::NAN;
     let err = bad(vec![row(vec![], 1.0), nan_reward]);

@@ -2,10 +2,68 @@
 
 /// Everything that can go wrong building, validating, reading or writing a POMDP.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ModelError {
-    /// Sizes that disagree (a matrix of the wrong shape, an index out of range).
-    #[error("size mismatch: {0}")]
-    Size(String),
+    /// Sizes that disagree (a matrix of the wrong shape, a reward vector
+    /// or a name list of the wrong length).
+    #[error("size mismatch: {what}: expected {expected}, found {found}")]
+    SizeMismatch {
+        /// What was measured, in words (with the action's name where it has one).
+        what: String,
+        /// The size the model's spaces dictate.
+        expected: usize,
+        /// The size found.
+        found: usize,
+    },
+    /// A sparse-matrix entry outside the matrix.
+    #[error("entry ({row}, {column}) is outside a {n_rows} x {n_cols} matrix")]
+    EntryOutOfRange {
+        /// The entry's row.
+        row: usize,
+        /// The entry's column.
+        column: usize,
+        /// The matrix's rows.
+        n_rows: usize,
+        /// The matrix's columns.
+        n_cols: usize,
+    },
+    /// A POMDP without states, actions or observations.
+    #[error(
+        "a POMDP needs at least one state, action and observation \
+         (got {states}, {actions}, {observations})"
+    )]
+    Empty {
+        /// Number of states.
+        states: usize,
+        /// Number of actions.
+        actions: usize,
+        /// Number of observations.
+        observations: usize,
+    },
+    /// More than the sparse index range (`u32`) can hold.
+    #[error("{what}: {size} exceeds the supported {limit}")]
+    TooLarge {
+        /// What was counted.
+        what: &'static str,
+        /// The count (saturated at `usize::MAX` where a product overflows).
+        size: usize,
+        /// The largest supported count.
+        limit: usize,
+    },
+    /// A model with several observations but no observation model for an action.
+    #[error("no observation model given for action {action}")]
+    MissingObservations {
+        /// The action (index and name).
+        action: String,
+    },
+    /// A sparse matrix whose internal arrays are inconsistent (a damaged saved model).
+    #[error("{what}: {reason}")]
+    Structure {
+        /// Which matrix.
+        what: String,
+        /// What is inconsistent.
+        reason: String,
+    },
     /// A transition or observation row that is not a probability distribution.
     #[error(
         "{kind} row for action {action}, {row_kind} {row} sums to {sum} (expected 1 within {tolerance})"

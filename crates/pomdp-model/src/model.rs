@@ -316,10 +316,9 @@ impl PomdpBuilder {
             .map(|(a, o)| match o {
                 Some(o) => Ok(o),
                 None if nz == 1 => CsrMatrix::from_triplets(ns, 1, (0..ns).map(|s| (s, 0, 1.0))),
-                None => Err(ModelError::Size(format!(
-                    "no observation model given for action {}",
-                    data.actions.describe(a)
-                ))),
+                None => Err(ModelError::MissingObservations {
+                    action: data.actions.describe(a),
+                }),
             })
             .collect::<Result<_, _>>()?;
         data.initial_belief = initial.unwrap_or_else(|| vec![1.0 / ns as f64; ns]);
@@ -373,9 +372,11 @@ pub(crate) fn validate(data: &PomdpData, tolerance: f64) -> Result<(), ModelErro
         data.observations.len(),
     );
     if ns == 0 || na == 0 || nz == 0 {
-        return Err(ModelError::Size(format!(
-            "a POMDP needs at least one state, action and observation (got {ns}, {na}, {nz})"
-        )));
+        return Err(ModelError::Empty {
+            states: ns,
+            actions: na,
+            observations: nz,
+        });
     }
     for (what, space) in [
         ("state", &data.states),
@@ -385,49 +386,69 @@ pub(crate) fn validate(data: &PomdpData, tolerance: f64) -> Result<(), ModelErro
         if let Some(names) = space.names()
             && names.len() != space.len()
         {
-            return Err(ModelError::Size(format!(
-                "{} {what} names for {} {what}s",
-                names.len(),
-                space.len()
-            )));
+            return Err(ModelError::SizeMismatch {
+                what: format!("{what} names vs {what}s"),
+                expected: space.len(),
+                found: names.len(),
+            });
         }
     }
-    if ns.checked_mul(na).is_none() || ns > u32::MAX as usize || nz > u32::MAX as usize {
-        return Err(ModelError::Size(format!(
-            "{ns} states, {na} actions and {nz} observations exceed the supported sizes"
-        )));
+    let limit = u32::MAX as usize;
+    for (what, size) in [("states", ns), ("observations", nz)] {
+        if size > limit {
+            return Err(ModelError::TooLarge { what, size, limit });
+        }
+    }
+    if ns.checked_mul(na).is_none() {
+        return Err(ModelError::TooLarge {
+            what: "states x actions",
+            size: usize::MAX,
+            limit: usize::MAX,
+        });
     }
     if !(0.0..=1.0).contains(&data.discount) {
         return Err(ModelError::Discount(data.discount));
     }
-    if data.transitions.len() != na || data.observation_model.len() != na {
-        return Err(ModelError::Size(format!(
-            "{} transition and {} observation matrices for {na} actions",
-            data.transitions.len(),
-            data.observation_model.len()
-        )));
-    }
-    if data.rewards.len() != ns * na {
-        return Err(ModelError::Size(format!(
-            "{} rewards for {ns} states x {na} actions",
-            data.rewards.len()
-        )));
+    for (what, expected, found) in [
+        ("transition matrices vs actions", na, data.transitions.len()),
+        (
+            "observation matrices vs actions",
+            na,
+            data.observation_model.len(),
+        ),
+        ("rewards vs states x actions", ns * na, data.rewards.len()),
+    ] {
+        if found != expected {
+            return Err(ModelError::SizeMismatch {
+                what: what.to_string(),
+                expected,
+                found,
+            });
+        }
     }
     for (kind, row_kind, mats, cols) in [
         ("transition", "state", &data.transitions, ns),
         ("observation", "next state", &data.observation_model, nz),
     ] {
         for (a, m) in mats.iter().enumerate() {
-            if m.n_rows() != ns || m.n_cols() != cols {
-                return Err(ModelError::Size(format!(
-                    "{kind} matrix for action {} is {} x {}, expected {ns} x {cols}",
-                    data.actions.describe(a),
-                    m.n_rows(),
-                    m.n_cols()
-                )));
+            for (side, expected, found) in [("rows", ns, m.n_rows()), ("columns", cols, m.n_cols())]
+            {
+                if found != expected {
+                    return Err(ModelError::SizeMismatch {
+                        what: format!(
+                            "{kind} matrix {side} for action {}",
+                            data.actions.describe(a)
+                        ),
+                        expected,
+                        found,
+                    });
+                }
             }
             m.check_structure()
-                .map_err(|msg| ModelError::Size(format!("{kind} matrix for action {a}: {msg}")))?;
+                .map_err(|reason| ModelError::Structure {
+                    what: format!("{kind} matrix for action {}", data.actions.describe(a)),
+                    reason,
+                })?;
             for (s, _, vals) in m.rows() {
                 if let Some(&v) = vals.iter().find(|v| !v.is_finite() || **v < 0.0) {
                     return Err(ModelError::InvalidValue {

@@ -28,17 +28,22 @@ impl CsrMatrix {
         triplets: impl IntoIterator<Item = (usize, usize, f64)>,
     ) -> Result<Self, ModelError> {
         if n_cols > u32::MAX as usize {
-            return Err(ModelError::Size(format!(
-                "{n_cols} columns exceed the sparse index range"
-            )));
+            return Err(ModelError::TooLarge {
+                what: "matrix columns",
+                size: n_cols,
+                limit: u32::MAX as usize,
+            });
         }
         // Keep the insertion order so that the last write wins after a stable sort.
         let mut entries: Vec<(usize, usize, f64)> = Vec::new();
         for (r, c, v) in triplets {
             if r >= n_rows || c >= n_cols {
-                return Err(ModelError::Size(format!(
-                    "entry ({r}, {c}) is outside a {n_rows} x {n_cols} matrix"
-                )));
+                return Err(ModelError::EntryOutOfRange {
+                    row: r,
+                    column: c,
+                    n_rows,
+                    n_cols,
+                });
             }
             entries.push((r, c, v));
         }

@@ -85,10 +85,10 @@ fn negative_or_non_finite_values_and_bad_beliefs_are_errors() {
     let err = builder().discount(1.5).build().unwrap_err();
     assert!(matches!(err, ModelError::Discount(d) if d == 1.5));
     let wrong = CsrMatrix::identity(3);
-    let err = builder()
-        .transition(0, wrong)
-        .build()
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("3 x 3, expected 2 x 2"), "{err}");
+    let err = builder().transition(0, wrong).build().unwrap_err();
+    assert!(
+        matches!(&err, ModelError::SizeMismatch { what, expected: 2, found: 3 }
+            if what.starts_with("transition matrix rows")),
+        "{err}"
+    );
 }
