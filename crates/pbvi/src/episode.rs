@@ -1,0 +1,20 @@
+//! How resets are treated, the same way `belief_mdp::evaluate` scores a
+//! controller, so that bounds and achieved rewards compare.
+//!
+//! - γ < 1: a reset (T(·|s,a) = b₀, [`Pomdp::resets`]) is an ordinary
+//!   transition; the problem goes on from b₀ and the value is the infinite
+//!   discounted sum (Tiger's 19.37 is of this kind).
+//! - γ = 1 (the paper's episodic problems, the toy and Wean): a reset ends
+//!   the episode. It is treated as a move into an absorbing zero-reward
+//!   state, so the future after a reset counts 0 and the value is the
+//!   expected undiscounted total reward of an episode. This is finite only
+//!   when episodes end; the solvers report divergence as an error rather
+//!   than loop.
+
+use pomdp_model::Pomdp;
+
+/// Whether taking `action` in `state` ends the episode: the model resets
+/// there and γ = 1.
+pub fn ends_episode(pomdp: &Pomdp, state: usize, action: usize) -> bool {
+    pomdp.discount() >= 1.0 && pomdp.resets(state, action)
+}

@@ -1,0 +1,22 @@
+//! A near-optimal baseline on the tabular model: upper bounds from
+//! state-action values ([`bounds`]: the fully observed MDP, QMDP and the fast
+//! informed bound) and, on top of them, Perseus point-based value iteration
+//! (Spaan & Vlassis 2005) with a sawtooth upper bound, so that the gap to the
+//! optimal value at b₀ is known.
+//!
+//! Resets are treated as `belief_mdp::evaluate` scores a controller
+//! ([`ends_episode`]): with γ < 1 the problem goes on from b₀, with γ = 1 the
+//! episode ends in an absorbing zero-reward state.
+
+pub mod bounds;
+mod episode;
+mod error;
+
+pub use bounds::{Bounds, BoundsInfo, BoundsParams, QFunction, upper_bounds};
+pub use episode::ends_episode;
+pub use error::PbviError;
+
+/// The README's example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
