@@ -8,13 +8,25 @@
 //! ([`ends_episode`]): with γ < 1 the problem goes on from b₀, with γ = 1 the
 //! episode ends in an absorbing zero-reward state.
 
+mod alpha;
+mod backup;
+mod beliefs;
 pub mod bounds;
 mod episode;
 mod error;
+pub mod perseus;
+mod sawtooth;
 
+pub use alpha::{AlphaPolicy, AlphaVectors, Belief};
+pub use beliefs::RandomController;
 pub use bounds::{Bounds, BoundsInfo, BoundsParams, QFunction, upper_bounds};
 pub use episode::ends_episode;
 pub use error::PbviError;
+pub use perseus::{
+    IterationRecord, PerseusInfo, PerseusParams, PerseusSolution, StopReason, solve,
+    solve_with_progress,
+};
+pub use sawtooth::SawtoothBound;
 
 /// The README's example, compiled and run as a doc test.
 #[cfg(doctest)]

@@ -1,0 +1,130 @@
+//! Point-based Bellman backups of both bounds at one belief.
+//!
+//! For action a and observation z the unnormalised successor is
+//! `u_az(s') = O(z|s',a) Σ_{s: episode goes on} T(s'|s,a) b(s)` (eq. 34-35
+//! without the normalisation; its mass is p(z|b,a), eq. 36). Mass in states
+//! where the episode ends ([`crate::ends_episode`]) has no future.
+
+use pomdp_model::Pomdp;
+
+use crate::alpha::{AlphaVectors, Belief};
+use crate::ends_episode;
+use crate::sawtooth::SawtoothBound;
+
+/// The successors of `belief` under `action`: `(z, u_az)` for every z of
+/// positive probability, in increasing z.
+pub(crate) fn successors(pomdp: &Pomdp, belief: &Belief, action: usize) -> Vec<(usize, Belief)> {
+    let ns = pomdp.n_states();
+    let mut predicted = vec![0.0; ns];
+    let t = pomdp.transition(action);
+    for &s in belief.support() {
+        let s = s as usize;
+        if ends_episode(pomdp, s, action) {
+            continue;
+        }
+        let p = belief.dense()[s];
+        let (next, probs) = t.row(s);
+        for (&s2, &q) in next.iter().zip(probs) {
+            predicted[s2 as usize] += p * q;
+        }
+    }
+    let by_z = pomdp.observation_by_z(action);
+    let mut out = Vec::new();
+    for z in 0..pomdp.n_observations() {
+        let (states, likelihoods) = by_z.row(z);
+        let mut u = vec![0.0; ns];
+        let mut mass = 0.0;
+        for (&s2, &o) in states.iter().zip(likelihoods) {
+            let v = o * predicted[s2 as usize];
+            u[s2 as usize] = v;
+            mass += v;
+        }
+        if mass > 0.0 {
+            out.push((z, Belief::new(u)));
+        }
+    }
+    out
+}
+
+/// `Σ_s b(s) R(s,a)`.
+fn expected_reward(pomdp: &Pomdp, belief: &Belief, action: usize) -> f64 {
+    belief
+        .support()
+        .iter()
+        .map(|&s| belief.dense()[s as usize] * pomdp.reward(s as usize, action))
+        .sum()
+}
+
+/// A new alpha vector from the backup of `alphas` at `belief`
+/// (Spaan & Vlassis 2005, eq. 9-11): for every action, each observation's
+/// successor picks its best vector g_az, and
+/// `α_a(s) = R(s,a) + γ Σ_s' T(s'|s,a) Σ_z O(z|s',a) g_az(s')`; the action
+/// whose α_a is largest at `belief` wins. Returns the vector, its action and
+/// its value at `belief`. `alphas` must not be empty.
+pub(crate) fn lower_backup(
+    pomdp: &Pomdp,
+    alphas: &AlphaVectors,
+    belief: &Belief,
+) -> (Vec<f64>, usize, f64) {
+    let ns = pomdp.n_states();
+    let gamma = pomdp.discount();
+    let mut best: Option<(Vec<f64>, usize, f64)> = None;
+    let mut h = vec![0.0; ns];
+    for a in 0..pomdp.n_actions() {
+        // g_az for every z: the best vector at u_az (vector 0 where z is impossible).
+        let mut chosen = vec![0usize; pomdp.n_observations()];
+        for (z, u) in successors(pomdp, belief, a) {
+            chosen[z] = alphas.best(&u).map_or(0, |(k, _)| k);
+        }
+        // h(s') = Σ_z O(z|s',a) g_az(s').
+        h.fill(0.0);
+        let by_z = pomdp.observation_by_z(a);
+        for (z, &k) in chosen.iter().enumerate() {
+            let g = alphas.vector(k);
+            let (states, likelihoods) = by_z.row(z);
+            for (&s2, &o) in states.iter().zip(likelihoods) {
+                h[s2 as usize] += o * g[s2 as usize];
+            }
+        }
+        let t = pomdp.transition(a);
+        let alpha: Vec<f64> = (0..ns)
+            .map(|s| {
+                let future = if ends_episode(pomdp, s, a) {
+                    0.0
+                } else {
+                    let (next, probs) = t.row(s);
+                    next.iter()
+                        .zip(probs)
+                        .map(|(&s2, &q)| q * h[s2 as usize])
+                        .sum()
+                };
+                pomdp.reward(s, a) + gamma * future
+            })
+            .collect();
+        let value = belief.dot(&alpha);
+        if best.as_ref().is_none_or(|(_, _, v)| value > *v) {
+            best = Some((alpha, a, value));
+        }
+    }
+    best.expect("a validated model has at least one action")
+}
+
+/// The upper bound's backup at `belief`:
+/// `max_a [Σ_s b(s) R(s,a) + γ Σ_z UB(u_az)]` (UB is positively
+/// homogeneous, so `UB(u_az) = p(z|b,a) UB(τ(b,a,z))`). Returns the value
+/// and the maximising action.
+pub(crate) fn upper_backup(pomdp: &Pomdp, upper: &SawtoothBound, belief: &Belief) -> (f64, usize) {
+    let gamma = pomdp.discount();
+    let mut best = (f64::NEG_INFINITY, 0);
+    for a in 0..pomdp.n_actions() {
+        let future: f64 = successors(pomdp, belief, a)
+            .iter()
+            .map(|(_, u)| upper.value(u))
+            .sum();
+        let value = expected_reward(pomdp, belief, a) + gamma * future;
+        if value > best.0 {
+            best = (value, a);
+        }
+    }
+    best
+}

@@ -1,0 +1,495 @@
+//! Perseus (Spaan & Vlassis 2005, "Perseus: randomized point-based value
+//! iteration for POMDPs", JAIR 24) with a sawtooth upper bound, anytime.
+//!
+//! Each iteration:
+//! 1. one upper-bound trial from b₀ (as in HSVI, Smith & Simmons 2004): it
+//!    follows the action of best upper value and the observation of largest
+//!    weighted gap, while the gap exceeds `ε γ^{−t}` with
+//!    `ε = max(target gap, κ gap(b₀))`, then backs the upper bound up along
+//!    the path in reverse. κ = [`TRIAL_FRACTION`]. Every successor under
+//!    the chosen actions becomes an upper point; the beliefs followed join
+//!    the lower bound's set too;
+//! 2. one Perseus stage over the belief set: points still not improved are
+//!    backed up in batches drawn at random, until every point's value is at
+//!    least its old one (b₀ is always in the first batch);
+//! 3. one parallel (Jacobi) upper-bound backup of every upper point.
+//!
+//! Backups within a batch and the upper sweep run in parallel with rayon;
+//! their results are combined in index order and the random draws come from
+//! one seeded ChaCha8 stream, so a run is bit-identical whatever the thread
+//! count. Stopping on the iteration cap (the default) or on a gap target is
+//! deterministic; a time limit makes the result depend on the machine's
+//! speed and load.
+
+use std::time::{Duration, Instant};
+
+use pomdp_model::Pomdp;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::alpha::{AlphaPolicy, AlphaVectors, Belief};
+use crate::backup::{lower_backup, successors, upper_backup};
+use crate::beliefs::{BeliefPoints, collect};
+use crate::bounds::fast_informed_q;
+use crate::sawtooth::SawtoothBound;
+use crate::{BoundsParams, PbviError, ends_episode};
+
+/// κ of the trial's depth rule: a trial aims at a gap of κ·gap(b₀) at b₀.
+pub const TRIAL_FRACTION: f64 = 0.5;
+
+/// Perseus parameters. Build with `PerseusParams::default()` and the fields.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerseusParams {
+    /// Steps of random exploration that collect the belief set (default 1,000).
+    pub belief_steps: usize,
+    /// Seed of the ChaCha8 stream for exploration and backup order (default 0).
+    pub seed: u64,
+    /// Iteration cap (default 100): the deterministic stop.
+    pub max_iterations: usize,
+    /// Stop once UB(b₀) − LB(b₀) is at most this (default none).
+    pub target_gap: Option<f64>,
+    /// Stop after the first iteration that ends past this wall-clock
+    /// budget (default none). Results then depend on the machine's speed.
+    pub time_limit: Option<Duration>,
+    /// Backups drawn and run in parallel at once in a Perseus stage
+    /// (default 8). Part of the algorithm, not of the machine: results
+    /// depend on it, not on the thread count.
+    pub batch: usize,
+    /// Longest upper-bound trial (default 200 steps).
+    pub max_depth: usize,
+    /// Tolerance and cap of the fast informed bound and the blind policies.
+    pub bounds: BoundsParams,
+}
+
+impl Default for PerseusParams {
+    fn default() -> Self {
+        Self {
+            belief_steps: 1000,
+            seed: 0,
+            max_iterations: 100,
+            target_gap: None,
+            time_limit: None,
+            batch: 8,
+            max_depth: 200,
+            bounds: BoundsParams::default(),
+        }
+    }
+}
+
+impl PerseusParams {
+    /// Returns the parameters if every one is in range.
+    pub fn check(self) -> Result<Self, PbviError> {
+        let bad = |name, reason: String| Err(PbviError::InvalidParameter { name, reason });
+        if self.max_iterations == 0 {
+            return bad("max_iterations", "at least one iteration is needed".into());
+        }
+        if self.batch == 0 {
+            return bad("batch", "at least one backup per batch is needed".into());
+        }
+        if let Some(g) = self.target_gap
+            && !(g.is_finite() && g >= 0.0)
+        {
+            return bad(
+                "target_gap",
+                format!("must be a finite number >= 0 (got {g})"),
+            );
+        }
+        self.bounds.check()?;
+        Ok(self)
+    }
+}
+
+/// Why [`solve`] stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum StopReason {
+    /// UB(b₀) − LB(b₀) reached the target gap.
+    GapReached,
+    /// The iteration cap was reached.
+    IterationLimit,
+    /// The time limit passed.
+    TimeLimit,
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::GapReached => "gap target reached",
+            Self::IterationLimit => "iteration limit",
+            Self::TimeLimit => "time limit",
+        })
+    }
+}
+
+/// The bounds at b₀ after one iteration (iteration 0: the initial bounds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationRecord {
+    /// Iteration number.
+    pub iteration: usize,
+    /// Wall-clock seconds since the start (bound computation included).
+    pub seconds: f64,
+    /// Alpha-vector backups so far.
+    pub lower_backups: usize,
+    /// Upper-bound backups so far.
+    pub upper_backups: usize,
+    /// Alpha vectors in the lower bound.
+    pub n_alpha: usize,
+    /// Belief points of the lower bound.
+    pub n_beliefs: usize,
+    /// Points of the sawtooth upper bound.
+    pub n_upper_points: usize,
+    /// LB(b₀).
+    pub lower: f64,
+    /// UB(b₀).
+    pub upper: f64,
+}
+
+impl IterationRecord {
+    /// UB(b₀) − LB(b₀).
+    pub fn gap(&self) -> f64 {
+        self.upper - self.lower
+    }
+}
+
+/// What [`solve`] reports beside the solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerseusInfo {
+    /// One record per iteration, iteration 0 first.
+    pub history: Vec<IterationRecord>,
+    /// Why it stopped.
+    pub stop: StopReason,
+}
+
+impl PerseusInfo {
+    /// The last record.
+    pub fn last(&self) -> &IterationRecord {
+        self.history.last().expect("the history has iteration 0")
+    }
+}
+
+/// Both bounds of the optimal value function.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerseusSolution {
+    /// The lower bound (and policy).
+    pub lower: AlphaVectors,
+    /// The upper bound.
+    pub upper: SawtoothBound,
+}
+
+impl PerseusSolution {
+    /// LB(b) = max_k α_k · b.
+    pub fn lower_bound(&self, belief: &[f64]) -> f64 {
+        self.lower.value(belief)
+    }
+    /// UB(b), the sawtooth bound.
+    pub fn upper_bound(&self, belief: &[f64]) -> f64 {
+        self.upper.value(&Belief::new(belief.to_vec()))
+    }
+    /// The lower bound's greedy policy, a `belief_filter::Controller`.
+    pub fn policy(&self) -> AlphaPolicy {
+        self.lower.policy()
+    }
+}
+
+/// Runs Perseus on `pomdp`.
+pub fn solve(
+    pomdp: &Pomdp,
+    params: &PerseusParams,
+) -> Result<(PerseusSolution, PerseusInfo), PbviError> {
+    solve_with_progress(pomdp, params, |_| {})
+}
+
+/// [`solve`], calling `progress` after every iteration (iteration 0 too),
+/// e.g. to print an anytime table.
+pub fn solve_with_progress(
+    pomdp: &Pomdp,
+    params: &PerseusParams,
+    mut progress: impl FnMut(&IterationRecord),
+) -> Result<(PerseusSolution, PerseusInfo), PbviError> {
+    let params = params.clone().check()?;
+    let start = Instant::now();
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let (fib, _) = fast_informed_q(pomdp, &params.bounds)?;
+    let mut state = State {
+        pomdp,
+        lower: blind_lower_bound(pomdp, &params.bounds)?,
+        upper: SawtoothBound::new(fib),
+        beliefs: collect(pomdp, params.belief_steps, &mut rng)?,
+        upper_points: BeliefPoints::default(),
+        lower_backups: 0,
+        upper_backups: 0,
+    };
+    let b0 = state.beliefs.get(0).clone();
+    state.add_upper_point(b0.dense().to_vec());
+
+    let mut history = vec![state.record(0, start)];
+    progress(&history[0]);
+    let mut stop = StopReason::IterationLimit;
+    for iteration in 1..=params.max_iterations {
+        state.trial(&params);
+        state.perseus_stage(&params, &mut rng);
+        state.upper_sweep();
+        let record = state.record(iteration, start);
+        progress(&record);
+        history.push(record);
+        if params.target_gap.is_some_and(|g| record.gap() <= g) {
+            stop = StopReason::GapReached;
+            break;
+        }
+        if params
+            .time_limit
+            .is_some_and(|limit| start.elapsed() >= limit)
+        {
+            stop = StopReason::TimeLimit;
+            break;
+        }
+    }
+    Ok((
+        PerseusSolution {
+            lower: state.lower,
+            upper: state.upper,
+        },
+        PerseusInfo { history, stop },
+    ))
+}
+
+/// The solver's working state.
+struct State<'a> {
+    pomdp: &'a Pomdp,
+    lower: AlphaVectors,
+    upper: SawtoothBound,
+    beliefs: BeliefPoints,
+    upper_points: BeliefPoints,
+    lower_backups: usize,
+    upper_backups: usize,
+}
+
+impl State<'_> {
+    fn record(&self, iteration: usize, start: Instant) -> IterationRecord {
+        let b0 = self.beliefs.get(0);
+        IterationRecord {
+            iteration,
+            seconds: start.elapsed().as_secs_f64(),
+            lower_backups: self.lower_backups,
+            upper_backups: self.upper_backups,
+            n_alpha: self.lower.len(),
+            n_beliefs: self.beliefs.len(),
+            n_upper_points: self.upper_points.len(),
+            lower: self.lower_value(b0),
+            upper: self.upper.value(b0),
+        }
+    }
+
+    fn lower_value(&self, belief: &Belief) -> f64 {
+        self.lower
+            .best(belief)
+            .map_or(f64::NEG_INFINITY, |(_, v)| v)
+    }
+
+    /// Adds an upper point (valued by the current bound) unless present.
+    fn add_upper_point(&mut self, belief: Vec<f64>) -> usize {
+        let (i, new) = self.upper_points.insert(belief);
+        if new {
+            let b = self.upper_points.get(i).clone();
+            let v = self.upper.value(&b);
+            self.upper.set(i, &b, v);
+        }
+        i
+    }
+
+    /// Backs the upper bound up at point `i`, keeping the smaller value.
+    fn upper_update(&mut self, i: usize) -> usize {
+        let b = self.upper_points.get(i).clone();
+        let (v, a) = upper_backup(self.pomdp, &self.upper, &b);
+        self.upper_backups += 1;
+        let v = v.min(self.upper.point_value(i));
+        self.upper.set(i, &b, v);
+        a
+    }
+
+    /// Step 1: the upper-bound trial from b₀.
+    fn trial(&mut self, params: &PerseusParams) {
+        let gamma = self.pomdp.discount();
+        let b0 = self.upper_points.get(0).clone();
+        let gap0 = self.upper.value(&b0) - self.lower_value(&b0);
+        let epsilon = params.target_gap.unwrap_or(0.0).max(gap0 * TRIAL_FRACTION);
+        let mut path = vec![0usize];
+        let mut threshold = epsilon;
+        for _ in 0..params.max_depth {
+            let i = *path.last().expect("the path starts at b0");
+            let action = self.upper_update(i);
+            let b = self.upper_points.get(i).clone();
+            if self.upper.value(&b) - self.lower_value(&b) <= threshold {
+                break;
+            }
+            // Every successor under the action becomes an upper point, so that
+            // the next backups here read stored values, not interpolations;
+            // the trial follows the one of largest weighted excess gap
+            // p(z|b,a) (gap(τ) − ε γ^{−(t+1)}), HSVI's rule, and ends where
+            // no successor has a positive excess.
+            let next_threshold = if gamma > 0.0 {
+                threshold / gamma
+            } else {
+                f64::INFINITY
+            };
+            let mut next: Option<(f64, usize)> = None;
+            for (_, u) in successors(self.pomdp, &b, action) {
+                let mass: f64 = u.support().iter().map(|&s| u.dense()[s as usize]).sum();
+                let excess = self.upper.value(&u) - self.lower_value(&u) - mass * next_threshold;
+                let normalised: Vec<f64> = u.dense().iter().map(|p| p / mass).collect();
+                let j = self.add_upper_point(normalised);
+                if excess > 0.0 && next.is_none_or(|(g, _)| excess > g) {
+                    next = Some((excess, j));
+                }
+            }
+            let Some((_, j)) = next else { break };
+            self.beliefs
+                .insert(self.upper_points.get(j).dense().to_vec());
+            path.push(j);
+            threshold = next_threshold;
+        }
+        for &i in path.iter().rev() {
+            self.upper_update(i);
+        }
+    }
+
+    /// Step 2: one Perseus stage (Spaan & Vlassis 2005, section 3).
+    fn perseus_stage(&mut self, params: &PerseusParams, rng: &mut ChaCha8Rng) {
+        let points = self.beliefs.as_slice();
+        let lower = &self.lower;
+        let old: Vec<(usize, f64)> = points
+            .par_iter()
+            .map(|b| lower.best(b).expect("the lower bound is never empty"))
+            .collect();
+        let mut next = AlphaVectors::new(self.pomdp.n_states());
+        let mut kept_old = vec![false; lower.len()];
+        let mut values = vec![f64::NEG_INFINITY; points.len()];
+        let mut pending: Vec<usize> = (0..points.len()).collect();
+        let mut first = true;
+        while !pending.is_empty() {
+            let mut picked = Vec::with_capacity(params.batch);
+            if first {
+                // b₀ (index 0) leads the first batch.
+                picked.push(pending.remove(0));
+                first = false;
+            }
+            while picked.len() < params.batch && !pending.is_empty() {
+                let k = rng.random_range(0..pending.len());
+                picked.push(pending.swap_remove(k));
+            }
+            let backed: Vec<(Vec<f64>, usize, f64)> = picked
+                .par_iter()
+                .map(|&i| lower_backup(self.pomdp, lower, &points[i]))
+                .collect();
+            self.lower_backups += picked.len();
+            let added_from = next.len();
+            for (&i, (alpha, action, value)) in picked.iter().zip(backed) {
+                if value >= old[i].1 {
+                    next.push(&alpha, action);
+                } else if !kept_old[old[i].0] {
+                    kept_old[old[i].0] = true;
+                    next.push(lower.vector(old[i].0), lower.action(old[i].0));
+                }
+            }
+            let fresh: Vec<f64> = pending
+                .par_iter()
+                .map(|&j| {
+                    (added_from..next.len())
+                        .map(|k| points[j].dot(next.vector(k)))
+                        .fold(values[j], f64::max)
+                })
+                .collect();
+            for (&j, v) in pending.iter().zip(fresh) {
+                values[j] = v;
+            }
+            pending.retain(|&j| values[j] < old[j].1);
+        }
+        self.lower = next;
+    }
+
+    /// Step 3: a Jacobi backup of every upper point, in parallel.
+    fn upper_sweep(&mut self) {
+        let pomdp = self.pomdp;
+        let upper = &self.upper;
+        let backed: Vec<f64> = self
+            .upper_points
+            .as_slice()
+            .par_iter()
+            .map(|b| upper_backup(pomdp, upper, b).0)
+            .collect();
+        self.upper_backups += backed.len();
+        for (i, v) in backed.into_iter().enumerate() {
+            let b = self.upper_points.get(i).clone();
+            let v = v.min(self.upper.point_value(i));
+            self.upper.set(i, &b, v);
+        }
+    }
+}
+
+/// The initial lower bound: one alpha vector per blind policy (one action
+/// forever), `α_a = R(·,a) + γ T_a α_a` with no future after an episode's
+/// end. With γ < 1 the iteration starts from `min R / (1 − γ)` and rises
+/// monotonically, so every iterate is a lower bound; with γ = 1 it starts
+/// from 0 and an action is kept only if its values converge (it reaches an
+/// episode end from every state).
+fn blind_lower_bound(pomdp: &Pomdp, params: &BoundsParams) -> Result<AlphaVectors, PbviError> {
+    let (ns, na) = (pomdp.n_states(), pomdp.n_actions());
+    let gamma = pomdp.discount();
+    let start = if gamma < 1.0 {
+        let r_min = (0..ns)
+            .flat_map(|s| (0..na).map(move |a| (s, a)))
+            .map(|(s, a)| pomdp.reward(s, a))
+            .fold(f64::INFINITY, f64::min);
+        r_min / (1.0 - gamma)
+    } else {
+        0.0
+    };
+    let blind: Vec<Option<Vec<f64>>> = (0..na)
+        .into_par_iter()
+        .map(|a| {
+            let t = pomdp.transition(a);
+            let mut alpha = vec![start; ns];
+            for _ in 0..params.max_iterations {
+                let next: Vec<f64> = (0..ns)
+                    .map(|s| {
+                        let future = if ends_episode(pomdp, s, a) {
+                            0.0
+                        } else {
+                            let (cols, probs) = t.row(s);
+                            cols.iter()
+                                .zip(probs)
+                                .map(|(&c, &p)| p * alpha[c as usize])
+                                .sum()
+                        };
+                        pomdp.reward(s, a) + gamma * future
+                    })
+                    .collect();
+                let residual = alpha
+                    .iter()
+                    .zip(&next)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                alpha = next;
+                if !residual.is_finite() {
+                    return None;
+                }
+                if residual <= params.tolerance {
+                    return Some(alpha);
+                }
+            }
+            // Not converged: with γ < 1 the iterate is still a lower bound.
+            (gamma < 1.0).then_some(alpha)
+        })
+        .collect();
+    let mut alphas = AlphaVectors::new(ns);
+    for (a, alpha) in blind.into_iter().enumerate() {
+        if let Some(alpha) = alpha {
+            alphas.push(&alpha, a);
+        }
+    }
+    if alphas.is_empty() {
+        return Err(PbviError::NoInitialLowerBound);
+    }
+    Ok(alphas)
+}

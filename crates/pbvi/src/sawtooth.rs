@@ -1,0 +1,91 @@
+//! The upper bound: sawtooth interpolation (Hauskrecht 2000, section 4.4)
+//! between the fast informed bound's corner values and upper values stored
+//! at belief points, capped by the fast informed bound itself.
+//!
+//! With corner values c(s) and a point b_i of value v_i,
+//! `UB(b) = min(FIB(b), b·c + min_i φ_i(b) (v_i − b_i·c))`, where
+//! `φ_i(b) = min_{s ∈ supp b_i} b(s) / b_i(s)`. Every term is positively
+//! homogeneous, so `UB(p·b) = p·UB(b)`: the backups use unnormalised
+//! successor beliefs directly.
+
+use crate::QFunction;
+use crate::alpha::Belief;
+
+/// One stored point: its support, values there, and `v − b·c` (< 0 when it
+/// improves on the corners).
+#[derive(Debug, Clone, PartialEq)]
+struct Point {
+    support: Vec<u32>,
+    probs: Vec<f64>,
+    value: f64,
+    excess: f64,
+}
+
+/// The sawtooth upper bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SawtoothBound {
+    fib: QFunction,
+    corners: Vec<f64>,
+    points: Vec<Point>,
+}
+
+impl SawtoothBound {
+    /// The bound with no points: the fast informed bound, whose corner
+    /// values `max_a Q(s,a)` anchor the interpolation.
+    pub fn new(fib: QFunction) -> Self {
+        let corners = (0..fib.n_states()).map(|s| fib.state_value(s)).collect();
+        Self {
+            fib,
+            corners,
+            points: Vec::new(),
+        }
+    }
+
+    /// Number of stored points.
+    pub fn n_points(&self) -> usize {
+        self.points.len()
+    }
+
+    /// The stored value of point `i` (as given to [`SawtoothBound::set`]).
+    pub fn point_value(&self, i: usize) -> f64 {
+        self.points[i].value
+    }
+
+    /// Stores point `i` (`i == n_points()` appends) with upper value `value`.
+    pub fn set(&mut self, i: usize, belief: &Belief, value: f64) {
+        let support = belief.support().to_vec();
+        let probs: Vec<f64> = support
+            .iter()
+            .map(|&s| belief.dense()[s as usize])
+            .collect();
+        let excess = value - belief.dot(&self.corners);
+        let point = Point {
+            support,
+            probs,
+            value,
+            excess,
+        };
+        if i == self.points.len() {
+            self.points.push(point);
+        } else {
+            self.points[i] = point;
+        }
+    }
+
+    /// UB at a (possibly unnormalised) belief.
+    pub fn value(&self, belief: &Belief) -> f64 {
+        let mut best_excess = 0.0_f64;
+        for p in self.points.iter().filter(|p| p.excess < 0.0) {
+            let mut ratio = f64::INFINITY;
+            for (&s, &q) in p.support.iter().zip(&p.probs) {
+                ratio = ratio.min(belief.dense()[s as usize] / q);
+                if ratio == 0.0 {
+                    break;
+                }
+            }
+            best_excess = best_excess.min(ratio * p.excess);
+        }
+        let sawtooth = belief.dot(&self.corners) + best_excess;
+        sawtooth.min(self.fib.value(belief.dense()))
+    }
+}
