@@ -12,6 +12,14 @@ pub enum FilterError {
         /// The observation received.
         observation: usize,
     },
+    /// A parameter outside its valid range.
+    #[error("invalid parameter {name}: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// The rule it breaks.
+        reason: String,
+    },
     /// An index or vector length that does not fit the model.
     #[error("size mismatch: {0}")]
     Size(String),

@@ -10,7 +10,9 @@ pub mod filter;
 mod model;
 mod tabular;
 
-pub use collect::{BeliefSet, Controller, collect_beliefs};
+pub use collect::{
+    BeliefSet, CollectInfo, CollectParams, Controller, collect_beliefs, collect_episodes,
+};
 pub use error::FilterError;
 pub use model::{FilterModel, GenerativeModel, Outcome};
 

@@ -1,6 +1,6 @@
 //! The default controller for collecting sample beliefs.
 
-use belief_filter::{BeliefSet, Controller, collect_beliefs};
+use belief_filter::{BeliefSet, CollectInfo, CollectParams, Controller, collect_episodes};
 use pomdp_model::Pomdp;
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -57,20 +57,80 @@ impl MdpGreedyExplorer {
     }
 }
 
-/// The default belief sample: `samples` steps of [`MdpGreedyExplorer`] with
-/// exploration probability `epsilon`, filtered exactly and restarted at every
-/// reset, driven by ChaCha8 seeded with `seed` on stream `u64::MAX` (so it
-/// never shares a stream with the evaluation trials of [`crate::trial_rng`]).
+/// The default episode length of belief collection: the first H with
+/// γ^H ≤ 0.01 when γ < 1 (90 for γ = 0.95: rewards later than that weigh
+/// less than 1%), 200 steps when γ = 1.
+pub fn default_collect_horizon(discount: f64) -> usize {
+    if discount <= 0.0 {
+        1
+    } else if discount < 1.0 {
+        ((0.01f64).ln() / discount.ln()).ceil().max(1.0) as usize
+    } else {
+        200
+    }
+}
+
+/// The absorbing states of `model`: the largest set C of states, closed
+/// under every action (T(s'|s,a) > 0 with s ∈ C implies s' ∈ C), on which
+/// every reward is zero. Once there, no policy collects anything more, so
+/// belief collection restarts (RockSample's exit, Tag's tagged state).
+pub fn absorbing_states(model: &Pomdp) -> Vec<bool> {
+    let (ns, na) = (model.n_states(), model.n_actions());
+    let mut inside: Vec<bool> = (0..ns)
+        .map(|s| (0..na).all(|a| model.reward(s, a) == 0.0))
+        .collect();
+    loop {
+        let mut changed = false;
+        for s in 0..ns {
+            if inside[s]
+                && (0..na).any(|a| {
+                    let (cols, probs) = model.transition(a).row(s);
+                    cols.iter()
+                        .zip(probs)
+                        .any(|(&c, &p)| p > 0.0 && !inside[c as usize])
+                })
+            {
+                inside[s] = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            return inside;
+        }
+    }
+}
+
+/// The default belief sample: `samples` beliefs from episodes of
+/// [`MdpGreedyExplorer`] with exploration probability `epsilon`, filtered
+/// exactly, restarted from b₀ at every reset, on entering an
+/// [`absorbing_states`] state and after [`default_collect_horizon`] steps.
+/// See [`collect_covering`].
 pub fn collect_default(
     model: &Pomdp,
     samples: usize,
     epsilon: f64,
     seed: u64,
 ) -> Result<BeliefSet, BeliefMdpError> {
+    let params = CollectParams::new(samples)
+        .horizon(default_collect_horizon(model.discount()))
+        .absorbing(absorbing_states(model));
+    Ok(collect_covering(model, &params, epsilon, seed)?.0)
+}
+
+/// Beliefs from episodes of [`MdpGreedyExplorer`] with exploration
+/// probability `epsilon` under `params`, driven by ChaCha8 seeded with
+/// `seed` on stream `u64::MAX` (so it never shares a stream with the
+/// evaluation trials of [`crate::trial_rng`]).
+pub fn collect_covering(
+    model: &Pomdp,
+    params: &CollectParams,
+    epsilon: f64,
+    seed: u64,
+) -> Result<(BeliefSet, CollectInfo), BeliefMdpError> {
     let mut explorer = MdpGreedyExplorer::new(model, epsilon)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(u64::MAX);
-    Ok(collect_beliefs(model, &mut explorer, samples, &mut rng)?)
+    Ok(collect_episodes(model, &mut explorer, params, &mut rng)?)
 }
 
 impl Controller<()> for MdpGreedyExplorer {

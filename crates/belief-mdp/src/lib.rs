@@ -28,7 +28,9 @@ pub mod support;
 pub use controller::CompressedController;
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, EvaluationSettings, Trial, evaluate, run_trial, trial_rng};
-pub use explore::{MdpGreedyExplorer, collect_default};
+pub use explore::{
+    MdpGreedyExplorer, absorbing_states, collect_covering, collect_default, default_collect_horizon,
+};
 pub use identity::IdentityCompressor;
 pub use model::{BeliefMdp, BeliefTransition, Successor};
 pub use plan::{Plan, PlanSettings, SupportAverager, estimated_bytes, solve, support_averager};

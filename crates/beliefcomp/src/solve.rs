@@ -5,12 +5,13 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use belief_filter::BeliefSet;
+use belief_filter::{BeliefSet, CollectInfo, CollectParams};
 use belief_mdp::refine::{RefineSettings, refine};
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
     BeliefMdp, CompressedController, EvaluationSettings, IdentityCompressor, PlanSettings,
-    SupportAverager, collect_default, estimated_bytes, evaluate, solve, support_averager,
+    SupportAverager, absorbing_states, collect_covering, default_collect_horizon, estimated_bytes,
+    evaluate, solve, support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
 use fvi::{Averager, GridMode};
@@ -42,8 +43,10 @@ pub enum SupportChoice {
 ///
 /// Beliefs are collected by the default explorer: with probability
 /// `--explore` a uniformly random action, otherwise the fully observable
-/// MDP's greedy action at the belief's most likely state; the problem
-/// restarts from the initial belief at every reset.
+/// MDP's greedy action at the belief's most likely state. An episode
+/// restarts from the initial belief at every reset, when the true state
+/// enters an absorbing state (a closed set of zero-reward states, found from
+/// the model) and after `--collect-horizon` steps.
 #[derive(clap::Args, Debug)]
 pub struct SolveArgs {
     /// The model: a .pomdp or .pomdp.gz file, or a saved model.
@@ -66,6 +69,10 @@ pub struct SolveArgs {
     /// Number of sample beliefs to collect.
     #[arg(long, default_value_t = 500)]
     pub samples: usize,
+    /// Steps per collection episode at most (default: the first H with
+    /// γ^H ≤ 0.01, 90 for γ = 0.95; 200 when γ = 1).
+    #[arg(long)]
+    pub collect_horizon: Option<usize>,
     /// Probability of a random action while collecting beliefs.
     #[arg(long, default_value_t = 0.5)]
     pub explore: f64,
@@ -101,25 +108,60 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     };
     check_settings(args, &model, l)?;
     let start = Instant::now();
-    let beliefs = collect_default(&model, args.samples, args.explore, args.seed)?;
+    let (beliefs, collect_info) = collect(args, &model)?;
     let collect_seconds = start.elapsed().as_secs_f64();
+    let distinct = beliefs.distinct();
+    if distinct * 10 < args.samples {
+        eprintln!(
+            "warning: only {distinct} distinct beliefs among the {} collected ({} episodes); \
+             the reachable belief set may be that small, or collection is stuck: \
+             try a shorter --collect-horizon or a larger --explore",
+            beliefs.len(),
+            collect_info.episodes
+        );
+    }
+    let collected = Collected {
+        beliefs: &beliefs,
+        info: collect_info,
+        distinct,
+        seconds: collect_seconds,
+    };
     let start = Instant::now();
     match args.compressor {
         CompressorKind::None => {
             let c = IdentityCompressor::new(model.n_states())?;
-            pipeline(args, &model, &beliefs, &c, collect_seconds, 0.0)
+            pipeline(args, &model, &collected, &c, 0.0)
         }
         CompressorKind::Pca => {
             let c = Pca::params(l).fit(data(&beliefs)?)?;
             let fit = start.elapsed().as_secs_f64();
-            pipeline(args, &model, &beliefs, &c, collect_seconds, fit)
+            pipeline(args, &model, &collected, &c, fit)
         }
         CompressorKind::Epca => {
             let c = Epca::params(l).seed(args.seed).fit(data(&beliefs)?)?;
             let fit = start.elapsed().as_secs_f64();
-            pipeline(args, &model, &beliefs, &c, collect_seconds, fit)
+            pipeline(args, &model, &collected, &c, fit)
         }
     }
+}
+
+/// The collected beliefs and how collection went.
+struct Collected<'a> {
+    beliefs: &'a BeliefSet,
+    info: CollectInfo,
+    distinct: usize,
+    seconds: f64,
+}
+
+/// Collects the training beliefs with the default explorer.
+fn collect(args: &SolveArgs, model: &Pomdp) -> anyhow::Result<(BeliefSet, CollectInfo)> {
+    let horizon = args
+        .collect_horizon
+        .unwrap_or_else(|| default_collect_horizon(model.discount()));
+    let params = CollectParams::new(args.samples)
+        .horizon(horizon)
+        .absorbing(absorbing_states(model));
+    Ok(collect_covering(model, &params, args.explore, args.seed)?)
 }
 
 fn averager_name(averager: &SupportAverager) -> &'static str {
@@ -199,11 +241,13 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
 fn pipeline<C: Compressor>(
     args: &SolveArgs,
     model: &Pomdp,
-    beliefs: &BeliefSet,
+    collected: &Collected<'_>,
     compressor: &C,
-    collect_seconds: f64,
     fit_seconds: f64,
 ) -> anyhow::Result<()> {
+    let beliefs = collected.beliefs;
+    let collect_seconds = collected.seconds;
+    let info = &collected.info;
     let mdp = BeliefMdp::new(model, compressor)?;
     let training = support::compress_beliefs(compressor, beliefs)?;
     let mut settings = PlanSettings::new(
@@ -249,7 +293,7 @@ fn pipeline<C: Compressor>(
         },
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
-    let info = &plan.solution.info;
+    let vi = &plan.solution.info;
     if args.json {
         let out = serde_json::json!({
             "file": args.file.display().to_string(),
@@ -263,10 +307,15 @@ fn pipeline<C: Compressor>(
             "averager": averager_name(&plan.averager),
             "support_points": plan.averager.n_points(),
             "samples": beliefs.len(),
+            "distinct_beliefs": collected.distinct,
+            "collect_episodes": info.episodes,
+            "collect_resets": info.resets,
+            "collect_absorbing_restarts": info.absorbing_restarts,
+            "collect_horizon_restarts": info.horizon_restarts,
             "tabular_nnz": plan.tabular.nnz(),
-            "vi_iterations": info.iterations,
-            "vi_residual": info.residual,
-            "vi_stop": format!("{:?}", info.stop),
+            "vi_iterations": vi.iterations,
+            "vi_residual": vi.residual,
+            "vi_stop": format!("{:?}", vi.stop),
             "collect_seconds": collect_seconds,
             "fit_seconds": fit_seconds,
             "build_seconds": plan.build_seconds,
@@ -301,8 +350,16 @@ fn pipeline<C: Compressor>(
             model.discount()
         );
         println!(
-            "beliefs      {} collected in {collect_seconds:.3} s; compressor {:?} with {} coordinates (fit {fit_seconds:.3} s)",
+            "beliefs      {} collected ({} distinct) in {} episodes ({} resets, {} absorbed, {} at the horizon), {collect_seconds:.3} s",
             beliefs.len(),
+            collected.distinct,
+            info.episodes,
+            info.resets,
+            info.absorbing_restarts,
+            info.horizon_restarts
+        );
+        println!(
+            "compressor   {:?} with {} coordinates (fit {fit_seconds:.3} s)",
             args.compressor,
             compressor.n_bases()
         );
@@ -315,7 +372,7 @@ fn pipeline<C: Compressor>(
         );
         println!(
             "solve        {} iterations, residual {:.2e}, {:?}, {:.3} s",
-            info.iterations, info.residual, info.stop, plan.solve_seconds
+            vi.iterations, vi.residual, vi.stop, plan.solve_seconds
         );
         for (k, r) in rounds.iter().enumerate() {
             println!(
