@@ -9,6 +9,9 @@ pub enum ScenarioError {
     /// A configuration file that is not valid TOML for this scenario.
     #[error("cannot parse the configuration: {0}")]
     Parse(String),
+    /// A map file could not be read or resampled.
+    #[error(transparent)]
+    Map(#[from] crate::maps::MapError),
     /// The assembled POMDP failed validation.
     #[error(transparent)]
     Model(#[from] pomdp_model::ModelError),

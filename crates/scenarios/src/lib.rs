@@ -3,6 +3,7 @@
 
 mod error;
 pub mod heuristics;
+pub mod maps;
 pub mod mdp;
 pub mod toy;
 pub mod von_mises;

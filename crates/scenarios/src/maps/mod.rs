@@ -1,0 +1,44 @@
+//! Occupancy maps, usable on their own: the CARMEN `.map` reader, the
+//! project's text format for fixtures, resampling to coarser cells and the
+//! numbering of cells as states.
+//!
+//! ```no_run
+//! use scenarios::maps::{read_map, resample, ResampleParams};
+//! let map = read_map("../shared/data/maps/thickwean.map")?;
+//! let coarse = resample(&map, &ResampleParams::new(1.0))?;
+//! assert_eq!((coarse.width(), coarse.height()), (47, 17));
+//! # Ok::<(), scenarios::maps::MapError>(())
+//! ```
+
+mod carmen;
+mod error;
+mod grid;
+mod resample;
+mod text;
+
+use std::path::Path;
+
+pub use carmen::{MAX_MAP_BYTES, parse_carmen, read_carmen};
+pub use error::MapError;
+pub use grid::{CellClass, OCCUPIED_THRESHOLD, OccupancyMap, Place, PlaceKind};
+pub use resample::{CellIndex, CellSelection, ResampleParams, resample};
+pub use text::{parse_text_map, read_text_map, to_text_map};
+
+/// Reads a map in either format: the text format when the file starts with
+/// `beliefcomp-map`, otherwise CARMEN (gzip or plain).
+pub fn read_map(path: impl AsRef<Path>) -> Result<OccupancyMap, MapError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|source| MapError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if bytes.starts_with(b"beliefcomp-map") {
+        let text = String::from_utf8(bytes).map_err(|e| MapError::Text {
+            line: 0,
+            what: format!("not UTF-8: {e}"),
+        })?;
+        parse_text_map(&text)
+    } else {
+        parse_carmen(&bytes)
+    }
+}
