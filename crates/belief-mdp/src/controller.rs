@@ -1,4 +1,9 @@
-//! The online controller: exact belief in, compressed lookahead out.
+//! The online lookahead controller: exact belief in, compressed lookahead out.
+//! Also the pieces both compressed controllers share (size checks, the
+//! greedy choice with its fallback, the shared failure counts).
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use belief_filter::{Controller, GenerativeModel};
 use epca::Compressor;
@@ -6,6 +11,89 @@ use fvi::Averager;
 use rand::RngCore;
 
 use crate::{BeliefMdp, BeliefMdpError};
+
+/// How often a compressed controller could not do what it documents.
+///
+/// `failures` counts every failed compression of the current belief (the
+/// previous coordinates are kept) and every action whose value could not be
+/// computed (it is skipped). `fallbacks` counts the steps at which no action
+/// could be valued, so action 0 was taken. Both are zero in a sound run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ControllerFailures {
+    /// Failed compressions or action evaluations.
+    pub failures: usize,
+    /// Steps where every action failed and action 0 was taken.
+    pub fallbacks: usize,
+}
+
+/// Counters shared by a controller and all its clones (evaluation clones the
+/// prototype once per trial, so the prototype reports the total over every
+/// trial; the sum does not depend on the thread count).
+#[derive(Debug, Default)]
+pub(crate) struct SharedFailures {
+    failures: AtomicUsize,
+    fallbacks: AtomicUsize,
+}
+
+impl SharedFailures {
+    pub(crate) fn failed(&self) {
+        self.failures.fetch_add(1, Ordering::Relaxed);
+    }
+
+    pub(crate) fn snapshot(&self) -> ControllerFailures {
+        ControllerFailures {
+            failures: self.failures.load(Ordering::Relaxed),
+            fallbacks: self.fallbacks.load(Ordering::Relaxed),
+        }
+    }
+
+    /// The action of highest value (ties to the lowest index); failed
+    /// actions are counted and skipped; if all fail, action 0 (counted).
+    pub(crate) fn best_action(
+        &self,
+        values: impl IntoIterator<Item = Result<f64, BeliefMdpError>>,
+    ) -> usize {
+        let mut best: Option<(usize, f64)> = None;
+        for (a, q) in values.into_iter().enumerate() {
+            match q {
+                Ok(q) if best.is_none_or(|(_, b)| q > b) => best = Some((a, q)),
+                Ok(_) => {}
+                Err(_) => self.failed(),
+            }
+        }
+        best.map_or_else(
+            || {
+                self.fallbacks.fetch_add(1, Ordering::Relaxed);
+                0
+            },
+            |(a, _)| a,
+        )
+    }
+}
+
+/// Checks that `averager` works in the compressor's coordinates and that
+/// there is one value per support point.
+pub(crate) fn check_plan<M: GenerativeModel, C: Compressor, A: Averager>(
+    mdp: &BeliefMdp<'_, M, C>,
+    averager: &A,
+    values: &[f64],
+) -> Result<(), BeliefMdpError> {
+    let l = mdp.compressor().n_bases();
+    if averager.dim() != l {
+        return Err(BeliefMdpError::Size(format!(
+            "the averager works in {} dimensions, the compressor has {l} bases",
+            averager.dim()
+        )));
+    }
+    if values.len() != averager.n_points() {
+        return Err(BeliefMdpError::Size(format!(
+            "{} values for {} support points",
+            values.len(),
+            averager.n_points()
+        )));
+    }
+    Ok(())
+}
 
 /// Acts on the exact belief (which the caller keeps with the Bayes filter)
 /// by one-step lookahead on the fitted value function V:
@@ -16,7 +104,10 @@ use crate::{BeliefMdp, BeliefMdpError};
 /// the exact belief, each posterior is compressed (warm-started from the
 /// current coordinates) and V at b̃' is the averager's interpolation of the
 /// values at the support points. The current belief itself is compressed
-/// every step, warm-started from the previous step's coordinates.
+/// every step, warm-started from the previous step's coordinates. This is
+/// not Table 2's policy (see [`CompressedModelController`](crate::CompressedModelController)):
+/// the reward and the successors use the exact belief, so only the
+/// successors pass through the compression.
 ///
 /// It implements the same [`Controller`] trait as the heuristics, so it can
 /// collect beliefs and be evaluated interchangeably with them. Ties go to
@@ -24,14 +115,15 @@ use crate::{BeliefMdp, BeliefMdpError};
 ///
 /// `act` cannot return an error. If the compressor fails on the current
 /// belief, the previous coordinates are kept; if an action's lookahead fails,
-/// that action is skipped; if all fail, action 0 is taken. Each failure is
-/// counted ([`CompressedController::failures`]) so a caller can report it.
+/// that action is skipped; if all fail, action 0 is taken. Each is counted
+/// ([`CompressedController::failures`], shared with every clone) so a caller
+/// can report it.
 pub struct CompressedController<'a, 'm, M: GenerativeModel, C, A> {
     mdp: &'a BeliefMdp<'m, M, C>,
     averager: &'a A,
     values: &'a [f64],
     coordinates: Option<Vec<f64>>,
-    failures: usize,
+    failures: Arc<SharedFailures>,
 }
 
 impl<M: GenerativeModel, C, A> Clone for CompressedController<'_, '_, M, C, A> {
@@ -41,7 +133,7 @@ impl<M: GenerativeModel, C, A> Clone for CompressedController<'_, '_, M, C, A> {
             averager: self.averager,
             values: self.values,
             coordinates: self.coordinates.clone(),
-            failures: self.failures,
+            failures: Arc::clone(&self.failures),
         }
     }
 }
@@ -59,26 +151,13 @@ where
         averager: &'a A,
         values: &'a [f64],
     ) -> Result<Self, BeliefMdpError> {
-        let l = mdp.compressor().n_bases();
-        if averager.dim() != l {
-            return Err(BeliefMdpError::Size(format!(
-                "the averager works in {} dimensions, the compressor has {l} bases",
-                averager.dim()
-            )));
-        }
-        if values.len() != averager.n_points() {
-            return Err(BeliefMdpError::Size(format!(
-                "{} values for {} support points",
-                values.len(),
-                averager.n_points()
-            )));
-        }
+        check_plan(mdp, averager, values)?;
         Ok(Self {
             mdp,
             averager,
             values,
             coordinates: None,
-            failures: 0,
+            failures: Arc::default(),
         })
     }
 
@@ -87,9 +166,10 @@ where
         self.coordinates.as_deref()
     }
 
-    /// How many compressions or lookaheads failed so far.
-    pub fn failures(&self) -> usize {
-        self.failures
+    /// How many compressions or lookaheads failed, and how many steps fell
+    /// back to action 0, so far, over this controller and all its clones.
+    pub fn failures(&self) -> ControllerFailures {
+        self.failures.snapshot()
     }
 
     /// The lookahead value of every action at `belief`, given the belief's
@@ -123,25 +203,14 @@ where
     fn act(&mut self, _visible: &(), belief: &[f64], _rng: &mut dyn RngCore) -> usize {
         match self.mdp.compress(belief, self.coordinates.as_deref()) {
             Ok(x) => self.coordinates = Some(x),
-            Err(_) => self.failures += 1,
+            Err(_) => self.failures.failed(),
         }
         let coordinates = self
             .coordinates
             .clone()
             .unwrap_or_else(|| self.mdp.initial_coordinates().to_vec());
-        let mut best: Option<(usize, f64)> = None;
-        for (a, q) in self
-            .action_values(belief, &coordinates)
-            .into_iter()
-            .enumerate()
-        {
-            match q {
-                Ok(q) if best.is_none_or(|(_, b)| q > b) => best = Some((a, q)),
-                Ok(_) => {}
-                Err(_) => self.failures += 1,
-            }
-        }
-        best.map_or(0, |(a, _)| a)
+        self.failures
+            .best_action(self.action_values(belief, &coordinates))
     }
 
     fn reset(&mut self) {

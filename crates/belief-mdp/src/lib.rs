@@ -10,6 +10,8 @@
 //!   value iteration (Table 2, steps 2-4).
 //! - [`refine`] adds support points where simulated transitions disagree
 //!   with the model's (the paper's "Refined E-PCA").
+//! - [`CompressedModelController`] is Table 2's policy: compress b to b̃,
+//!   act greedily on the low-dimensional model at b̃.
 //! - [`CompressedController`] acts on exact beliefs by lookahead on V.
 //! - [`evaluate`] runs seeded, parallel, thread-count-independent trials.
 //! - [`MdpGreedyExplorer`] is the default belief-collection controller.
@@ -18,6 +20,7 @@ mod controller;
 mod error;
 mod evaluate;
 mod explore;
+mod greedy;
 mod identity;
 pub mod mdp;
 mod model;
@@ -25,10 +28,11 @@ mod plan;
 pub mod refine;
 pub mod support;
 
-pub use controller::CompressedController;
+pub use controller::{CompressedController, ControllerFailures};
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, EvaluationSettings, Trial, evaluate, run_trial, trial_rng};
 pub use explore::{MdpGreedyExplorer, collect_default};
+pub use greedy::CompressedModelController;
 pub use identity::IdentityCompressor;
 pub use model::{BeliefMdp, BeliefTransition, Successor};
 pub use plan::{Plan, PlanSettings, SupportAverager, estimated_bytes, solve, support_averager};
