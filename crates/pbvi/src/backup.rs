@@ -55,6 +55,40 @@ fn expected_reward(pomdp: &Pomdp, belief: &Belief, action: usize) -> f64 {
         .sum()
 }
 
+/// Alpha vectors laid out state by state (`|S| × K`), so that the values of
+/// all K vectors at a sparse belief accumulate over contiguous memory.
+pub(crate) struct ByState {
+    n_vectors: usize,
+    data: Vec<f64>,
+}
+
+impl ByState {
+    pub(crate) fn new(alphas: &AlphaVectors) -> Self {
+        let (ns, k) = (alphas.n_states(), alphas.len());
+        let mut data = vec![0.0; ns * k];
+        for j in 0..k {
+            for (s, &v) in alphas.vector(j).iter().enumerate() {
+                data[s * k + j] = v;
+            }
+        }
+        Self { n_vectors: k, data }
+    }
+
+    /// The index of the vector maximising `α · u` (the first on ties).
+    fn best(&self, u: &Belief, scratch: &mut [f64]) -> usize {
+        let k = self.n_vectors;
+        scratch.fill(0.0);
+        for &s in u.support() {
+            let p = u.dense()[s as usize];
+            let row = &self.data[s as usize * k..(s as usize + 1) * k];
+            for (acc, &v) in scratch.iter_mut().zip(row) {
+                *acc += p * v;
+            }
+        }
+        crate::bounds::argmax(scratch)
+    }
+}
+
 /// A new alpha vector from the backup of `alphas` at `belief`
 /// (Spaan & Vlassis 2005, eq. 9-11): for every action, each observation's
 /// successor picks its best vector g_az, and
@@ -64,17 +98,19 @@ fn expected_reward(pomdp: &Pomdp, belief: &Belief, action: usize) -> f64 {
 pub(crate) fn lower_backup(
     pomdp: &Pomdp,
     alphas: &AlphaVectors,
+    by_state: &ByState,
     belief: &Belief,
 ) -> (Vec<f64>, usize, f64) {
     let ns = pomdp.n_states();
     let gamma = pomdp.discount();
     let mut best: Option<(Vec<f64>, usize, f64)> = None;
     let mut h = vec![0.0; ns];
+    let mut scratch = vec![0.0; alphas.len()];
     for a in 0..pomdp.n_actions() {
         // g_az for every z: the best vector at u_az (vector 0 where z is impossible).
         let mut chosen = vec![0usize; pomdp.n_observations()];
         for (z, u) in successors(pomdp, belief, a) {
-            chosen[z] = alphas.best(&u).map_or(0, |(k, _)| k);
+            chosen[z] = by_state.best(&u, &mut scratch);
         }
         // h(s') = Σ_z O(z|s',a) g_az(s').
         h.fill(0.0);

@@ -6,15 +6,13 @@
 //!    follows the action of best upper value and the observation of largest
 //!    weighted gap, while the gap exceeds `ε γ^{−t}` with
 //!    `ε = max(target gap, κ gap(b₀))`, then backs the upper bound up along
-//!    the path in reverse. κ = [`TRIAL_FRACTION`]. Every successor under
-//!    the chosen actions becomes an upper point; the beliefs followed join
-//!    the lower bound's set too;
+//!    the path in reverse. κ = [`TRIAL_FRACTION`]. The beliefs visited
+//!    become upper points (the sawtooth's) and join the lower bound's set;
 //! 2. one Perseus stage over the belief set: points still not improved are
 //!    backed up in batches drawn at random, until every point's value is at
-//!    least its old one (b₀ is always in the first batch);
-//! 3. one parallel (Jacobi) upper-bound backup of every upper point.
+//!    least its old one (b₀ is always in the first batch).
 //!
-//! Backups within a batch and the upper sweep run in parallel with rayon;
+//! Backups within a batch run in parallel with rayon;
 //! their results are combined in index order and the random draws come from
 //! one seeded ChaCha8 stream, so a run is bit-identical whatever the thread
 //! count. Stopping on the iteration cap (the default) or on a gap target is
@@ -29,7 +27,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::alpha::{AlphaPolicy, AlphaVectors, Belief};
-use crate::backup::{lower_backup, successors, upper_backup};
+use crate::backup::{ByState, lower_backup, successors, upper_backup};
 use crate::beliefs::{BeliefPoints, collect};
 use crate::bounds::fast_informed_q;
 use crate::sawtooth::SawtoothBound;
@@ -229,7 +227,6 @@ pub fn solve_with_progress(
     for iteration in 1..=params.max_iterations {
         state.trial(&params);
         state.perseus_stage(&params, &mut rng);
-        state.upper_sweep();
         let record = state.record(iteration, start);
         progress(&record);
         history.push(record);
@@ -323,9 +320,7 @@ impl State<'_> {
             if self.upper.value(&b) - self.lower_value(&b) <= threshold {
                 break;
             }
-            // Every successor under the action becomes an upper point, so that
-            // the next backups here read stored values, not interpolations;
-            // the trial follows the one of largest weighted excess gap
+            // The trial follows the successor of largest weighted excess gap
             // p(z|b,a) (gap(τ) − ε γ^{−(t+1)}), HSVI's rule, and ends where
             // no successor has a positive excess.
             let next_threshold = if gamma > 0.0 {
@@ -333,17 +328,17 @@ impl State<'_> {
             } else {
                 f64::INFINITY
             };
-            let mut next: Option<(f64, usize)> = None;
+            let mut next: Option<(f64, Belief)> = None;
             for (_, u) in successors(self.pomdp, &b, action) {
                 let mass: f64 = u.support().iter().map(|&s| u.dense()[s as usize]).sum();
                 let excess = self.upper.value(&u) - self.lower_value(&u) - mass * next_threshold;
-                let normalised: Vec<f64> = u.dense().iter().map(|p| p / mass).collect();
-                let j = self.add_upper_point(normalised);
-                if excess > 0.0 && next.is_none_or(|(g, _)| excess > g) {
-                    next = Some((excess, j));
+                if excess > 0.0 && next.as_ref().is_none_or(|(g, _)| excess > *g) {
+                    next = Some((excess, u));
                 }
             }
-            let Some((_, j)) = next else { break };
+            let Some((_, u)) = next else { break };
+            let mass: f64 = u.support().iter().map(|&s| u.dense()[s as usize]).sum();
+            let j = self.add_upper_point(u.dense().iter().map(|p| p / mass).collect());
             self.beliefs
                 .insert(self.upper_points.get(j).dense().to_vec());
             path.push(j);
@@ -362,6 +357,7 @@ impl State<'_> {
             .par_iter()
             .map(|b| lower.best(b).expect("the lower bound is never empty"))
             .collect();
+        let by_state = ByState::new(lower);
         let mut next = AlphaVectors::new(self.pomdp.n_states());
         let mut kept_old = vec![false; lower.len()];
         let mut values = vec![f64::NEG_INFINITY; points.len()];
@@ -380,7 +376,7 @@ impl State<'_> {
             }
             let backed: Vec<(Vec<f64>, usize, f64)> = picked
                 .par_iter()
-                .map(|&i| lower_backup(self.pomdp, lower, &points[i]))
+                .map(|&i| lower_backup(self.pomdp, lower, &by_state, &points[i]))
                 .collect();
             self.lower_backups += picked.len();
             let added_from = next.len();
@@ -406,24 +402,6 @@ impl State<'_> {
             pending.retain(|&j| values[j] < old[j].1);
         }
         self.lower = next;
-    }
-
-    /// Step 3: a Jacobi backup of every upper point, in parallel.
-    fn upper_sweep(&mut self) {
-        let pomdp = self.pomdp;
-        let upper = &self.upper;
-        let backed: Vec<f64> = self
-            .upper_points
-            .as_slice()
-            .par_iter()
-            .map(|b| upper_backup(pomdp, upper, b).0)
-            .collect();
-        self.upper_backups += backed.len();
-        for (i, v) in backed.into_iter().enumerate() {
-            let b = self.upper_points.get(i).clone();
-            let v = v.min(self.upper.point_value(i));
-            self.upper.set(i, &b, v);
-        }
     }
 }
 

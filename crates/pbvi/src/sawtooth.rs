@@ -16,7 +16,8 @@ use crate::alpha::Belief;
 #[derive(Debug, Clone, PartialEq)]
 struct Point {
     support: Vec<u32>,
-    probs: Vec<f64>,
+    /// 1 / b_i(s) over the support.
+    inverse: Vec<f64>,
     value: f64,
     excess: f64,
 }
@@ -54,14 +55,14 @@ impl SawtoothBound {
     /// Stores point `i` (`i == n_points()` appends) with upper value `value`.
     pub fn set(&mut self, i: usize, belief: &Belief, value: f64) {
         let support = belief.support().to_vec();
-        let probs: Vec<f64> = support
+        let inverse: Vec<f64> = support
             .iter()
-            .map(|&s| belief.dense()[s as usize])
+            .map(|&s| 1.0 / belief.dense()[s as usize])
             .collect();
         let excess = value - belief.dot(&self.corners);
         let point = Point {
             support,
-            probs,
+            inverse,
             value,
             excess,
         };
@@ -77,8 +78,8 @@ impl SawtoothBound {
         let mut best_excess = 0.0_f64;
         for p in self.points.iter().filter(|p| p.excess < 0.0) {
             let mut ratio = f64::INFINITY;
-            for (&s, &q) in p.support.iter().zip(&p.probs) {
-                ratio = ratio.min(belief.dense()[s as usize] / q);
+            for (&s, &inv) in p.support.iter().zip(&p.inverse) {
+                ratio = ratio.min(belief.dense()[s as usize] * inv);
                 if ratio == 0.0 {
                     break;
                 }
