@@ -14,6 +14,7 @@ mod beliefs;
 pub mod bounds;
 mod episode;
 mod error;
+mod export;
 pub mod perseus;
 mod sawtooth;
 
@@ -22,6 +23,7 @@ pub use beliefs::RandomController;
 pub use bounds::{Bounds, BoundsInfo, BoundsParams, QFunction, upper_bounds};
 pub use episode::ends_episode;
 pub use error::PbviError;
+pub use export::{EPISODE_END, absorbing_form};
 pub use perseus::{
     IterationRecord, PerseusInfo, PerseusParams, PerseusSolution, StopReason, solve,
     solve_with_progress,

@@ -407,27 +407,19 @@ impl State<'_> {
 
 /// The initial lower bound: one alpha vector per blind policy (one action
 /// forever), `α_a = R(·,a) + γ T_a α_a` with no future after an episode's
-/// end. With γ < 1 the iteration starts from `min R / (1 − γ)` and rises
-/// monotonically, so every iterate is a lower bound; with γ = 1 it starts
-/// from 0 and an action is kept only if its values converge (it reaches an
+/// end, iterated from 0. With γ < 1 the iterate, lowered by the contraction
+/// slack `γ/(1−γ)·residual`, is a lower bound whether or not it converged;
+/// with γ = 1 an action is kept only if its values converge (it reaches an
 /// episode end from every state).
 fn blind_lower_bound(pomdp: &Pomdp, params: &BoundsParams) -> Result<AlphaVectors, PbviError> {
     let (ns, na) = (pomdp.n_states(), pomdp.n_actions());
     let gamma = pomdp.discount();
-    let start = if gamma < 1.0 {
-        let r_min = (0..ns)
-            .flat_map(|s| (0..na).map(move |a| (s, a)))
-            .map(|(s, a)| pomdp.reward(s, a))
-            .fold(f64::INFINITY, f64::min);
-        r_min / (1.0 - gamma)
-    } else {
-        0.0
-    };
     let blind: Vec<Option<Vec<f64>>> = (0..na)
         .into_par_iter()
         .map(|a| {
             let t = pomdp.transition(a);
-            let mut alpha = vec![start; ns];
+            let mut alpha = vec![0.0; ns];
+            let mut residual = f64::INFINITY;
             for _ in 0..params.max_iterations {
                 let next: Vec<f64> = (0..ns)
                     .map(|s| {
@@ -443,7 +435,7 @@ fn blind_lower_bound(pomdp: &Pomdp, params: &BoundsParams) -> Result<AlphaVector
                         pomdp.reward(s, a) + gamma * future
                     })
                     .collect();
-                let residual = alpha
+                residual = alpha
                     .iter()
                     .zip(&next)
                     .map(|(x, y)| (x - y).abs())
@@ -453,11 +445,16 @@ fn blind_lower_bound(pomdp: &Pomdp, params: &BoundsParams) -> Result<AlphaVector
                     return None;
                 }
                 if residual <= params.tolerance {
-                    return Some(alpha);
+                    break;
                 }
             }
-            // Not converged: with γ < 1 the iterate is still a lower bound.
-            (gamma < 1.0).then_some(alpha)
+            if gamma < 1.0 {
+                let slack = gamma / (1.0 - gamma) * residual;
+                alpha.iter_mut().for_each(|v| *v -= slack);
+                Some(alpha)
+            } else {
+                (residual <= params.tolerance).then_some(alpha)
+            }
         })
         .collect();
     let mut alphas = AlphaVectors::new(ns);

@@ -220,3 +220,38 @@ fn bad_parameters_are_named() {
         pbvi::PbviError::InvalidParameter { name: "batch", .. }
     ));
 }
+
+#[test]
+fn the_absorbing_form_values_the_episode_like_the_undiscounted_model() {
+    let episodic = corridor();
+    let absorbing = pbvi::absorbing_form(&episodic, 0.999_999).unwrap();
+    assert_eq!(absorbing.n_states(), 4);
+    assert_eq!(absorbing.n_observations(), 3);
+    assert!(!(0..4).any(|s| (0..2).any(|a| absorbing.resets(s, a))));
+    // Through the text format and back, as another solver would read it.
+    let text = pomdp_model::format::to_pomdp_string(&absorbing).unwrap();
+    assert!(text.contains("discount: 0.999999"), "{text}");
+    let reread = pomdp_model::format::read_pomdp_str(&text).unwrap();
+    let params = PerseusParams {
+        max_iterations: 200,
+        target_gap: Some(1e-6),
+        belief_steps: 50,
+        ..Default::default()
+    };
+    let (_, info) = solve(&reread, &params).unwrap();
+    // −1 + γ′·10 against the episodic 9.
+    let expected = -1.0 + 0.999_999 * 10.0;
+    let last = info.last();
+    assert!(
+        last.lower <= expected + 1e-9 && last.upper >= expected - 1e-9,
+        "{last:?}"
+    );
+    assert!((last.lower - 9.0).abs() < 1e-4, "{last:?}");
+    assert!(matches!(
+        pbvi::absorbing_form(&episodic, 1.0),
+        Err(pbvi::PbviError::InvalidParameter {
+            name: "discount",
+            ..
+        })
+    ));
+}
