@@ -5,8 +5,10 @@ mod error;
 pub mod heuristics;
 pub mod maps;
 pub mod mdp;
+pub mod nav;
 pub mod toy;
 pub mod von_mises;
+pub mod wean;
 
 pub use error::ScenarioError;
 pub use toy::{Toy, ToyConfig, ToyExperiment};

@@ -179,7 +179,7 @@ fn a_well_formed_synthetic_file_is_read_column_major_with_places_and_skipped_chu
     let creator = chunk(32, "CREATOR", &[b'x'; 174]);
     let mut named = chunk(0x80 | 2, "OFFLIMITS", b"zone\0");
     named.extend_from_slice(&[0u8; 12]);
-    let size = (10 + 5 + 12) as i32;
+    let size: i32 = 10 + 5 + 12;
     named[1..5].copy_from_slice(&size.to_le_bytes());
     let places = chunk(
         4,
@@ -417,7 +417,7 @@ fn a_corrupt_gzip_stream_is_an_error() {
 
 #[test]
 fn the_text_format_round_trips_and_draws_the_top_row_first() {
-    let text = "beliefcomp-map 1\n# comment\nresolution 0.5\nsize 4 2\nplace door 1.5 0.5 3.14\nplace lab 0.25 0.75\ngrid\n#..?\n....\n";
+    let text = "beliefcomp-map 1\n# comment\nresolution 0.5\nsize 4 2\nplace door 1.5 0.5 2.5\nplace lab 0.25 0.75\ngrid\n#..?\n....\n";
     let map = parse_text_map(text).unwrap();
     assert_eq!((map.width(), map.height()), (4, 2));
     assert_eq!(map.class(0, 1), CellClass::Occupied);
@@ -425,7 +425,7 @@ fn the_text_format_round_trips_and_draws_the_top_row_first() {
     assert_eq!(map.class(0, 0), CellClass::Free);
     assert_eq!(
         map.place("door").unwrap().kind,
-        PlaceKind::Pose { theta: 3.14 }
+        PlaceKind::Pose { theta: 2.5 }
     );
     assert_eq!(map.place("lab").unwrap().kind, PlaceKind::Position);
     assert_eq!(parse_text_map(&to_text_map(&map)).unwrap(), map);
