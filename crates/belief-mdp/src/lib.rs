@@ -10,6 +10,8 @@
 //!   value iteration (Table 2, steps 2-4).
 //! - [`refine`] adds support points where simulated transitions disagree
 //!   with the model's (the paper's "Refined E-PCA").
+//! - [`CompressedModelController`] is Table 2's policy: compress b to b̃,
+//!   act greedily on the low-dimensional model at b̃.
 //! - [`CompressedController`] acts on exact beliefs by lookahead on V.
 //! - [`evaluate`] runs seeded, parallel, thread-count-independent trials.
 //! - [`MdpGreedyExplorer`] is the default belief-collection controller.
@@ -18,17 +20,32 @@ mod controller;
 mod error;
 mod evaluate;
 mod explore;
+mod greedy;
 mod identity;
 pub mod mdp;
 mod model;
+mod params;
 mod plan;
 pub mod refine;
 pub mod support;
 
-pub use controller::CompressedController;
+pub use controller::{CompressedController, ControllerFailures};
 pub use error::BeliefMdpError;
-pub use evaluate::{Evaluation, EvaluationSettings, Trial, evaluate, run_trial, trial_rng};
-pub use explore::{MdpGreedyExplorer, collect_default};
-pub use identity::IdentityCompressor;
+pub use evaluate::{Evaluation, Trial, evaluate, run_trial, trial_rng};
+pub use explore::{
+    MdpGreedyExplorer, absorbing_states, collect_covering, collect_default, default_collect_horizon,
+};
+pub use greedy::CompressedModelController;
+pub use identity::{IdentityCompressor, IdentityError};
 pub use model::{BeliefMdp, BeliefTransition, Successor};
-pub use plan::{Plan, PlanSettings, SupportAverager, estimated_bytes, solve, support_averager};
+pub use params::{Checked, EvaluationParams, PlanParams, RefineParams};
+pub use plan::{Plan, SupportAverager, estimated_bytes, solve, support_averager};
+
+// The types of the leaf crates that this crate's API shows, so a user needs
+// no direct dependency on them to name them.
+pub use belief_filter::{BeliefSet, Controller, GenerativeModel};
+pub use epca::Compressor;
+pub use fvi::{
+    ActionModel, Averager, ContinuousMdp, FviError, GridAverager, GridMode, KnnAverager,
+    KnnWeighting, StopReason, TabularMdp, ViInfo, ViSolution,
+};
