@@ -79,18 +79,26 @@ fn the_epca_policy_beats_the_ml_heuristic_beyond_the_trial_noise() {
     let epca =
         evaluate_compressed(&toy, "epca", &model, &training, Support::Training, &s, 23).unwrap();
     let ml = evaluate_heuristic(&toy, Heuristic::Ml, &s, 23).unwrap();
-    assert_eq!((epca.row.trials, ml.trials), (1000, 1000));
+    assert_eq!(
+        (epca.paper.trials, epca.lookahead.trials, ml.trials),
+        (1000, 1000, 1000)
+    );
+    assert_eq!(epca.paper.controller, "epca");
+    assert_eq!(epca.lookahead.controller, "epca-lookahead");
+    for row in [&epca.paper, &epca.lookahead] {
+        assert_eq!((row.failures, row.fallbacks), (0, 0), "{row:?}");
+    }
     assert!(
-        epca.row.ci95_low > ml.ci95_high,
+        epca.lookahead.ci95_low > ml.ci95_high,
         "E-PCA {:?} vs ML {:?}",
-        epca.row,
+        epca.lookahead,
         ml
     );
     // ML guesses the corridor: right about half the time at best.
     assert!(ml.success_rate < 0.6, "ML success rate {}", ml.success_rate);
     assert!(
-        epca.row.success_rate > 0.75,
+        epca.lookahead.success_rate > 0.75,
         "E-PCA success rate {}",
-        epca.row.success_rate
+        epca.lookahead.success_rate
     );
 }

@@ -5,6 +5,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use epca::{Compressor, ErrorRow, FittedModel};
 use scenarios::heuristics::entropy;
+use scenarios::toy::Support;
 
 use crate::plot::{Figure, Panel, Series, SeriesStyle};
 use crate::toy::{Measured, PolicyResult};
@@ -236,7 +237,7 @@ fn fig11(m: &Measured, out: &Path) -> Result<()> {
         .save(&out.join("fig11"))
 }
 
-fn policy_series(results: &[&PolicyResult], label: &str, span: (f64, f64)) -> Series {
+fn policy_series(results: &[&PolicyResult], label: &str, span: (f64, f64), dashed: bool) -> Series {
     let half = |r: &PolicyResult| (r.row.ci95_high - r.row.ci95_low) / 2.0;
     if let [r] = results
         && r.row.bases.is_none()
@@ -251,10 +252,10 @@ fn policy_series(results: &[&PolicyResult], label: &str, span: (f64, f64)) -> Se
         .collect();
     let y = results.iter().map(|r| r.row.mean_reward).collect();
     let e = results.iter().map(|r| half(r)).collect();
-    let series = if results.len() == 1 {
-        Series::points(label, x, y)
-    } else {
-        Series::line_with_points(label, x, y)
+    let series = match (results.len(), dashed) {
+        (1, _) => Series::points(label, x, y),
+        (_, true) => Series::dashed(label, x, y),
+        (_, false) => Series::line_with_points(label, x, y),
     };
     series.with_errors(e)
 }
@@ -276,29 +277,49 @@ fn fig15(m: &Measured, out: &Path) -> Result<()> {
     };
     let mut panel = Panel::new(
         format!(
-            "average total reward per trial, {} trials (bars: 95% CI)",
+            "mean total reward, {} trials (bars: 95% CI); solid: paper's controller \
+             (compress, greedy on the low-dimensional model); dashed: lookahead on the exact belief",
             m.settings.policy.trials
         ),
         "number of bases",
         "reward",
     );
-    for (name, label) in [
-        ("epca", "E-PCA"),
-        ("pca", "PCA"),
-        ("ml", "ML heuristic"),
-        ("amdp", "AMDP heuristic"),
-        ("qmdp", "QMDP"),
+    for (name, label, dashed) in [
+        ("epca", "E-PCA (paper's controller)", false),
+        ("pca", "PCA (paper's controller)", false),
+        ("epca-lookahead", "E-PCA, lookahead on exact belief", true),
+        ("pca-lookahead", "PCA, lookahead on exact belief", true),
+        ("ml", "ML heuristic", false),
+        ("amdp", "AMDP heuristic", false),
+        ("entropy", "entropy heuristic", false),
+        ("qmdp", "QMDP", false),
     ] {
         let results = of(name);
         if !results.is_empty() {
-            panel = panel.series(policy_series(&results, label, span));
+            panel = panel.series(policy_series(&results, label, span, dashed));
         }
     }
     Figure::new(
-        "Figure 15: policy performance on the 40-state toy problem",
+        format!(
+            "Figure 15: policies on the 40-state toy problem; support: {}",
+            support_name(m.settings.policy.support, m.settings.policy.grid_points)
+        ),
         1,
     )
     .panel_size(1200, 700)
     .panel(panel.x_range(span.0 - 0.25, span.1 + 0.25))
     .save(&out.join("fig15"))
+}
+
+/// How the support points B̃* of `policy.csv` were chosen, in words.
+pub fn support_name(support: Support, points: usize) -> String {
+    match support {
+        Support::Grid => format!("regular grid of at most {points} nodes, multilinear"),
+        Support::Training => {
+            format!("at most {points} compressed training beliefs + b0, 1-nearest-neighbour")
+        }
+        Support::Both => {
+            format!("grid of at most {points} nodes and as many training beliefs, 1-NN")
+        }
+    }
 }

@@ -11,10 +11,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use belief_filter::BeliefSet;
-use epca::{EpcaModel, ErrorRow, Exponential, PcaModel};
+use epca::{EpcaModel, ErrorRow, Exponential, FittedModel, PcaModel};
 use pomdp_model::format::to_pomdp_string;
 use scenarios::toy::{
-    CompressedPolicy, Heuristic, PolicyRow, Support, collect_toy_beliefs, error_row,
+    Heuristic, PolicyRow, PolicySettings, Support, collect_toy_beliefs, error_row,
     evaluate_compressed, evaluate_heuristic, fit_epca, fit_pca,
 };
 use scenarios::{Toy, ToyExperiment};
@@ -247,51 +247,20 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &name,
             &(&eval_inputs, &p.epca, seeds.policy_epca, support, bases),
         )?;
-        let result = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
-            let t = Instant::now();
-            let (compressed, kl): (CompressedPolicy, f64) = if method == "epca" {
-                let model = fit_epca(&training, bases, &p.epca, seeds.policy_epca)?;
-                let kl = error_row(method, &model, &training)?.mean_kl;
-                (
-                    evaluate_compressed(
-                        &small,
-                        method,
-                        &model,
-                        &training,
-                        support,
-                        p,
-                        seeds.trials,
-                    )?,
-                    kl,
-                )
+        let results = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
+            let (small, training, seed) = (&small, &training, seeds.trials);
+            if method == "epca" {
+                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca)?;
+                score_compressed(small, method, &model, training, support, p, seed)
             } else {
-                let model = fit_pca(&training, bases)?;
-                let kl = error_row(method, &model, &training)?.mean_kl;
-                (
-                    evaluate_compressed(
-                        &small,
-                        method,
-                        &model,
-                        &training,
-                        support,
-                        p,
-                        seeds.trials,
-                    )?,
-                    kl,
-                )
-            };
-            Ok(PolicyResult {
-                row: compressed.row,
-                support_points: Some(compressed.support_points),
-                initial_value: Some(compressed.initial_value),
-                training_kl: Some(kl),
-                seconds: t.elapsed().as_secs_f64(),
-            })
+                let model = fit_pca(training, bases)?;
+                score_compressed(small, method, &model, training, support, p, seed)
+            }
         })?;
         if grid {
-            policy_grid.push(result)
+            policy_grid.extend(results)
         } else {
-            policy.push(result)
+            policy.extend(results)
         }
         bar.inc(1);
     }
@@ -299,7 +268,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         let name = heuristic.name();
         bar.set_message(name);
         let fp = Stages::fingerprint(name, &(&eval_inputs, p.amdp_entropy_bins, p.amdp_samples))?;
-        policy.push(cached_policy(
+        policy.extend(cached_policy(
             &stages,
             out,
             name,
@@ -308,13 +277,13 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             || {
                 let t = Instant::now();
                 let row = evaluate_heuristic(&small, heuristic, p, seeds.trials)?;
-                Ok(PolicyResult {
+                Ok(vec![PolicyResult {
                     row,
                     support_points: None,
                     initial_value: None,
                     training_kl: None,
                     seconds: t.elapsed().as_secs_f64(),
-                })
+                }])
             },
         )?);
         bar.inc(1);
@@ -425,15 +394,43 @@ fn cached_model<M>(
     Ok(model)
 }
 
-/// A policy evaluation saved as `policy/<name>.json`.
+/// Plans on the belief MDP seen through `compressor` and scores both of its
+/// controllers (the paper's, then the lookahead) on the seeded trials.
+fn score_compressed<C: FittedModel>(
+    small: &Toy,
+    method: &str,
+    compressor: &C,
+    training: &BeliefSet,
+    support: Support,
+    p: &PolicySettings,
+    seed: u64,
+) -> Result<Vec<PolicyResult>> {
+    let t = Instant::now();
+    let kl = error_row(method, compressor, training)?.mean_kl;
+    let c = evaluate_compressed(small, method, compressor, training, support, p, seed)?;
+    let seconds = t.elapsed().as_secs_f64();
+    Ok([c.paper, c.lookahead]
+        .into_iter()
+        .map(|row| PolicyResult {
+            row,
+            support_points: Some(c.support_points),
+            initial_value: Some(c.initial_value),
+            training_kl: Some(kl),
+            seconds,
+        })
+        .collect())
+}
+
+/// The policy evaluations of one stage (both controllers of a compressed
+/// policy, or one heuristic), saved as `policy/<name>.json`.
 fn cached_policy(
     stages: &Stages,
     out: &Path,
     name: &str,
     fingerprint: &str,
     resumed: &mut bool,
-    run: impl FnOnce() -> Result<PolicyResult>,
-) -> Result<PolicyResult> {
+    run: impl FnOnce() -> Result<Vec<PolicyResult>>,
+) -> Result<Vec<PolicyResult>> {
     let path = out.join("policy").join(format!("{name}.json"));
     let stage = format!("policy-{name}");
     if stages.is_done(&stage, fingerprint, std::slice::from_ref(&path)) {

@@ -141,9 +141,12 @@ pub fn render(m: &Measured) -> Result<String> {
     let _ = writeln!(s, "\n\n## Policies (policy.csv, policy-grid.csv)\n");
     let _ = writeln!(
         s,
-        "| controller | support | mean reward | 95% CI | success rate | mean steps | support points | planned V(b0) | training KL | seconds |"
+        "| controller | support | mean reward | 95% CI | success rate | mean steps | support points | planned V(b0) | training KL | failures | fallbacks | seconds |"
     );
-    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(
+        s,
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
     for (r, support) in m
         .policy
         .iter()
@@ -161,7 +164,7 @@ pub fn render(m: &Measured) -> Result<String> {
     {
         let _ = writeln!(
             s,
-            "| {} | {support} | {} | {} to {} | {:.3} | {:.1} | {} | {} | {} | {:.1} |",
+            "| {} | {support} | {} | {} to {} | {:.3} | {:.1} | {} | {} | {} | {} | {} | {:.1} |",
             label(r),
             num(r.row.mean_reward),
             num(r.row.ci95_low),
@@ -173,9 +176,20 @@ pub fn render(m: &Measured) -> Result<String> {
                 .unwrap_or_else(|| "-".into()),
             r.initial_value.map(num).unwrap_or_else(|| "-".into()),
             r.training_kl.map(num).unwrap_or_else(|| "-".into()),
+            r.row.failures,
+            r.row.fallbacks,
             r.seconds
         );
     }
+    let _ = writeln!(
+        s,
+        "\n`epca`/`pca` rows are the paper's controller (Table 2's policy: compress b to b̃, then \
+         act greedily on the low-dimensional model at b̃); `-lookahead` rows plan on the same \
+         values but value actions on the exact belief. Failures count failed compressions or \
+         action evaluations, fallbacks the steps where every action failed and action 0 was \
+         taken; `seconds` is planning plus evaluating both controllers.\n"
+    );
+    controller_comparison(m, &mut s);
     let _ = writeln!(s, "\n## Run time\n");
     for (stage, seconds, resumed) in &m.timings {
         let _ = writeln!(
@@ -510,5 +524,72 @@ fn policy_claims(m: &Measured, claims: &mut Vec<Claim>) {
                 "QMDP does no better than the ML heuristic.".into()
             },
         });
+    }
+}
+
+/// The paper's controller beside the lookahead, per method and bases, with
+/// their failure counts.
+fn controller_comparison(m: &Measured, s: &mut String) {
+    let _ = writeln!(s, "### The paper's controller against the lookahead\n");
+    let compressed: Vec<&PolicyResult> = m
+        .policy
+        .iter()
+        .chain(&m.policy_grid)
+        .filter(|r| r.row.bases.is_some() && !r.row.controller.ends_with("-lookahead"))
+        .collect();
+    for paper in compressed {
+        let name = format!("{}-lookahead", paper.row.controller);
+        let Some(look) = m.policy.iter().chain(&m.policy_grid).find(|r| {
+            r.row.controller == name
+                && r.row.bases == paper.row.bases
+                && r.support_points == paper.support_points
+        }) else {
+            continue;
+        };
+        let verdict = if paper.row.ci95_low > look.row.ci95_high {
+            "the paper's controller is better beyond the trial noise"
+        } else if look.row.ci95_low > paper.row.ci95_high {
+            "the lookahead is better beyond the trial noise"
+        } else {
+            "the confidence intervals overlap"
+        };
+        let _ = writeln!(
+            s,
+            "- {}, {} support points: paper's controller {} (success {:.3}, {:.1} steps), \
+             lookahead {} (success {:.3}, {:.1} steps): {verdict}.",
+            label(paper),
+            paper.support_points.unwrap_or(0),
+            ci(paper),
+            paper.row.success_rate,
+            paper.row.mean_steps,
+            ci(look),
+            look.row.success_rate,
+            look.row.mean_steps,
+        );
+        for r in [paper, look] {
+            if r.row.failures + r.row.fallbacks > 0 {
+                let _ = writeln!(
+                    s,
+                    "  - **{} ({} bases) failed {} times and fell back to action 0 {} times in \
+                     this run**: its score includes those steps.",
+                    r.row.controller,
+                    r.row.bases.unwrap_or(0),
+                    r.row.failures,
+                    r.row.fallbacks
+                );
+            }
+        }
+    }
+    let total: usize = m
+        .policy
+        .iter()
+        .chain(&m.policy_grid)
+        .map(|r| r.row.failures + r.row.fallbacks)
+        .sum();
+    if total == 0 {
+        let _ = writeln!(
+            s,
+            "\nNo compressed controller failed or fell back to action 0 in this run."
+        );
     }
 }

@@ -7,8 +7,8 @@ use std::sync::Arc;
 use belief_filter::{BeliefSet, Controller};
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
-    BeliefMdp, CompressedController, Evaluation, EvaluationSettings, PlanSettings, evaluate, solve,
-    support::compress_beliefs, support_averager,
+    BeliefMdp, CompressedController, CompressedModelController, ControllerFailures, Evaluation,
+    EvaluationSettings, PlanSettings, evaluate, solve, support::compress_beliefs, support_averager,
 };
 use epca::Compressor;
 use fvi::Averager;
@@ -23,7 +23,8 @@ use crate::{ScenarioError, Toy};
 /// report uses).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PolicyRow {
-    /// `epca`, `pca`, `ml`, `amdp` or `qmdp`.
+    /// `epca`, `pca` (the paper's controller, Table 2), `epca-lookahead`,
+    /// `pca-lookahead` (the online lookahead), or a heuristic's name.
     pub controller: String,
     /// Bases of a compressed controller; `None` for the heuristics.
     pub bases: Option<usize>,
@@ -41,6 +42,14 @@ pub struct PolicyRow {
     pub mean_steps: f64,
     /// Fraction of trials that ended with the goal reward.
     pub success_rate: f64,
+    /// Failed compressions or action evaluations of a compressed controller
+    /// (always 0 for the heuristics; see [`belief_mdp::ControllerFailures`]).
+    #[serde(default)]
+    pub failures: usize,
+    /// Steps where every action failed and a compressed controller fell
+    /// back to action 0.
+    #[serde(default)]
+    pub fallbacks: usize,
 }
 
 impl PolicyRow {
@@ -78,7 +87,15 @@ impl PolicyRow {
             ci95_high: eval.ci95.1,
             mean_steps: eval.mean_steps,
             success_rate: successes as f64 / eval.trials.len() as f64,
+            failures: 0,
+            fallbacks: 0,
         }
+    }
+
+    fn with_failures(mut self, failures: ControllerFailures) -> Self {
+        self.failures = failures.failures;
+        self.fallbacks = failures.fallbacks;
+        self
     }
 
     /// The row as one CSV line (no newline), bases empty for heuristics.
@@ -177,12 +194,17 @@ pub fn evaluate_heuristic(
     ))
 }
 
-/// What planning on a compressed belief space produced, beside its score.
+/// What planning on a compressed belief space produced, beside the scores
+/// of its two controllers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CompressedPolicy {
-    /// The evaluation row.
-    pub row: PolicyRow,
-    /// Support points of the grid.
+    /// The paper's controller ([`CompressedModelController`]: compress,
+    /// then greedy on the low-dimensional model), named `<method>`.
+    pub paper: PolicyRow,
+    /// The online lookahead on the exact belief ([`CompressedController`]),
+    /// named `<method>-lookahead`.
+    pub lookahead: PolicyRow,
+    /// Support points of the belief MDP.
     pub support_points: usize,
     /// Value at the compressed initial belief.
     pub initial_value: f64,
@@ -193,9 +215,10 @@ pub struct CompressedPolicy {
 /// `settings.grid_points` nodes over the bounding box of the compressed
 /// `training` beliefs with multilinear weights, or the compressed training
 /// beliefs themselves with 1-nearest-neighbour weights — then value
-/// iteration with γ = the model's discount) and evaluates the online
-/// controller (exact filter, compress, one-step lookahead on V) over the
-/// seeded trials.
+/// iteration with γ = the model's discount) and evaluates both controllers
+/// on it over the same seeded trials: the paper's (compress, then greedy on
+/// the low-dimensional model at b̃) and the online lookahead (exact belief,
+/// one-step lookahead on V).
 pub fn evaluate_compressed<C: Compressor>(
     toy: &Toy,
     method: &str,
@@ -223,10 +246,19 @@ pub fn evaluate_compressed<C: Compressor>(
         )));
     }
     let initial_value = plan.value_at(mdp.initial_coordinates())?;
-    let prototype = CompressedController::new(&mdp, &plan.averager, plan.values())?;
-    let eval = evaluate_with(toy, || prototype.clone(), settings, seed)?;
+    let bases = Some(compressor.n_bases());
+    let paper = CompressedModelController::new(&mdp, &plan.averager, plan.values())?;
+    let eval = evaluate_with(toy, || paper.clone(), settings, seed)?;
+    let paper_row =
+        PolicyRow::from_evaluation(method, bases, &eval, toy).with_failures(paper.failures());
+    let lookahead = CompressedController::new(&mdp, &plan.averager, plan.values())?;
+    let eval = evaluate_with(toy, || lookahead.clone(), settings, seed)?;
+    let lookahead_row =
+        PolicyRow::from_evaluation(&format!("{method}-lookahead"), bases, &eval, toy)
+            .with_failures(lookahead.failures());
     Ok(CompressedPolicy {
-        row: PolicyRow::from_evaluation(method, Some(compressor.n_bases()), &eval, toy),
+        paper: paper_row,
+        lookahead: lookahead_row,
         support_points: plan.averager.n_points(),
         initial_value,
     })
