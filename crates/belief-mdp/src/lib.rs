@@ -24,15 +24,28 @@ mod greedy;
 mod identity;
 pub mod mdp;
 mod model;
+mod params;
 mod plan;
 pub mod refine;
 pub mod support;
 
 pub use controller::{CompressedController, ControllerFailures};
 pub use error::BeliefMdpError;
-pub use evaluate::{Evaluation, EvaluationSettings, Trial, evaluate, run_trial, trial_rng};
-pub use explore::{MdpGreedyExplorer, collect_default};
+pub use evaluate::{Evaluation, Trial, evaluate, run_trial, trial_rng};
+pub use explore::{
+    MdpGreedyExplorer, absorbing_states, collect_covering, collect_default, default_collect_horizon,
+};
 pub use greedy::CompressedModelController;
-pub use identity::IdentityCompressor;
+pub use identity::{IdentityCompressor, IdentityError};
 pub use model::{BeliefMdp, BeliefTransition, Successor};
-pub use plan::{Plan, PlanSettings, SupportAverager, estimated_bytes, solve, support_averager};
+pub use params::{Checked, EvaluationParams, PlanParams, RefineParams};
+pub use plan::{Plan, SupportAverager, estimated_bytes, solve, support_averager};
+
+// The types of the leaf crates that this crate's API shows, so a user needs
+// no direct dependency on them to name them.
+pub use belief_filter::{BeliefSet, Controller, GenerativeModel};
+pub use epca::Compressor;
+pub use fvi::{
+    ActionModel, Averager, ContinuousMdp, FviError, GridAverager, GridMode, KnnAverager,
+    KnnWeighting, StopReason, TabularMdp, ViInfo, ViSolution,
+};

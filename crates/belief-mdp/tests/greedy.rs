@@ -8,7 +8,7 @@ use belief_filter::Controller;
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
     BeliefMdp, CompressedController, CompressedModelController, ControllerFailures,
-    EvaluationSettings, IdentityCompressor, PlanSettings, evaluate, solve, support_averager,
+    EvaluationParams, IdentityCompressor, PlanParams, evaluate, solve, support_averager,
 };
 use common::{tiger, training};
 use fvi::Averager;
@@ -20,7 +20,7 @@ fn at_a_support_point_the_action_values_are_the_planners_q() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanSettings::new(SupportKind::Grid, 50);
+    let settings = PlanParams::new(SupportKind::Grid, 50).check().unwrap();
     let averager =
         support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
     let plan = solve(&mdp, averager, &settings).unwrap();
@@ -50,7 +50,7 @@ fn the_paper_controller_plays_tiger_well_and_counts_no_failures() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanSettings::new(SupportKind::Grid, 200);
+    let settings = PlanParams::new(SupportKind::Grid, 200).check().unwrap();
     let averager =
         support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
     let plan = solve(&mdp, averager, &settings).unwrap();
@@ -67,11 +67,13 @@ fn the_paper_controller_plays_tiger_well_and_counts_no_failures() {
     let eval = evaluate(
         &model,
         || prototype.clone(),
-        &EvaluationSettings {
+        &EvaluationParams {
             trials: 2000,
-            horizon: EvaluationSettings::default_horizon(0.95),
+            horizon: EvaluationParams::default_horizon(0.95),
             seed: 7,
-        },
+        }
+        .check()
+        .unwrap(),
     )
     .unwrap();
     let v0 = plan.value_at(&[0.5]).unwrap();
@@ -90,7 +92,7 @@ fn failure_counts_are_shared_by_clones() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanSettings::new(SupportKind::Grid, 20);
+    let settings = PlanParams::new(SupportKind::Grid, 20).check().unwrap();
     let averager =
         support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
     let plan = solve(&mdp, averager, &settings).unwrap();

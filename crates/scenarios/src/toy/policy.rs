@@ -7,8 +7,9 @@ use std::sync::Arc;
 use belief_filter::{BeliefSet, Controller};
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
-    BeliefMdp, CompressedController, CompressedModelController, ControllerFailures, Evaluation,
-    EvaluationSettings, PlanSettings, evaluate, solve, support::compress_beliefs, support_averager,
+    BeliefMdp, BeliefMdpError, Checked, CompressedController, CompressedModelController,
+    ControllerFailures, Evaluation, EvaluationParams, PlanParams, evaluate, solve,
+    support::compress_beliefs, support_averager,
 };
 use epca::Compressor;
 use fvi::Averager;
@@ -135,12 +136,16 @@ impl Heuristic {
     }
 }
 
-fn evaluation_settings(settings: &PolicySettings, seed: u64) -> EvaluationSettings {
-    EvaluationSettings {
+fn evaluation_settings(
+    settings: &PolicySettings,
+    seed: u64,
+) -> Result<Checked<EvaluationParams>, BeliefMdpError> {
+    EvaluationParams {
         trials: settings.trials,
         horizon: settings.horizon,
         seed,
     }
+    .check()
 }
 
 fn evaluate_with<K, F>(
@@ -156,7 +161,7 @@ where
     Ok(evaluate(
         toy.pomdp(),
         factory,
-        &evaluation_settings(settings, seed),
+        &evaluation_settings(settings, seed)?,
     )?)
 }
 
@@ -235,7 +240,7 @@ pub fn evaluate_compressed<C: Compressor>(
         Support::Training => SupportKind::Training,
         Support::Both => SupportKind::Both,
     };
-    let plan_settings = PlanSettings::new(kind, settings.grid_points);
+    let plan_settings = PlanParams::new(kind, settings.grid_points).check()?;
     let averager = support_averager(&coordinates, mdp.initial_coordinates(), &plan_settings)?;
     let plan = solve(&mdp, averager, &plan_settings)?;
     if plan.is_unbounded() {
