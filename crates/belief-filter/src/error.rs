@@ -31,4 +31,12 @@ pub enum FilterError {
         /// How many the model has.
         count: usize,
     },
+    /// A parameter outside its valid range.
+    #[error("invalid parameter {name}: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// The rule it breaks.
+        reason: String,
+    },
 }
