@@ -7,93 +7,117 @@ use crate::{recon, vexp};
 /// An exponential family for E-PCA: reconstruction b ≈ f(U b̃) (eq. 4) with
 /// loss Σ B_{F*}(b ‖ U b̃) (eq. 5), applied entry by entry.
 ///
-/// Methods are written in terms of the mean μ = f(θ) where possible, because
-/// the fit keeps the matrix f(U B̃) and never needs θ again.
-pub trait Family: Copy + Default + Send + Sync + std::fmt::Debug + 'static {
-    /// Name stored in model files (a file of one family does not load as another).
-    const NAME: &'static str;
-    /// Whether f'(θ) = f(θ), so the Newton weights D (eq. 21) are the means.
-    const VARIANCE_IS_MEAN: bool;
-    /// Whether F(θ) = f(θ), so a loss total is the sum of the means.
-    const POTENTIAL_IS_MEAN: bool;
-
-    /// The link f(θ) (eq. 4).
+/// This is the mathematical core only. The fit's fast paths (a vectorised
+/// exponential, closed-form offsets, log-space reconstruction) live in a
+/// crate-private supertrait, so the trait is sealed: [`Exponential`] (the
+/// paper's link) and [`Gaussian`] (PCA) are the families there are.
+pub trait Family:
+    kernels::Kernels + Copy + Default + Send + Sync + std::fmt::Debug + 'static
+{
+    /// The link, the mean μ = f(θ) of natural parameter θ (eq. 4).
     fn mean(theta: f64) -> f64;
 
-    /// The inverse link f⁻¹(μ) for μ > 0.
+    /// The natural parameter of a mean, θ = f⁻¹(μ) for μ > 0.
     fn natural_of_mean(mean: f64) -> f64;
 
-    /// f'(θ) expressed through μ = f(θ): the Newton weight of eq. 21.
+    /// The variance f'(θ) expressed through μ = f(θ): the Newton weight of eq. 21.
     fn variance(mean: f64) -> f64;
 
-    /// F(θ) expressed through μ = f(θ).
-    fn potential(mean: f64) -> f64;
-
-    /// The convex dual F*(b); constant in the fit, added so the reported
-    /// loss is the divergence itself (≥ 0).
-    fn dual(b: f64) -> f64;
-
-    /// Maps θ ↦ f(θ) in place and returns Σ F(θ).
-    fn means_in_place(values: &mut [f64]) -> f64 {
-        let mut total = 0.0;
-        for v in values.iter_mut() {
-            *v = Self::mean(*v);
-            total += Self::potential(*v);
-        }
-        total
-    }
-
-    /// `out ← f(basis · coeffs + offset)` (basis: `out.len() × coeffs.len()`,
-    /// column-major); returns Σ F(θ) and, when given, adds F(θ_i) to `acc[i]`.
-    fn affine_means(
-        basis: &[f64],
-        coeffs: &[f64],
-        offset: f64,
-        out: &mut [f64],
-        acc: Option<&mut [f64]>,
-    ) -> f64 {
-        let rows = out.len();
-        out.fill(offset);
-        for (a, &c) in coeffs.iter().enumerate() {
-            for (o, &u) in out.iter_mut().zip(&basis[a * rows..(a + 1) * rows]) {
-                *o += u * c;
-            }
-        }
-        let total = Self::means_in_place(out);
-        if let Some(acc) = acc {
-            for (p, &m) in acc.iter_mut().zip(out.iter()) {
-                *p += Self::potential(m);
-            }
-        }
-        total
-    }
-
-    /// Σ F(θ_i) for a column of means whose plain sum is `mean_sum`.
-    fn potential_sum(means: &[f64], mean_sum: f64) -> f64 {
-        if Self::POTENTIAL_IS_MEAN {
-            mean_sum
-        } else {
-            means.iter().map(|&m| Self::potential(m)).sum()
-        }
-    }
-
-    /// The exact minimiser δ of Σ_i F(θ_i + δ) − Σ_i b_i (θ_i + δ) over a
-    /// common offset δ, given Σ b (`data_sum`), Σ f(θ) (`mean_sum`) and the
-    /// number of entries: it makes the reconstruction's mass equal the data's.
-    fn offset_shift(data_sum: f64, mean_sum: f64, n_rows: usize) -> f64;
-
-    /// f(θ + δ) expressed through μ = f(θ).
-    fn shift_mean(mean: f64, shift: f64) -> f64;
-
-    /// Maps natural parameters θ to the log of the unnormalised
-    /// reconstruction, in place (subtract the log-sum-exp to normalise).
-    fn log_reconstruction_in_place(theta: &mut [f64]);
-
-    /// B_{F*}(b ‖ θ) = F(θ) − bθ + F*(b) for one entry (eq. 5).
+    /// The loss of one entry, the Bregman divergence
+    /// B_{F*}(b ‖ θ) = F(θ) − bθ + F*(b) (eq. 5), ≥ 0 and zero at b = f(θ).
     fn divergence(b: f64, theta: f64) -> f64 {
         Self::potential(Self::mean(theta)) - b * theta + Self::dual(b)
     }
 }
+
+/// What the fit needs beyond [`Family`]: the potential, its dual, and the
+/// hooks a family may override with a faster (SIMD) version. Public inside
+/// a private module, so it bounds [`Family`] (sealing it) without being
+/// nameable outside the crate.
+pub(crate) mod kernels {
+    use super::Family;
+
+    /// The fit's view of a family (see the module documentation).
+    pub trait Kernels {
+        /// Name stored in model files (a file of one family does not load as another).
+        const NAME: &'static str;
+        /// Whether f'(θ) = f(θ), so the Newton weights D (eq. 21) are the means.
+        const VARIANCE_IS_MEAN: bool;
+        /// Whether F(θ) = f(θ), so a loss total is the sum of the means.
+        const POTENTIAL_IS_MEAN: bool;
+
+        /// F(θ) expressed through μ = f(θ).
+        fn potential(mean: f64) -> f64;
+
+        /// The convex dual F*(b); constant in the fit, added so the reported
+        /// loss is the divergence itself (≥ 0).
+        fn dual(b: f64) -> f64;
+
+        /// Maps θ ↦ f(θ) in place and returns Σ F(θ).
+        fn means_in_place(values: &mut [f64]) -> f64
+        where
+            Self: Family,
+        {
+            let mut total = 0.0;
+            for v in values.iter_mut() {
+                *v = Self::mean(*v);
+                total += Self::potential(*v);
+            }
+            total
+        }
+
+        /// `out ← f(basis · coeffs + offset)` (basis: `out.len() × coeffs.len()`,
+        /// column-major); returns Σ F(θ) and, when given, adds F(θ_i) to `acc[i]`.
+        fn affine_means(
+            basis: &[f64],
+            coeffs: &[f64],
+            offset: f64,
+            out: &mut [f64],
+            acc: Option<&mut [f64]>,
+        ) -> f64
+        where
+            Self: Family,
+        {
+            let rows = out.len();
+            out.fill(offset);
+            for (a, &c) in coeffs.iter().enumerate() {
+                for (o, &u) in out.iter_mut().zip(&basis[a * rows..(a + 1) * rows]) {
+                    *o += u * c;
+                }
+            }
+            let total = Self::means_in_place(out);
+            if let Some(acc) = acc {
+                for (p, &m) in acc.iter_mut().zip(out.iter()) {
+                    *p += Self::potential(m);
+                }
+            }
+            total
+        }
+
+        /// Σ F(θ_i) for a column of means whose plain sum is `mean_sum`.
+        fn potential_sum(means: &[f64], mean_sum: f64) -> f64 {
+            if Self::POTENTIAL_IS_MEAN {
+                mean_sum
+            } else {
+                means.iter().map(|&m| Self::potential(m)).sum()
+            }
+        }
+
+        /// The exact minimiser δ of Σ_i F(θ_i + δ) − Σ_i b_i (θ_i + δ) over a
+        /// common offset δ, given Σ b (`data_sum`), Σ f(θ) (`mean_sum`) and the
+        /// number of entries: it makes the reconstruction's mass equal the data's.
+        fn offset_shift(data_sum: f64, mean_sum: f64, n_rows: usize) -> f64;
+
+        /// f(θ + δ) expressed through μ = f(θ).
+        fn shift_mean(mean: f64, shift: f64) -> f64;
+
+        /// Maps natural parameters θ to the log of the unnormalised
+        /// reconstruction, in place (subtract the log-sum-exp to normalise).
+        fn log_reconstruction_in_place(theta: &mut [f64]);
+    }
+}
+
+pub(crate) use kernels::Kernels;
 
 /// The exponential link f(θ) = e^θ (eq. 6): Poisson errors, loss = the
 /// unnormalised KL divergence UKL(b ‖ e^{U b̃}) (eq. 7, eq. 8).
@@ -101,10 +125,6 @@ pub trait Family: Copy + Default + Send + Sync + std::fmt::Debug + 'static {
 pub struct Exponential;
 
 impl Family for Exponential {
-    const NAME: &'static str = "exponential";
-    const VARIANCE_IS_MEAN: bool = true;
-    const POTENTIAL_IS_MEAN: bool = true;
-
     fn mean(theta: f64) -> f64 {
         theta.clamp(vexp::EXP_MIN_ARG, vexp::EXP_MAX_ARG).exp()
     }
@@ -116,6 +136,12 @@ impl Family for Exponential {
     fn variance(mean: f64) -> f64 {
         mean
     }
+}
+
+impl Kernels for Exponential {
+    const NAME: &'static str = "exponential";
+    const VARIANCE_IS_MEAN: bool = true;
+    const POTENTIAL_IS_MEAN: bool = true;
 
     fn potential(mean: f64) -> f64 {
         mean
@@ -126,10 +152,12 @@ impl Family for Exponential {
         if b > 0.0 { b * b.ln() - b } else { 0.0 }
     }
 
+    /// The vectorised exponential.
     fn means_in_place(values: &mut [f64]) -> f64 {
         vexp::exp_in_place(values)
     }
 
+    /// The vectorised affine exponential.
     fn affine_means(
         basis: &[f64],
         coeffs: &[f64],
@@ -159,10 +187,6 @@ impl Family for Exponential {
 pub struct Gaussian;
 
 impl Family for Gaussian {
-    const NAME: &'static str = "gaussian";
-    const VARIANCE_IS_MEAN: bool = false;
-    const POTENTIAL_IS_MEAN: bool = false;
-
     fn mean(theta: f64) -> f64 {
         theta
     }
@@ -174,6 +198,12 @@ impl Family for Gaussian {
     fn variance(_mean: f64) -> f64 {
         1.0
     }
+}
+
+impl Kernels for Gaussian {
+    const NAME: &'static str = "gaussian";
+    const VARIANCE_IS_MEAN: bool = false;
+    const POTENTIAL_IS_MEAN: bool = false;
 
     /// F(θ) = θ²/2.
     fn potential(mean: f64) -> f64 {

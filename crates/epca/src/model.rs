@@ -221,10 +221,10 @@ impl<F: Family> EpcaModel<F> {
     /// rayon pool, and its rounding would then depend on the thread count),
     /// so the result is the same bits whatever the caller's pool.
     pub fn orthonormalized(&self) -> Result<Self, EpcaError> {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .map_err(|_| EpcaError::Decomposition("a one-thread pool for orthonormalisation"))?
+        single_thread_pool()
+            .ok_or(EpcaError::Decomposition(
+                "a one-thread pool for orthonormalisation",
+            ))?
             .install(|| self.orthonormalized_here())
     }
 
@@ -307,6 +307,20 @@ impl<F: Family> EpcaModel<F> {
     pub fn load_file(path: impl AsRef<Path>) -> Result<Self, EpcaError> {
         Self::load(std::io::BufReader::new(std::fs::File::open(path)?))
     }
+}
+
+/// The one-thread rayon pool the dense decompositions run in, built on
+/// first use and kept (`None` if the operating system refused the thread).
+fn single_thread_pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .thread_name(|_| "epca-decomposition".into())
+            .build()
+            .ok()
+    })
+    .as_ref()
 }
 
 fn kind<F: Family>() -> String {
