@@ -50,13 +50,13 @@ struct ReproduceArgs {
     /// Run the same code path at CI size (fewer beliefs, bases and trials).
     #[arg(long)]
     quick: bool,
-    /// Output folder (default: results/<scenario> in the workspace).
+    /// Output folder (default: results/SCENARIO in the workspace).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Master seed; every random stage derives its seed from it.
     #[arg(long, default_value_t = 2005)]
     seed: u64,
-    /// Settings file (default: fixtures/<scenario>.toml in the workspace).
+    /// Settings file (default: fixtures/SCENARIO.toml in the workspace).
     #[arg(long)]
     config: Option<PathBuf>,
 }

@@ -1,3 +1,7 @@
+#![doc = include_str!("../README.md")]
+//!
+//! ## In this crate
+//!
 //! Beliefs and the exact Bayes filter of section 6 (eq. 34-36).
 //!
 //! The filter works through the small [`FilterModel`] trait, which a tabular
@@ -15,8 +19,3 @@ pub use collect::{
 };
 pub use error::FilterError;
 pub use model::{FilterModel, GenerativeModel, Outcome};
-
-/// The README's example, compiled and run as a doc test.
-#[cfg(doctest)]
-#[doc = include_str!("../README.md")]
-pub struct ReadmeDoctests;

@@ -1,3 +1,7 @@
+#![doc = include_str!("../README.md")]
+//!
+//! ## In this crate
+//!
 //! Averagers and fitted value iteration (Gordon 1995) for continuous-state
 //! MDPs with finitely many actions. Nothing here knows about beliefs.
 //!

@@ -1,3 +1,7 @@
+#![doc = include_str!("../README.md")]
+//!
+//! ## In this crate
+//!
 //! A tabular POMDP whose size is limited by its non-zeros, not by |S|².
 //!
 //! Transitions T(s'|s,a) and observation likelihoods O(z|s',a) are stored per
@@ -17,11 +21,6 @@ mod sparse;
 pub use error::ModelError;
 pub use model::{DEFAULT_TOLERANCE, Pomdp, PomdpBuilder, Space, Step};
 pub use sparse::CsrMatrix;
-
-/// The README's example, compiled and run as a doc test.
-#[cfg(doctest)]
-#[doc = include_str!("../README.md")]
-pub struct ReadmeDoctests;
 
 use std::io::Read;
 use std::path::Path;
