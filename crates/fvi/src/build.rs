@@ -76,12 +76,7 @@ where
     M: ContinuousMdp + ?Sized,
     A: Averager + ?Sized,
 {
-    if mdp.dim() != averager.dim() {
-        return Err(FviError::MdpDimension {
-            mdp: mdp.dim(),
-            averager: averager.dim(),
-        });
-    }
+    crate::mdp::check_dimensions(mdp, averager)?;
     let n_actions = mdp.n_actions();
     if n_actions == 0 {
         return Err(FviError::NoActions);

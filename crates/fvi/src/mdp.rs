@@ -37,6 +37,22 @@ pub trait ContinuousMdp: Sync {
     fn action_model(&self, x: &[f64], action: usize) -> Result<ActionModel, Self::Error>;
 }
 
+/// Checks that `mdp` and `averager` work on points of the same length.
+pub(crate) fn check_dimensions<M, A>(mdp: &M, averager: &A) -> Result<(), FviError>
+where
+    M: ContinuousMdp + ?Sized,
+    A: crate::Averager + ?Sized,
+{
+    if mdp.dim() == averager.dim() {
+        Ok(())
+    } else {
+        Err(FviError::MdpDimension {
+            mdp: mdp.dim(),
+            averager: averager.dim(),
+        })
+    }
+}
+
 impl ActionModel {
     /// Checks that this is a reward plus a distribution over successors of
     /// `dim` coordinates and the terminal outcome, summing to 1 within

@@ -39,12 +39,7 @@ where
     M: ContinuousMdp + ?Sized,
     A: Averager + ?Sized,
 {
-    if mdp.dim() != averager.dim() {
-        return Err(FviError::MdpDimension {
-            mdp: mdp.dim(),
-            averager: averager.dim(),
-        });
-    }
+    crate::mdp::check_dimensions(mdp, averager)?;
     if mdp.n_actions() == 0 {
         return Err(FviError::NoActions);
     }

@@ -245,37 +245,38 @@ impl RowAssembler {
     }
 }
 
-pub(crate) fn check_reward(reward: f64, location: &impl Fn() -> String) -> Result<(), FviError> {
-    if reward.is_finite() {
+/// `Ok` if `ok`, else [`FviError::InvalidTransition`] at `location` with `reason`.
+fn require(
+    ok: bool,
+    location: &impl Fn() -> String,
+    reason: impl FnOnce() -> String,
+) -> Result<(), FviError> {
+    if ok {
         Ok(())
     } else {
         Err(FviError::InvalidTransition {
             location: location(),
-            reason: format!("reward {reward} is not a finite number"),
+            reason: reason(),
         })
     }
+}
+
+pub(crate) fn check_reward(reward: f64, location: &impl Fn() -> String) -> Result<(), FviError> {
+    require(reward.is_finite(), location, || {
+        format!("reward {reward} is not a finite number")
+    })
 }
 
 pub(crate) fn check_terminal(p: f64, location: &impl Fn() -> String) -> Result<(), FviError> {
-    if (0.0..=1.0).contains(&p) {
-        Ok(())
-    } else {
-        Err(FviError::InvalidTransition {
-            location: location(),
-            reason: format!("terminal probability {p} is outside [0, 1]"),
-        })
-    }
+    require((0.0..=1.0).contains(&p), location, || {
+        format!("terminal probability {p} is outside [0, 1]")
+    })
 }
 
 pub(crate) fn check_probability(p: f64, location: &impl Fn() -> String) -> Result<(), FviError> {
-    if p.is_finite() && p >= 0.0 {
-        Ok(())
-    } else {
-        Err(FviError::InvalidTransition {
-            location: location(),
-            reason: format!("transition probability {p} is negative or not finite"),
-        })
-    }
+    require(p.is_finite() && p >= 0.0, location, || {
+        format!("transition probability {p} is negative or not finite")
+    })
 }
 
 pub(crate) fn check_total(
@@ -283,16 +284,11 @@ pub(crate) fn check_total(
     tolerance: f64,
     location: &impl Fn() -> String,
 ) -> Result<(), FviError> {
-    if (total - 1.0).abs() <= tolerance {
-        Ok(())
-    } else {
-        Err(FviError::InvalidTransition {
-            location: location(),
-            reason: format!(
-                "probabilities plus terminal probability sum to {total}, not 1 (tolerance {tolerance})"
-            ),
-        })
-    }
+    require((total - 1.0).abs() <= tolerance, location, || {
+        format!(
+            "probabilities plus terminal probability sum to {total}, not 1 (tolerance {tolerance})"
+        )
+    })
 }
 
 /// The serialized fields of a [`TabularMdp`], checked before use.
