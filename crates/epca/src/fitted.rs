@@ -15,4 +15,15 @@ pub trait FittedModel: Compressor<Error = EpcaError> {
 
     /// The fitted coordinates of the training data, l × n, column-major.
     fn training_coordinates(&self) -> &[f64];
+
+    /// The linear reconstruction a least-squares model minimises its squared
+    /// L2 error on (for PCA μ + U b̃, possibly negative, before footnote 4),
+    /// or `None` for a model whose reconstruction is not linear (E-PCA's
+    /// eq. 28). [`crate::reconstruction_errors`] measures the squared L2
+    /// error on this when it is given, and on [`Compressor::reconstruct`]
+    /// otherwise.
+    fn linear_reconstruction(&self, coordinates: &[f64]) -> Result<Option<Vec<f64>>, EpcaError> {
+        let _ = coordinates;
+        Ok(None)
+    }
 }

@@ -501,6 +501,17 @@ impl<F: Family> FittedModel for EpcaModel<F> {
         Ok(theta)
     }
 
+    /// For the Gaussian family without the normalisation constraint, U b̃
+    /// (its mean is its natural parameter, and it minimises the squared L2
+    /// error as PCA does); `None` otherwise (eq. 28 is not linear).
+    fn linear_reconstruction(&self, coordinates: &[f64]) -> Result<Option<Vec<f64>>, EpcaError> {
+        if F::NAME != crate::Gaussian::NAME || self.data.normalized {
+            return Ok(None);
+        }
+        validate_coordinates(coordinates, self.data.n_bases)?;
+        Ok(Some(self.natural(coordinates)))
+    }
+
     fn training_coordinates(&self) -> &[f64] {
         &self.data.coordinates
     }

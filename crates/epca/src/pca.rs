@@ -254,6 +254,12 @@ impl FittedModel for PcaModel {
         Ok(x)
     }
 
+    /// μ + U b̃: PCA's own reconstruction, on which its squared L2 error is
+    /// measured (footnote 4 is for the KL only).
+    fn linear_reconstruction(&self, coordinates: &[f64]) -> Result<Option<Vec<f64>>, EpcaError> {
+        self.reconstruct_raw(coordinates).map(Some)
+    }
+
     fn training_coordinates(&self) -> &[f64] {
         &self.coordinates
     }

@@ -38,13 +38,18 @@ pub struct ReconstructionErrors {
     /// UKL(b ‖ x) = Σ b ln(b/x) − Σ b + Σ x with x the unnormalised
     /// reconstruction (see [`FittedModel::log_reconstruction`]): the loss of eq. 7.
     pub unnormalized_kl: Summary,
-    /// ‖p − r‖² (the squared L2 error of Figure 9a).
+    /// ‖p − r‖², the squared L2 error of Figure 9a, on the reconstruction
+    /// the model minimises it for: for PCA the raw linear reconstruction
+    /// r = (μ + U b̃)/Σb ([`FittedModel::linear_reconstruction`]; footnote 4's
+    /// shift-and-renormalise is applied for the KL only), for E-PCA the
+    /// normalised eq. 28 reconstruction.
     pub l2: Summary,
 }
 
-/// The three errors for one distribution `b` and the log of its unnormalised
-/// reconstruction.
-fn errors_of(b: &[f64], log_x: &[f64]) -> (f64, f64, f64) {
+/// The three errors for one distribution `b`, the log of its unnormalised
+/// reconstruction and, for a linear model, its raw linear reconstruction
+/// (used for the L2 error instead of the normalised one).
+fn errors_of(b: &[f64], log_x: &[f64], linear: Option<&[f64]>) -> (f64, f64, f64) {
     let mass: f64 = b.iter().sum();
     let lse = log_sum_exp(log_x);
     let (mut kl, mut ukl, mut l2) = (0.0, 0.0, 0.0);
@@ -56,8 +61,18 @@ fn errors_of(b: &[f64], log_x: &[f64]) -> (f64, f64, f64) {
             ukl += bi * (bi.ln() - lx);
         }
         ukl += lx.exp();
-        let r = log_r.exp();
-        l2 += (p - r) * (p - r);
+        if linear.is_none() {
+            let r = log_r.exp();
+            l2 += (p - r) * (p - r);
+        }
+    }
+    if let Some(x) = linear {
+        l2 = b
+            .iter()
+            .zip(x)
+            .map(|(&bi, &xi)| (bi - xi) * (bi - xi))
+            .sum::<f64>()
+            / (mass * mass);
     }
     (kl.max(0.0), (ukl - mass).max(0.0), l2)
 }
@@ -96,7 +111,8 @@ pub fn reconstruction_errors<M: FittedModel + ?Sized>(
                 None => model.project(b, None)?,
             };
             let log_x = model.log_reconstruction(&coords, b.iter().sum())?;
-            Ok(errors_of(b, &log_x))
+            let linear = model.linear_reconstruction(&coords)?;
+            Ok(errors_of(b, &log_x, linear.as_deref()))
         })
         .collect::<Result<_, EpcaError>>()?;
     let pick = |f: fn(&(f64, f64, f64)) -> f64| per.iter().map(f).collect::<Vec<_>>();
@@ -194,10 +210,10 @@ mod tests {
     fn errors_vanish_for_a_perfect_reconstruction_and_kl_is_finite_with_underflow() {
         let b = [0.0, 0.25, 0.75];
         let log_x: Vec<f64> = b.iter().map(|v: &f64| v.max(1e-300).ln()).collect();
-        let (kl, ukl, l2) = errors_of(&b, &log_x);
+        let (kl, ukl, l2) = errors_of(&b, &log_x, None);
         assert!(kl.abs() < 1e-12 && ukl.abs() < 1e-12 && l2 < 1e-24);
         // A log reconstruction of -2000 underflows exp, but KL stays finite.
-        let (kl, _, _) = errors_of(&[1.0, 0.0], &[-2000.0, 0.0]);
+        let (kl, _, _) = errors_of(&[1.0, 0.0], &[-2000.0, 0.0], None);
         assert!((kl - 2000.0).abs() < 1e-9);
     }
 

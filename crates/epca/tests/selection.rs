@@ -2,7 +2,9 @@
 
 mod common;
 
-use epca::{Distributions, Epca, ErrorRow, Pca, error_table};
+use epca::{Distributions, Epca, ErrorRow, FittedModel, Pca, error_table, reconstruction_errors};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 #[test]
 fn pca_table_reaches_zero_error_at_the_rank_on_training_and_held_out_data() {
@@ -51,4 +53,38 @@ fn epca_table_improves_with_bases() {
     // Held-out = training data projected afresh: close to the fitted coordinates.
     let h = table[2].held_out.unwrap().kl.mean;
     assert!((h - kl[2]).abs() <= 1e-3 * kl[0], "{h} vs {}", kl[2]);
+}
+
+#[test]
+fn pca_squared_l2_is_the_discarded_singular_values_eckart_young() {
+    // Eckart–Young: the rank-l truncated SVD leaves ‖B − U Uᵀ B‖²_F =
+    // Σ_{a>l} σ_a², so the mean squared L2 over the n columns (distributions,
+    // mass one) is that sum over n — on the raw linear reconstruction, not
+    // on footnote 4's shifted one.
+    let (d, n) = (12, 30);
+    let data = common::low_rank_linear(9, d, n, 5);
+    // Full rank on top: a small random perturbation keeps every column a distribution.
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let data: Vec<f64> = data
+        .chunks(d)
+        .flat_map(|c| {
+            let noisy: Vec<f64> = c.iter().map(|v| v + 0.02 * rng.random::<f64>()).collect();
+            let total: f64 = noisy.iter().sum();
+            noisy.into_iter().map(move |v| v / total)
+        })
+        .collect();
+    let b = faer::Mat::from_fn(d, n, |i, j| data[j * d + i]);
+    let sigma = b.singular_values().unwrap();
+    let dist = Distributions::new(&data, d).unwrap();
+    for l in 1..=6 {
+        let model = Pca::params(l).fit(dist).unwrap();
+        let errors =
+            reconstruction_errors(&model, dist, Some(model.training_coordinates())).unwrap();
+        let discarded: f64 = sigma[l..].iter().map(|s| s * s).sum::<f64>() / n as f64;
+        assert!(
+            (errors.l2.mean - discarded).abs() < 1e-10,
+            "{l} bases: mean squared L2 {} but Σ discarded σ² / n = {discarded}",
+            errors.l2.mean
+        );
+    }
 }

@@ -127,6 +127,12 @@ pub fn render(m: &Measured) -> Result<String> {
             );
         }
     }
+    let _ = writeln!(
+        s,
+        "\nKL: eq. 3 on the normalised reconstruction (PCA's shifted non-negative and \
+         renormalised first, footnote 4). Squared L2: on the reconstruction each method \
+         minimises — PCA's raw linear U·b̃ (footnote 4 is not applied), E-PCA's eq. 28."
+    );
     let _ = writeln!(s, "\nE-PCA fits (sweeps, stop reason):");
     for model in &m.epca {
         let info = model.info();

@@ -69,7 +69,8 @@ pub fn fit_epca(
 /// The reconstruction errors of a fitted model on its training beliefs, as
 /// one `compression.csv` row: mean and standard deviation of KL(b ‖ r)
 /// (eq. 3, r normalised; PCA shifted non-negative and renormalised, footnote
-/// 4, floored at 1e-12) and of the squared L2 error.
+/// 4, floored at 1e-12) and of the squared L2 error (PCA: on the raw linear
+/// reconstruction U·b̃, which PCA minimises; E-PCA: on eq. 28).
 pub fn error_row<M: FittedModel>(
     method: &str,
     model: &M,
