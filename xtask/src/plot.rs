@@ -14,10 +14,11 @@
 //! Figure::new("Figure 9", 2).panel(panel).save(Path::new("results/toy/fig09"))?;
 //! ```
 //!
-//! Text needs a TrueType font, read once from the system (DejaVu Sans or a
-//! common fallback; the environment variable `BELIEFCOMP_PLOT_FONT` names
-//! another `.ttf`): plotters rasterises the PNG text with it and measures
-//! the text with it to lay out both the PNG and the SVG.
+//! Text needs a TrueType font: DejaVu Sans ships with the project (compiled
+//! in, licence in `xtask/assets/fonts/`), or the environment variable
+//! `BELIEFCOMP_PLOT_FONT` names another `.ttf`. plotters rasterises the PNG
+//! text with it and measures the text with it to lay out both the PNG and
+//! the SVG. [`check_font`] loads it up front, before long computations.
 
 mod font;
 mod geometry;
@@ -28,6 +29,13 @@ use anyhow::{Context, Result, bail, ensure};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Loads and registers the figure font now (the bundled DejaVu Sans, or the
+/// `BELIEFCOMP_PLOT_FONT` override), so a bad override is reported before
+/// any long stage rather than when the first figure is drawn.
+pub fn check_font() -> Result<()> {
+    font::ensure_registered()
+}
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -322,8 +330,9 @@ impl Figure {
     /// and renamed into place, so a reader never sees a partial figure.
     ///
     /// Errors on an empty figure, mismatched series lengths, invalid ranges,
-    /// an unwritable directory, or no usable system font (plotters measures
-    /// text with it to lay out both formats, so neither file is written).
+    /// an unwritable directory, or an unusable font override (plotters
+    /// measures text with the font to lay out both formats, so neither file
+    /// is written).
     pub fn save(&self, stem: &Path) -> Result<()> {
         self.validate()?;
         let png = with_suffix(stem, "png")?;

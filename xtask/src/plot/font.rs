@@ -1,6 +1,11 @@
 //! The TrueType font plotters needs to rasterise text: plotters is built with
-//! `ab_glyph` (no system font lookup), so a font file is read from the system
-//! once per process and registered as the `sans-serif` family.
+//! `ab_glyph` (no system font lookup), so the font is registered once per
+//! process as the `sans-serif` family.
+//!
+//! The font ships with the project: DejaVu Sans 2.37 (`xtask/assets/fonts/`,
+//! its licence beside it) is compiled into the binary, so figures need no
+//! system font. The environment variable [`FONT_ENV`] names another `.ttf`
+//! to use instead; when it is set, that file must load (no silent fallback).
 
 use anyhow::{Result, anyhow};
 use plotters::style::FontStyle;
@@ -8,44 +13,72 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 /// Environment variable naming a TrueType font to use instead of the
-/// system fonts searched by default.
+/// bundled DejaVu Sans.
 pub(super) const FONT_ENV: &str = "BELIEFCOMP_PLOT_FONT";
 
 /// The family name the renderer asks plotters for.
 pub(super) const FAMILY: &str = "sans-serif";
 
-/// System locations of a regular sans-serif TTF, most likely first
-/// (Debian/Ubuntu, Fedora, Arch, macOS, Windows).
-const CANDIDATES: &[&str] = &[
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/liberation-sans/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/truetype/freefont/FreeSans.ttf",
-    "/Library/Fonts/Arial.ttf",
-    "/System/Library/Fonts/Supplemental/Arial.ttf",
-    "C:\\Windows\\Fonts\\arial.ttf",
-];
+/// DejaVu Sans 2.37 (Bitstream Vera licence, `xtask/assets/fonts/LICENSE`).
+const BUNDLED: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Where the font comes from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Source {
+    /// The font compiled into the binary.
+    Bundled,
+    /// A file named by [`FONT_ENV`].
+    File(PathBuf),
+}
+
+impl Source {
+    /// `$BELIEFCOMP_PLOT_FONT` when set (and not empty), else the bundled font.
+    fn from_env(value: Option<std::ffi::OsString>) -> Self {
+        match value {
+            Some(v) if !v.is_empty() => Self::File(PathBuf::from(v)),
+            _ => Self::Bundled,
+        }
+    }
+
+    /// The font's bytes and a name for messages. A file is read once per
+    /// process and kept for its lifetime (plotters holds `&'static` fonts).
+    fn load(&self) -> Result<(String, &'static [u8])> {
+        match self {
+            Self::Bundled => Ok(("the bundled DejaVu Sans".into(), BUNDLED)),
+            Self::File(path) => std::fs::read(path)
+                .map(|bytes| {
+                    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                    (path.display().to_string(), bytes)
+                })
+                .map_err(|e| {
+                    anyhow!(
+                        "{FONT_ENV}={} cannot be read: {e}; unset it to use the bundled DejaVu Sans",
+                        path.display()
+                    )
+                }),
+        }
+    }
+}
 
 /// Registers the font with plotters the first time it is called; later calls
-/// return the first outcome. The error names every path tried.
+/// return the first outcome. Called before any long computation, so a bad
+/// [`FONT_ENV`] is reported at once.
 pub(super) fn ensure_registered() -> Result<()> {
     static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {
-            let (path, bytes) = load_first(&candidate_paths()).map_err(|e| e.to_string())?;
-            register(&path, bytes)
+            let (name, bytes) = Source::from_env(std::env::var_os(FONT_ENV))
+                .load()
+                .map_err(|e| e.to_string())?;
+            register(Path::new(&name), bytes)
         })
         .clone()
         .map_err(|message| anyhow!(message))
 }
 
-/// Registers the font file contents `bytes` (read from `path`) as [`FAMILY`].
-fn register(path: &Path, bytes: Vec<u8>) -> Result<(), String> {
-    // plotters keeps a `&'static` reference to the font; this runs once per process.
-    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+/// Registers the font contents `bytes` (read from `path`) as [`FAMILY`];
+/// plotters parses them here, so a file that is not a font fails now.
+fn register(path: &Path, bytes: &'static [u8]) -> Result<(), String> {
     plotters::style::register_font(FAMILY, FontStyle::Normal, bytes).map_err(|_| {
         format!(
             "{} is not a TrueType/OpenType font plotters can read; point {FONT_ENV} at a .ttf file",
@@ -54,66 +87,34 @@ fn register(path: &Path, bytes: Vec<u8>) -> Result<(), String> {
     })
 }
 
-/// The font paths to try: `$BELIEFCOMP_PLOT_FONT` if set, then [`CANDIDATES`].
-fn candidate_paths() -> Vec<PathBuf> {
-    std::env::var_os(FONT_ENV)
-        .map(PathBuf::from)
-        .into_iter()
-        .chain(CANDIDATES.iter().map(PathBuf::from))
-        .collect()
-}
-
-/// Reads the first file of `paths` that exists, or explains that none did.
-fn load_first(paths: &[PathBuf]) -> Result<(PathBuf, Vec<u8>)> {
-    let mut tried = Vec::with_capacity(paths.len());
-    for path in paths {
-        match std::fs::read(path) {
-            Ok(bytes) => return Ok((path.clone(), bytes)),
-            Err(e) => tried.push(format!("  {}: {e}", path.display())),
-        }
-    }
-    Err(anyhow!(
-        "no font for PNG text; tried:\n{}\nInstall DejaVu Sans (e.g. `apt install fonts-dejavu-core`) \
-         or set {FONT_ENV} to a .ttf file",
-        tried.join("\n")
-    ))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn missing_fonts_error_names_every_path() {
-        let paths = [
-            PathBuf::from("/nonexistent/a/Font.ttf"),
-            PathBuf::from("/nonexistent/b/Other.ttf"),
-        ];
-        let err = load_first(&paths).unwrap_err().to_string();
+    fn without_the_variable_the_bundled_font_is_used() {
+        assert_eq!(Source::from_env(None), Source::Bundled);
+        assert_eq!(Source::from_env(Some("".into())), Source::Bundled);
+        let (name, bytes) = Source::Bundled.load().unwrap();
+        assert!(name.contains("bundled"));
+        // A TrueType file starts with the sfnt version 0x00010000.
+        assert_eq!(&bytes[..4], &[0, 1, 0, 0]);
+    }
+
+    #[test]
+    fn a_missing_override_is_an_error_naming_it() {
+        let source = Source::from_env(Some("/nonexistent/a/Font.ttf".into()));
+        let err = source.load().unwrap_err().to_string();
         assert!(err.contains("/nonexistent/a/Font.ttf"), "{err}");
-        assert!(err.contains("/nonexistent/b/Other.ttf"), "{err}");
         assert!(err.contains(FONT_ENV), "{err}");
     }
 
     #[test]
     fn a_file_that_is_not_a_font_is_refused() {
-        let err = register(Path::new("/tmp/garbage.ttf"), b"not a font".to_vec()).unwrap_err();
+        let err = register(Path::new("/tmp/garbage.ttf"), b"not a font").unwrap_err();
         assert!(
             err.contains("/tmp/garbage.ttf") && err.contains("not a TrueType"),
             "{err}"
         );
-    }
-
-    #[test]
-    fn first_existing_path_wins() {
-        let dir = std::env::temp_dir().join(format!("xtask-plot-font-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let file = dir.join("fake.ttf");
-        std::fs::write(&file, b"not really a font").unwrap();
-        let paths = [dir.join("missing.ttf"), file.clone()];
-        let (found, bytes) = load_first(&paths).unwrap();
-        assert_eq!(found, file);
-        assert_eq!(bytes, b"not really a font");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -104,6 +104,7 @@ pub struct Measured {
 /// Runs (or resumes) every stage and writes all outputs into `opts.out`.
 pub fn reproduce(opts: &Options) -> Result<()> {
     let start = Instant::now();
+    crate::plot::check_font()?;
     let text = fs::read_to_string(&opts.config)
         .with_context(|| format!("cannot read the settings file {}", opts.config.display()))?;
     let full =
