@@ -14,6 +14,7 @@
 //! - [`evaluate`] runs seeded, parallel, thread-count-independent trials.
 //! - [`MdpGreedyExplorer`] is the default belief-collection controller.
 
+mod belief_knn;
 mod controller;
 mod error;
 mod evaluate;
@@ -25,6 +26,7 @@ mod plan;
 pub mod refine;
 pub mod support;
 
+pub use belief_knn::BeliefKnn;
 pub use controller::CompressedController;
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, EvaluationSettings, Trial, evaluate, run_trial, trial_rng};

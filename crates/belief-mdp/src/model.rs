@@ -59,6 +59,7 @@ pub struct BeliefMdp<'a, M: GenerativeModel, C> {
     compressor: &'a C,
     initial_visible: M::Visible,
     initial_coordinates: Vec<f64>,
+    absorbing: Vec<bool>,
 }
 
 impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
@@ -78,9 +79,36 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
             compressor,
             initial_visible,
             initial_coordinates: Vec::new(),
+            absorbing: Vec::new(),
         };
         mdp.initial_coordinates = mdp.compress(&b0, None)?;
         Ok(mdp)
+    }
+
+    /// Marks hidden states as absorbing: a closed set of states where every
+    /// reward is zero (see `absorbing_states`). Probability that enters
+    /// them ends the episode ([`BeliefTransition::terminal_probability`]),
+    /// which is exact: for a belief b' with mass α there,
+    /// V*(b') = (1 − α) V*(b' restricted to the other states), since no
+    /// action earns anything from the absorbed part. Without this, a
+    /// compressed point mass on the absorbing state reconstructs to a belief
+    /// that still holds reward, and the plan collects it again and again
+    /// (RockSample's exit, Tag's tagged state).
+    pub fn with_absorbing(mut self, absorbing: Vec<bool>) -> Result<Self, BeliefMdpError> {
+        if !absorbing.is_empty() && absorbing.len() != self.model.n_hidden() {
+            return Err(BeliefMdpError::Size(format!(
+                "{} absorbing flags for {} hidden states",
+                absorbing.len(),
+                self.model.n_hidden()
+            )));
+        }
+        self.absorbing = absorbing;
+        Ok(self)
+    }
+
+    /// The absorbing flags (empty: none).
+    pub fn absorbing(&self) -> &[bool] {
+        &self.absorbing
     }
 
     /// The model.
@@ -160,7 +188,7 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
                 self.non_resetting_part(visible, belief, action)
             };
             let stay_mass = if reset <= RESET_EPS { 1.0 } else { 1.0 - reset };
-            self.filter_successors(
+            terminal_probability = self.filter_successors(
                 visible,
                 &staying,
                 stay_mass,
@@ -169,11 +197,12 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
                 &mut successors,
             )?;
         }
-        if reset > RESET_EPS || successors.is_empty() {
+        let nothing_left = successors.is_empty() && terminal_probability == 0.0;
+        if reset > RESET_EPS || nothing_left {
             // All mass resets when nothing else is left (including rounding).
-            let mass = if successors.is_empty() { 1.0 } else { reset };
+            let mass = if nothing_left { 1.0 } else { reset };
             if model.discount() >= 1.0 {
-                terminal_probability = mass;
+                terminal_probability += mass;
             } else {
                 successors.push(Successor {
                     probability: mass,
@@ -212,7 +241,9 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     }
 
     /// Eq. 34-36 on a belief that does not reset, each successor's
-    /// probability scaled by `mass`.
+    /// probability scaled by `mass`. The predicted mass on absorbing states
+    /// is taken out before the observations and returned (scaled by `mass`):
+    /// it ends the episode.
     fn filter_successors(
         &self,
         visible: &M::Visible,
@@ -221,9 +252,31 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
         warm_start: Option<&[f64]>,
         action: usize,
         out: &mut Vec<Successor<M::Visible>>,
-    ) -> Result<(), BeliefMdpError> {
+    ) -> Result<f64, BeliefMdpError> {
         let model = self.model;
-        let predicted = filter::predict(model, visible, belief, action)?;
+        let mut predicted = filter::predict(model, visible, belief, action)?;
+        let absorbed: f64 = predicted
+            .iter()
+            .zip(&self.absorbing)
+            .filter(|(_, a)| **a)
+            .map(|(p, _)| p)
+            .sum();
+        if absorbed >= 1.0 - RESET_EPS {
+            return Ok(mass);
+        }
+        let (absorbed, mass) = if absorbed > RESET_EPS {
+            for (p, _) in predicted
+                .iter_mut()
+                .zip(&self.absorbing)
+                .filter(|(_, a)| **a)
+            {
+                *p = 0.0;
+            }
+            predicted.iter_mut().for_each(|p| *p /= 1.0 - absorbed);
+            (mass * absorbed, mass * (1.0 - absorbed))
+        } else {
+            (0.0, mass)
+        };
         let next_visible = model.next_visible(visible, action);
         let likelihoods =
             filter::observation_likelihoods(model, &next_visible, &predicted, action)?;
@@ -257,7 +310,11 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
             let scale = total / kept;
             out[first..].iter_mut().for_each(|s| s.probability *= scale);
         }
-        Ok(())
+        if out.len() == first && absorbed > 0.0 {
+            // Nothing observable survived rounding beside the absorbed part.
+            return Ok(absorbed + mass);
+        }
+        Ok(absorbed)
     }
 }
 

@@ -11,7 +11,7 @@ use fvi::{
 };
 
 use crate::support::{self, BoundingBox, SupportKind};
-use crate::{BeliefMdp, BeliefMdpError};
+use crate::{BeliefKnn, BeliefMdp, BeliefMdpError};
 
 /// The averager over the support points B̃*: a regular grid, or k nearest
 /// neighbours over an arbitrary point set.
@@ -21,6 +21,8 @@ pub enum SupportAverager {
     Grid(GridAverager),
     /// k-nearest-neighbour over training points (and grid nodes).
     Knn(KnnAverager),
+    /// k-nearest-neighbour between reconstructed beliefs ([`BeliefKnn`]).
+    Belief(BeliefKnn),
 }
 
 impl Averager for SupportAverager {
@@ -28,6 +30,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.n_points(),
             Self::Knn(k) => k.n_points(),
+            Self::Belief(b) => b.n_points(),
         }
     }
 
@@ -35,6 +38,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.dim(),
             Self::Knn(k) => k.dim(),
+            Self::Belief(b) => b.dim(),
         }
     }
 
@@ -42,6 +46,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.point(i),
             Self::Knn(k) => k.point(i),
+            Self::Belief(b) => b.point(i),
         }
     }
 
@@ -49,6 +54,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.weights(x, out),
             Self::Knn(k) => k.weights(x, out),
+            Self::Belief(b) => b.weights(x, out),
         }
     }
 
@@ -56,6 +62,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.nearest_point(x),
             Self::Knn(k) => k.nearest_point(x),
+            Self::Belief(b) => b.nearest_point(x),
         }
     }
 }
@@ -76,6 +83,7 @@ impl SupportAverager {
             Self::Grid(g) if g.mode() == GridMode::Cell => 1,
             Self::Grid(g) => 1 << g.counts().iter().filter(|&&c| c > 1).count().min(30),
             Self::Knn(k) => k.k(),
+            Self::Belief(b) => b.k(),
         }
     }
 }

@@ -136,7 +136,7 @@ where
 {
     settings.check()?;
     let mut plan = match plan.averager {
-        SupportAverager::Knn(_) => plan,
+        SupportAverager::Knn(_) | SupportAverager::Belief(_) => plan,
         SupportAverager::Grid(_) => {
             let points = plan.averager.points();
             solve(mdp, knn(&points, plan_settings)?, plan_settings)?

@@ -85,3 +85,29 @@ fn invalid_collection_parameters_are_refused() {
         assert!(collect_covering(&model, &p, 0.5, 0).is_err(), "{p:?}");
     }
 }
+
+#[test]
+fn mass_entering_the_absorbing_state_ends_the_episode_in_the_belief_mdp() {
+    use belief_mdp::{BeliefMdp, IdentityCompressor};
+    let model = exit_problem();
+    let c = IdentityCompressor::new(3).unwrap();
+    let plain = BeliefMdp::new(&model, &c).unwrap();
+    let mdp = BeliefMdp::new(&model, &c)
+        .unwrap()
+        .with_absorbing(absorbing_states(&model))
+        .unwrap();
+    let b0 = [0.5, 0.5, 0.0];
+    let exit = mdp.transition(&(), &b0, None, 1).unwrap();
+    assert_eq!(exit.terminal_probability, 1.0);
+    assert!(exit.successors.is_empty());
+    // Without the flags the absorbing state is a successor like any other.
+    let exit = plain.transition(&(), &b0, None, 1).unwrap();
+    assert_eq!(exit.terminal_probability, 0.0);
+    assert_eq!(exit.successors.len(), 1);
+    // A belief half absorbed keeps its other half.
+    let t = mdp.transition(&(), &[0.25, 0.25, 0.5], None, 0).unwrap();
+    assert!((t.terminal_probability - 0.5).abs() < 1e-12);
+    let kept: f64 = t.successors.iter().map(|s| s.probability).sum();
+    assert!((kept - 0.5).abs() < 1e-12);
+    assert!(BeliefMdp::new(&model, &c).unwrap().with_absorbing(vec![true]).is_err());
+}

@@ -9,9 +9,9 @@ use belief_filter::{BeliefSet, CollectInfo, CollectParams};
 use belief_mdp::refine::{RefineSettings, refine};
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
-    BeliefMdp, CompressedController, EvaluationSettings, IdentityCompressor, PlanSettings,
-    SupportAverager, absorbing_states, collect_covering, default_collect_horizon, estimated_bytes,
-    evaluate, solve, support_averager,
+    BeliefKnn, BeliefMdp, CompressedController, EvaluationSettings, IdentityCompressor,
+    PlanSettings, SupportAverager, absorbing_states, collect_covering, default_collect_horizon,
+    estimated_bytes, evaluate, solve, support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
 use fvi::{Averager, GridMode};
@@ -20,8 +20,15 @@ use pomdp_model::Pomdp;
 /// How beliefs are compressed before planning.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CompressorKind {
-    /// E-PCA with the exponential link (Table 1).
+    /// E-PCA with the normalised exponential link of footnote 5,
+    /// b ≈ e^{U b̃}/Σ e^{U b̃}: the loss is the KL divergence of the belief
+    /// itself, so l = |S| − 1 bases represent every belief.
     Epca,
+    /// E-PCA with the unnormalised exponential link of Table 1 (eq. 6-8):
+    /// the fit also spends coordinates on the scale of e^{U b̃}, which the
+    /// normalised reconstruction (eq. 28) then discards; with few bases the
+    /// beliefs' reconstructions can all collapse towards one belief.
+    EpcaUnnormalised,
     /// Plain (uncentred) PCA, footnote-4 reconstructions.
     Pca,
     /// No compression: the belief's first |S| − 1 entries (tiny |S| only).
@@ -37,6 +44,17 @@ pub enum SupportChoice {
     Training,
     /// Grid nodes and training beliefs together (k-nearest-neighbour averager).
     Both,
+}
+
+/// How the k nearest support points of a successor are measured.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Metric {
+    /// Between the reconstructed beliefs (eq. 28): the nearest support point
+    /// is the one the full-belief plan would choose.
+    Belief,
+    /// Between the compressed coordinates (the paper's averager; for E-PCA
+    /// these are log-probabilities, dominated by near-impossible states).
+    Coordinates,
 }
 
 /// Arguments of `beliefcomp solve`.
@@ -63,6 +81,13 @@ pub struct SolveArgs {
     /// Where the support points come from.
     #[arg(long, value_enum, default_value = "grid")]
     pub support: SupportChoice,
+    /// Distance of the k-nearest-neighbour averager (training / both supports).
+    #[arg(long, value_enum, default_value = "belief")]
+    pub metric: Metric,
+    /// The E-PCA ridge λ (eq. 26/27); it also pulls projections towards the
+    /// origin, i.e. reconstructions towards less certain beliefs.
+    #[arg(long, default_value_t = 1e-8)]
+    pub ridge: f64,
     /// k of the k-nearest-neighbour averager (training / both supports).
     #[arg(long, default_value_t = 1)]
     pub neighbours: usize,
@@ -137,8 +162,13 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
             let fit = start.elapsed().as_secs_f64();
             pipeline(args, &model, &collected, &c, fit)
         }
-        CompressorKind::Epca => {
-            let c = Epca::params(l).seed(args.seed).fit(data(&beliefs)?)?;
+        CompressorKind::Epca | CompressorKind::EpcaUnnormalised => {
+            let normalised = args.compressor == CompressorKind::Epca;
+            let c = Epca::params(l)
+                .normalized(normalised)
+                .ridge(args.ridge)
+                .seed(args.seed)
+                .fit(data(&beliefs)?)?;
             let fit = start.elapsed().as_secs_f64();
             pipeline(args, &model, &collected, &c, fit)
         }
@@ -167,7 +197,8 @@ fn collect(args: &SolveArgs, model: &Pomdp) -> anyhow::Result<(BeliefSet, Collec
 fn averager_name(averager: &SupportAverager) -> &'static str {
     match averager {
         SupportAverager::Grid(_) => "grid",
-        SupportAverager::Knn(_) => "knn",
+        SupportAverager::Knn(_) => "knn (coordinates)",
+        SupportAverager::Belief(_) => "knn (beliefs)",
     }
 }
 
@@ -238,7 +269,7 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
     Ok(())
 }
 
-fn pipeline<C: Compressor>(
+fn pipeline<C: Compressor + Clone + 'static>(
     args: &SolveArgs,
     model: &Pomdp,
     collected: &Collected<'_>,
@@ -248,7 +279,7 @@ fn pipeline<C: Compressor>(
     let beliefs = collected.beliefs;
     let collect_seconds = collected.seconds;
     let info = &collected.info;
-    let mdp = BeliefMdp::new(model, compressor)?;
+    let mdp = BeliefMdp::new(model, compressor)?.with_absorbing(absorbing_states(model))?;
     let training = support::compress_beliefs(compressor, beliefs)?;
     let mut settings = PlanSettings::new(
         match args.support {
@@ -260,7 +291,12 @@ fn pipeline<C: Compressor>(
     );
     settings.grid_mode = GridMode::Multilinear;
     settings.neighbours = args.neighbours;
-    let averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
+    let mut averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
+    if let (SupportAverager::Knn(knn), Metric::Belief) = (&averager, args.metric) {
+        let points = averager.points();
+        let k = knn.k();
+        averager = SupportAverager::Belief(BeliefKnn::new(compressor, points, k)?);
+    }
     let mut plan = solve(&mdp, averager, &settings)?;
     let horizon = args
         .horizon
