@@ -66,26 +66,29 @@ impl BeliefKnn {
         k: usize,
     ) -> Result<Self, BeliefMdpError> {
         if points.is_empty() {
-            return Err(BeliefMdpError::Settings(
-                "at least one support point is needed".into(),
-            ));
+            return Err(BeliefMdpError::NoPoints);
         }
         if k == 0 || k > points.len() {
-            return Err(BeliefMdpError::Settings(format!(
-                "k = {k} neighbours for {} support points",
-                points.len()
-            )));
+            return Err(BeliefMdpError::InvalidParameter {
+                name: "neighbours",
+                reason: format!("k = {k} neighbours for {} support points", points.len()),
+            });
         }
         let dim = compressor.n_bases();
         let mut beliefs = Vec::with_capacity(points.len());
         for p in &points {
             if p.len() != dim {
-                return Err(BeliefMdpError::Size(format!(
-                    "a support point of {} coordinates for {dim} bases",
-                    p.len()
-                )));
+                return Err(BeliefMdpError::SizeMismatch {
+                    what: "coordinates of a support point",
+                    expected: dim,
+                    found: p.len(),
+                });
             }
-            beliefs.push(compressor.reconstruct(p)?);
+            beliefs.push(
+                compressor
+                    .reconstruct(p)
+                    .map_err(BeliefMdpError::compression)?,
+            );
         }
         let norms = beliefs.iter().map(|b| dot(b, b)).collect();
         let owned = compressor.clone();

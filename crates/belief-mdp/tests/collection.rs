@@ -109,5 +109,10 @@ fn mass_entering_the_absorbing_state_ends_the_episode_in_the_belief_mdp() {
     assert!((t.terminal_probability - 0.5).abs() < 1e-12);
     let kept: f64 = t.successors.iter().map(|s| s.probability).sum();
     assert!((kept - 0.5).abs() < 1e-12);
-    assert!(BeliefMdp::new(&model, &c).unwrap().with_absorbing(vec![true]).is_err());
+    assert!(
+        BeliefMdp::new(&model, &c)
+            .unwrap()
+            .with_absorbing(vec![true])
+            .is_err()
+    );
 }

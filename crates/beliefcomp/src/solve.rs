@@ -6,11 +6,11 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use belief_filter::{BeliefSet, CollectInfo, CollectParams};
-use belief_mdp::refine::{RefineSettings, refine};
+use belief_mdp::refine::refine;
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
-    BeliefKnn, BeliefMdp, CompressedController, EvaluationSettings, IdentityCompressor,
-    PlanSettings, SupportAverager, absorbing_states, collect_covering, default_collect_horizon,
+    BeliefKnn, BeliefMdp, CompressedController, EvaluationParams, IdentityCompressor, PlanParams,
+    RefineParams, SupportAverager, absorbing_states, collect_covering, default_collect_horizon,
     estimated_bytes, evaluate, solve, support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
@@ -281,7 +281,7 @@ fn pipeline<C: Compressor + Clone + 'static>(
     let info = &collected.info;
     let mdp = BeliefMdp::new(model, compressor)?.with_absorbing(absorbing_states(model))?;
     let training = support::compress_beliefs(compressor, beliefs)?;
-    let mut settings = PlanSettings::new(
+    let mut settings = PlanParams::new(
         match args.support {
             SupportChoice::Grid => SupportKind::Grid,
             SupportChoice::Training => SupportKind::Training,
@@ -291,6 +291,7 @@ fn pipeline<C: Compressor + Clone + 'static>(
     );
     settings.grid_mode = GridMode::Multilinear;
     settings.neighbours = args.neighbours;
+    let settings = settings.check()?;
     let mut averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
     if let (SupportAverager::Knn(knn), Metric::Belief) = (&averager, args.metric) {
         let points = averager.points();
@@ -300,11 +301,11 @@ fn pipeline<C: Compressor + Clone + 'static>(
     let mut plan = solve(&mdp, averager, &settings)?;
     let horizon = args
         .horizon
-        .unwrap_or_else(|| EvaluationSettings::default_horizon(model.discount()));
+        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
     let start = Instant::now();
     let mut rounds = Vec::new();
     if args.refine > 0 && !plan.is_unbounded() {
-        let refine_settings = RefineSettings::new(args.refine, horizon, args.seed);
+        let refine_settings = RefineParams::new(args.refine, horizon, args.seed).check()?;
         (plan, rounds) = refine(&mdp, plan, &settings, &refine_settings)?;
     }
     let refine_seconds = start.elapsed().as_secs_f64();
@@ -322,11 +323,12 @@ fn pipeline<C: Compressor + Clone + 'static>(
     let eval = evaluate(
         model,
         || prototype.clone(),
-        &EvaluationSettings {
+        &EvaluationParams {
             trials: args.trials,
             horizon,
             seed: args.seed,
-        },
+        }
+        .check()?,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
     let vi = &plan.solution.info;
