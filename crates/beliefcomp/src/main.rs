@@ -1,7 +1,11 @@
 //! The `beliefcomp` command line: check, convert, compress and solve POMDPs
 //! in Cassandra's `.pomdp` format (or saved models) and belief data in CSV.
 
+#![recursion_limit = "256"]
+
+mod bases;
 mod check;
+mod checks;
 mod compress;
 mod convert;
 mod solve;

@@ -14,6 +14,9 @@ use belief_mdp::{
     estimated_bytes, evaluate, solve, support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
+
+use crate::bases;
+use crate::checks::{Bounds, Health, ValueCheck};
 use fvi::{Averager, GridMode};
 use pomdp_model::Pomdp;
 
@@ -73,17 +76,22 @@ pub struct SolveArgs {
     #[arg(long, value_enum, default_value = "epca")]
     pub compressor: CompressorKind,
     /// Number of bases l (ignored by `--compressor none`, which uses |S| − 1).
-    #[arg(long, default_value_t = 3)]
-    pub bases: usize,
+    /// Default: the smallest l ≤ min(|S| − 1, 8) whose held-out
+    /// reconstruction KL is within 0.001 nats of the best (every fifth belief
+    /// held out).
+    #[arg(long)]
+    pub bases: Option<usize>,
     /// Support-point budget |B̃*| (grid nodes; at most this many training points).
     #[arg(long, default_value_t = 500)]
     pub points: usize,
     /// Where the support points come from.
-    #[arg(long, value_enum, default_value = "grid")]
+    #[arg(long, value_enum, default_value = "training")]
     pub support: SupportChoice,
-    /// Distance of the k-nearest-neighbour averager (training / both supports).
-    #[arg(long, value_enum, default_value = "belief")]
-    pub metric: Metric,
+    /// Distance of the k-nearest-neighbour averager (training / both
+    /// supports). Default: between beliefs up to 300 states (each query
+    /// costs |S| per support point), between coordinates above.
+    #[arg(long, value_enum)]
+    pub metric: Option<Metric>,
     /// The E-PCA ridge λ (eq. 26/27); it also pulls projections towards the
     /// origin, i.e. reconstructions towards less certain beliefs.
     #[arg(long, default_value_t = 1e-8)]
@@ -118,20 +126,37 @@ pub struct SolveArgs {
     /// Refuse settings whose estimated memory exceeds this many GiB.
     #[arg(long, default_value_t = 4.0)]
     pub max_memory_gb: f64,
+    /// Make controller failures, fallback steps and non-finite values an
+    /// error (exit status 1) instead of a notice on stderr.
+    #[arg(long)]
+    pub strict: bool,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
 }
 
+/// Above this many states the default metric is between coordinates.
+const BELIEF_METRIC_MAX_STATES: usize = 300;
+
 /// Runs `beliefcomp solve`.
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
+    if let Some(n) = args.threads {
+        if n == 0 {
+            bail!("--threads must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("cannot set up the thread pool")?;
+    }
     let model = pomdp_model::load(&args.file)
         .with_context(|| format!("cannot load {}", args.file.display()))?;
-    let l = match args.compressor {
-        CompressorKind::None => model.n_states() - 1,
-        _ => args.bases,
-    };
-    check_settings(args, &model, l)?;
+    if let Some(l) = args.bases {
+        check_bases(args, &model, l)?;
+    }
     let start = Instant::now();
     let (beliefs, collect_info) = collect(args, &model)?;
     let collect_seconds = start.elapsed().as_secs_f64();
@@ -152,15 +177,38 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
         seconds: collect_seconds,
     };
     let start = Instant::now();
+    let (l, selection) = match (args.compressor, args.bases) {
+        (CompressorKind::None, _) => (model.n_states() - 1, None),
+        (_, Some(l)) => (l, None),
+        (kind, None) => {
+            let family = match kind {
+                CompressorKind::Pca => bases::Family::Pca,
+                _ => bases::Family::Epca {
+                    normalised: kind == CompressorKind::Epca,
+                    ridge: args.ridge,
+                },
+            };
+            let choice = bases::choose_bases(&beliefs, family, args.seed)?;
+            (choice.bases, Some(choice))
+        }
+    };
+    check_settings(args, &model, l)?;
+    let selection_seconds = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let setup = Setup {
+        collected,
+        selection,
+        selection_seconds,
+    };
     match args.compressor {
         CompressorKind::None => {
             let c = IdentityCompressor::new(model.n_states())?;
-            pipeline(args, &model, &collected, &c, 0.0)
+            pipeline(args, &model, &setup, &c, 0.0)
         }
         CompressorKind::Pca => {
             let c = Pca::params(l).fit(data(&beliefs)?)?;
             let fit = start.elapsed().as_secs_f64();
-            pipeline(args, &model, &collected, &c, fit)
+            pipeline(args, &model, &setup, &c, fit)
         }
         CompressorKind::Epca | CompressorKind::EpcaUnnormalised => {
             let normalised = args.compressor == CompressorKind::Epca;
@@ -170,9 +218,16 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
                 .seed(args.seed)
                 .fit(data(&beliefs)?)?;
             let fit = start.elapsed().as_secs_f64();
-            pipeline(args, &model, &collected, &c, fit)
+            pipeline(args, &model, &setup, &c, fit)
         }
     }
+}
+
+/// What happened before the compressor was fitted.
+struct Setup<'a> {
+    collected: Collected<'a>,
+    selection: Option<bases::BasesChoice>,
+    selection_seconds: f64,
 }
 
 /// The collected beliefs and how collection went.
@@ -209,6 +264,24 @@ fn data(beliefs: &BeliefSet) -> anyhow::Result<Distributions<'_>> {
     )?)
 }
 
+/// Checks the number of bases: at least 1, at most |S| − 1 (with the
+/// normalised link, |S| − 1 bases already represent every belief).
+fn check_bases(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> {
+    if l == 0 {
+        bail!(
+            "planning needs at least one coordinate: use --bases 1 or more (a model with one state needs no planning)"
+        );
+    }
+    if args.compressor != CompressorKind::None && l >= model.n_states() {
+        bail!(
+            "--bases {l} is not below the {} states of the model: use at most {} bases or --compressor none",
+            model.n_states(),
+            model.n_states() - 1
+        );
+    }
+    Ok(())
+}
+
 /// Checks what can be checked before anything large is allocated.
 fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> {
     if args.samples == 0 || args.trials == 0 || args.points == 0 {
@@ -217,17 +290,7 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
     if args.horizon == Some(0) {
         bail!("--horizon must be at least 1");
     }
-    if l == 0 {
-        bail!(
-            "planning needs at least one coordinate: use --bases 1 or more (a model with one state needs no planning)"
-        );
-    }
-    if args.compressor != CompressorKind::None && l > model.n_states() {
-        bail!(
-            "--bases {l} exceeds the {} states of the model: use fewer bases or --compressor none",
-            model.n_states()
-        );
-    }
+    check_bases(args, model, l)?;
     let weights = match args.support {
         SupportChoice::Grid => {
             support::grid_points_per_axis(args.points, l)?;
@@ -272,13 +335,12 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
 fn pipeline<C: Compressor + Clone + 'static>(
     args: &SolveArgs,
     model: &Pomdp,
-    collected: &Collected<'_>,
+    setup: &Setup<'_>,
     compressor: &C,
     fit_seconds: f64,
 ) -> anyhow::Result<()> {
+    let collected = &setup.collected;
     let beliefs = collected.beliefs;
-    let collect_seconds = collected.seconds;
-    let info = &collected.info;
     let mdp = BeliefMdp::new(model, compressor)?.with_absorbing(absorbing_states(model))?;
     let training = support::compress_beliefs(compressor, beliefs)?;
     let mut settings = PlanParams::new(
@@ -292,11 +354,30 @@ fn pipeline<C: Compressor + Clone + 'static>(
     settings.grid_mode = GridMode::Multilinear;
     settings.neighbours = args.neighbours;
     let settings = settings.check()?;
+    let metric = args
+        .metric
+        .unwrap_or(if model.n_states() <= BELIEF_METRIC_MAX_STATES {
+            Metric::Belief
+        } else {
+            Metric::Coordinates
+        });
     let mut averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
-    if let (SupportAverager::Knn(knn), Metric::Belief) = (&averager, args.metric) {
+    if let (SupportAverager::Knn(knn), Metric::Belief) = (&averager, metric) {
         let points = averager.points();
         let k = knn.k();
         averager = SupportAverager::Belief(BeliefKnn::new(compressor, points, k)?);
+    }
+    if let SupportAverager::Grid(grid) = &averager
+        && grid.n_points() < args.points
+    {
+        eprintln!(
+            "notice: the grid uses {} nodes ({:?} per axis) of the --points {} budget: \
+             a regular grid in {} dimensions cannot use more without exceeding it",
+            grid.n_points(),
+            grid.counts(),
+            args.points,
+            compressor.n_bases()
+        );
     }
     let mut plan = solve(&mdp, averager, &settings)?;
     let horizon = args
@@ -331,8 +412,28 @@ fn pipeline<C: Compressor + Clone + 'static>(
         .check()?,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
+    let failures = prototype.failures();
+    let steps: usize = eval.trials.iter().map(|t| t.steps).sum();
+    let health = Health::new(
+        failures.failures,
+        failures.fallbacks,
+        steps,
+        &[
+            ("planned V(b0)", value_initial),
+            ("mean return", eval.mean),
+            ("return standard deviation", eval.std_dev),
+        ],
+        values,
+    );
+    let bounds = Bounds::of(model);
+    let check = bounds
+        .as_ref()
+        .map(|b| ValueCheck::new(value_initial, eval.ci95, b));
     let vi = &plan.solution.info;
+    let info = &collected.info;
+    let collect_seconds = collected.seconds;
     if args.json {
+        let bound = |f: fn(&Bounds) -> f64| bounds.as_ref().map(f);
         let out = serde_json::json!({
             "file": args.file.display().to_string(),
             "states": model.n_states(),
@@ -341,6 +442,10 @@ fn pipeline<C: Compressor + Clone + 'static>(
             "discount": model.discount(),
             "compressor": format!("{:?}", args.compressor).to_lowercase(),
             "bases": compressor.n_bases(),
+            "bases_selection": setup.selection.as_ref().map(|c| c.held_out_kl.iter()
+                .map(|&(l, kl)| serde_json::json!({"bases": l, "held_out_kl": kl}))
+                .collect::<Vec<_>>()),
+            "selection_seconds": setup.selection_seconds,
             "support": format!("{:?}", args.support).to_lowercase(),
             "averager": averager_name(&plan.averager),
             "support_points": plan.averager.n_points(),
@@ -367,14 +472,23 @@ fn pipeline<C: Compressor + Clone + 'static>(
                 "value_initial": r.value_initial,
             })).collect::<Vec<_>>(),
             "evaluate_seconds": evaluate_seconds,
-            "value_initial": value_initial,
-            "mean_reward": eval.mean,
-            "std_reward": eval.std_dev,
-            "ci95_low": eval.ci95.0,
-            "ci95_high": eval.ci95.1,
+            "value_initial": finite_or_null(value_initial),
+            "mdp_bound": bound(|b| b.mdp),
+            "qmdp_bound": bound(|b| b.qmdp),
+            "fib_bound": bound(|b| b.fib),
+            "planned_above_bound": check.as_ref().map(|c| c.planned_above),
+            "achieved_above_bound": check.as_ref().map(|c| c.achieved_above),
+            "mean_reward": finite_or_null(eval.mean),
+            "std_reward": finite_or_null(eval.std_dev),
+            "ci95_low": finite_or_null(eval.ci95.0),
+            "ci95_high": finite_or_null(eval.ci95.1),
             "trials": eval.trials.len(),
             "horizon": horizon,
             "mean_steps": eval.mean_steps,
+            "controller_failures": health.failures,
+            "fallback_steps": health.fallbacks,
+            "fallback_share": health.fallback_share(),
+            "non_finite": health.non_finite,
             "seed": args.seed,
         });
         println!("{out}");
@@ -396,6 +510,19 @@ fn pipeline<C: Compressor + Clone + 'static>(
             info.absorbing_restarts,
             info.horizon_restarts
         );
+        if let Some(choice) = &setup.selection {
+            let table: Vec<String> = choice
+                .held_out_kl
+                .iter()
+                .map(|(l, kl)| format!("{l}: {kl:.4}"))
+                .collect();
+            println!(
+                "bases        {} chosen by held-out KL ({}), {:.3} s",
+                choice.bases,
+                table.join(", "),
+                setup.selection_seconds
+            );
+        }
         println!(
             "compressor   {:?} with {} coordinates (fit {fit_seconds:.3} s)",
             args.compressor,
@@ -424,6 +551,13 @@ fn pipeline<C: Compressor + Clone + 'static>(
             );
         }
         println!("value        V(b0) = {value_initial:.4}");
+        match &bounds {
+            Some(b) => println!(
+                "bounds       upper bounds at b0: MDP {:.4}, QMDP {:.4}, FIB {:.4}",
+                b.mdp, b.qmdp, b.fib
+            ),
+            None => println!("bounds       not available (the bound iterations did not converge)"),
+        }
         println!(
             "evaluation   mean reward {:.4} ± {:.4} (95% CI [{:.4}, {:.4}]) over {} trials of at most {horizon} steps ({evaluate_seconds:.2} s)",
             eval.mean,
@@ -432,6 +566,108 @@ fn pipeline<C: Compressor + Clone + 'static>(
             eval.ci95.1,
             eval.trials.len()
         );
+        println!(
+            "controller   {} failures, {} fallback steps of {steps} ({:.2}%)",
+            health.failures,
+            health.fallbacks,
+            100.0 * health.fallback_share()
+        );
     }
-    Ok(())
+    if let Some(check) = &check {
+        for line in check.explanations() {
+            eprintln!("{line}");
+        }
+    }
+    health.enforce(args.strict)
+}
+
+fn finite_or_null(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[derive(Debug)]
+    struct Broken;
+
+    impl std::fmt::Display for Broken {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("the compressor broke")
+        }
+    }
+
+    impl std::error::Error for Broken {}
+
+    /// The identity compressor, which fails every projection after the
+    /// first `limit` (planning needs fewer; evaluation needs many more).
+    #[derive(Clone)]
+    struct Flaky {
+        inner: IdentityCompressor,
+        calls: Arc<AtomicUsize>,
+        limit: usize,
+    }
+
+    impl Compressor for Flaky {
+        type Error = Broken;
+        fn n_bases(&self) -> usize {
+            self.inner.n_bases()
+        }
+        fn dim(&self) -> usize {
+            self.inner.dim()
+        }
+        fn project(&self, b: &[f64], warm: Option<&[f64]>) -> Result<Vec<f64>, Broken> {
+            if self.calls.fetch_add(1, Ordering::Relaxed) >= self.limit {
+                return Err(Broken);
+            }
+            self.inner.project(b, warm).map_err(|_| Broken)
+        }
+        fn reconstruct(&self, x: &[f64]) -> Result<Vec<f64>, Broken> {
+            self.inner.reconstruct(x).map_err(|_| Broken)
+        }
+    }
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        solve: SolveArgs,
+    }
+
+    fn run_with(strict: bool) -> anyhow::Result<()> {
+        let tiger = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/tiger.pomdp");
+        let mut argv = vec!["solve", tiger, "--compressor", "none", "--trials", "50"];
+        if strict {
+            argv.push("--strict");
+        }
+        let args = Cli::parse_from(argv).solve;
+        let model = pomdp_model::load(&args.file)?;
+        let (beliefs, info) = collect(&args, &model)?;
+        let setup = Setup {
+            collected: Collected {
+                distinct: beliefs.distinct(),
+                beliefs: &beliefs,
+                info,
+                seconds: 0.0,
+            },
+            selection: None,
+            selection_seconds: 0.0,
+        };
+        let flaky = Flaky {
+            inner: IdentityCompressor::new(2)?,
+            calls: Arc::new(AtomicUsize::new(0)),
+            limit: 2000,
+        };
+        pipeline(&args, &model, &setup, &flaky, 0.0)
+    }
+
+    #[test]
+    fn a_failing_compressor_is_an_error_with_strict_and_a_notice_without() {
+        let err = run_with(true).expect_err("--strict must fail");
+        assert!(err.to_string().contains("--strict"), "{err}");
+        assert!(run_with(false).is_ok());
+    }
 }

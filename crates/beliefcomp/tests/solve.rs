@@ -18,7 +18,15 @@ fn solve(args: &[&str]) -> Output {
 
 #[test]
 fn tiger_without_compression_reaches_the_optimal_value() {
-    let out = solve(&["--compressor", "none", "--points", "200", "--json"]);
+    let out = solve(&[
+        "--compressor",
+        "none",
+        "--support",
+        "grid",
+        "--points",
+        "200",
+        "--json",
+    ]);
     assert!(
         out.status.success(),
         "{}",
@@ -72,7 +80,16 @@ fn settings_too_large_are_refused_before_allocating() {
 
 #[test]
 fn a_grid_needs_two_points_per_axis() {
-    let out = solve(&["--compressor", "pca", "--bases", "2", "--points", "3"]);
+    let out = solve(&[
+        "--compressor",
+        "pca",
+        "--bases",
+        "1",
+        "--support",
+        "grid",
+        "--points",
+        "1",
+    ]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("cannot make a grid"), "{err}");
@@ -83,6 +100,8 @@ fn refinement_adds_support_points_and_reports_each_round() {
     let out = solve(&[
         "--compressor",
         "none",
+        "--support",
+        "grid",
         "--points",
         "4",
         "--refine",
@@ -102,5 +121,29 @@ fn refinement_adds_support_points_and_reports_each_round() {
     let added: u64 = rounds.iter().map(|r| r["added"].as_u64().unwrap()).sum();
     assert!(added > 0);
     assert_eq!(json["support_points"].as_u64(), Some(4 + added));
-    assert_eq!(json["averager"], "knn");
+    assert_eq!(json["averager"], "knn (coordinates)");
+}
+
+#[test]
+fn too_many_bases_are_refused_and_the_bounds_are_reported() {
+    let out = solve(&["--bases", "2"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("at most 1 bases"), "{err}");
+    let out = solve(&["--trials", "100", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let (v0, fib, mdp) = (
+        json["value_initial"].as_f64().unwrap(),
+        json["fib_bound"].as_f64().unwrap(),
+        json["mdp_bound"].as_f64().unwrap(),
+    );
+    assert!(v0 <= fib && fib <= mdp, "V(b0) {v0}, FIB {fib}, MDP {mdp}");
+    assert_eq!(json["planned_above_bound"], false);
+    assert_eq!(json["controller_failures"], 0);
+    assert_eq!(json["bases"], 1);
 }
