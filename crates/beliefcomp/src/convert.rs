@@ -12,6 +12,11 @@ pub struct ConvertArgs {
     /// Where to write it. The extension picks the format: `.pomdp` (text),
     /// `.pomdp.gz` (gzip-compressed text) or `.bcpomdp` (saved model).
     pub output: PathBuf,
+    /// Write the γ < 1 absorbing form with this discount: every reset goes
+    /// to an added zero-reward state `episode-end` instead of b0 (for
+    /// solvers that need γ < 1; see `pbvi::absorbing_form`).
+    #[arg(long)]
+    pub absorbing_discount: Option<f64>,
 }
 
 /// The output formats, chosen by extension.
@@ -43,7 +48,10 @@ fn output_format(path: &Path) -> anyhow::Result<Output> {
 /// atomically in the format the output's extension names.
 pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     let output = output_format(&args.output)?;
-    let model = pomdp_model::load(&args.input)?;
+    let mut model = pomdp_model::load(&args.input)?;
+    if let Some(discount) = args.absorbing_discount {
+        model = pbvi::absorbing_form(&model, discount)?;
+    }
     match output {
         Output::Text => format::write_pomdp_file(&model, &args.output)?,
         Output::Saved => saved::save(&model, &args.output)?,

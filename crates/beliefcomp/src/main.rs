@@ -4,6 +4,7 @@
 mod check;
 mod compress;
 mod convert;
+mod perseus;
 mod solve;
 
 use std::process::ExitCode;

@@ -89,10 +89,19 @@ pub struct SolveArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// The planner.
+    #[arg(long, value_enum, default_value = "compression")]
+    pub solver: crate::perseus::Solver,
+    /// Options of `--solver perseus`.
+    #[command(flatten)]
+    pub perseus: crate::perseus::PerseusArgs,
 }
 
 /// Runs `beliefcomp solve`.
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
+    if args.solver == crate::perseus::Solver::Perseus {
+        return crate::perseus::run(args);
+    }
     let model = pomdp_model::load(&args.file)
         .with_context(|| format!("cannot load {}", args.file.display()))?;
     let l = match args.compressor {
