@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
-use belief_mdp::{EvaluationSettings, evaluate};
+use belief_mdp::{EvaluationParams, evaluate};
 use pbvi::{IterationRecord, PerseusParams};
 
 use crate::solve::SolveArgs;
@@ -99,17 +99,18 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     }
     let horizon = args
         .horizon
-        .unwrap_or_else(|| EvaluationSettings::default_horizon(model.discount()));
+        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
     let start = Instant::now();
     let policy = solution.policy();
     let eval = evaluate(
         &model,
         || policy.clone(),
-        &EvaluationSettings {
+        &EvaluationParams {
             trials: args.trials,
             horizon,
             seed: args.seed,
-        },
+        }
+        .check()?,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
     if args.json {
