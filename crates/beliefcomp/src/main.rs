@@ -8,6 +8,7 @@ mod check;
 mod checks;
 mod compress;
 mod convert;
+mod perseus;
 mod solve;
 
 use std::process::ExitCode;
