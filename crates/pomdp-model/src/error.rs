@@ -2,6 +2,7 @@
 
 /// Everything that can go wrong building, validating, reading or writing a POMDP.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ModelError {
     /// Sizes that disagree (a matrix of the wrong shape, an index out of range).
     #[error("size mismatch: {0}")]
@@ -57,6 +58,24 @@ pub enum ModelError {
         file: String,
         /// What is wrong.
         message: String,
+    },
+    /// A file whose model would need more memory than the reader's
+    /// [`crate::ReadLimits`] allow (a saved model; `.pomdp` text reports it as
+    /// a [`ModelError::Parse`] at the statement responsible).
+    #[error("{file}: {message}")]
+    TooLarge {
+        /// The file name.
+        file: String,
+        /// What would need how much, and the limit.
+        message: String,
+    },
+    /// A parameter out of its allowed range.
+    #[error("invalid parameter `{name}`: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// Why the value is refused and what is allowed.
+        reason: String,
     },
     /// A model that cannot be written in the requested format (e.g. a name
     /// the `.pomdp` grammar cannot express).

@@ -10,11 +10,15 @@
 mod error;
 pub mod format;
 mod io;
+mod limits;
 mod model;
 pub mod saved;
 mod sparse;
 
 pub use error::ModelError;
+pub use limits::{
+    DEFAULT_MAX_BYTES, NONZERO_BYTES, OBSERVATION_NONZERO_BYTES, ReadLimits, declared_bytes,
+};
 pub use model::{DEFAULT_TOLERANCE, Pomdp, PomdpBuilder, Space, Step};
 pub use sparse::CsrMatrix;
 
@@ -28,16 +32,22 @@ use std::path::Path;
 
 /// Loads a model from a `.pomdp` file, a `.pomdp.gz` file or a saved model,
 /// recognised by their first bytes (the saved-model header, the gzip magic,
-/// or else text).
+/// or else text), within the default [`ReadLimits`].
 pub fn load(path: impl AsRef<Path>) -> Result<Pomdp, ModelError> {
+    load_with(path, &ReadLimits::default())
+}
+
+/// [`load`] with the caller's memory cap: a file whose model would need more
+/// is refused before the memory is allocated.
+pub fn load_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<Pomdp, ModelError> {
     let path = path.as_ref();
     let mut head = [0u8; saved::MAGIC.len()];
     let mut file = io::open(path)?;
     let n = read_prefix(&mut file, &mut head).map_err(|e| io::io_error(path, e))?;
     if saved::is_saved_model(&head[..n]) {
-        saved::load(path)
+        saved::load_with(path, limits)
     } else {
-        format::read_pomdp_file(path)
+        format::read_pomdp_file_with(path, limits)
     }
 }
 

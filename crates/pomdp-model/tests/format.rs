@@ -340,7 +340,7 @@ fn absurd_declared_sizes_are_errors_not_aborts() {
     );
     assert_eq!(line, 5);
     assert!(
-        msg.contains("not enough memory for 4000000000 states"),
+        msg.contains("4000000000 states x 3 actions") && msg.contains("would need about 1.6 TiB"),
         "{msg}"
     );
     let (line, msg) = parse_error("discount: 0.9\nvalues: reward\nstates: 99999999999\n");

@@ -7,6 +7,10 @@ use std::io::BufRead;
 
 use crate::ModelError;
 
+/// The longest name or number accepted, in bytes: longer tokens are an
+/// error, so a token's text never grows with the file.
+pub(crate) const MAX_TOKEN_BYTES: usize = 1 << 16;
+
 /// A reserved word of the format (case-sensitive).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Keyword {
@@ -328,6 +332,15 @@ impl<R: BufRead> Lexer<R> {
                 None => self.column += n,
             }
             if keep {
+                if self.text.len() + chunk.len() > MAX_TOKEN_BYTES {
+                    return Err(self.error_at(
+                        self.line,
+                        self.column,
+                        format!(
+                            "a name or number longer than {MAX_TOKEN_BYTES} bytes: tokens must be shorter"
+                        ),
+                    ));
+                }
                 self.text.extend(chunk.iter().map(|&b| b as char));
             }
             let exhausted = n == buf.len() && n > 0;

@@ -22,6 +22,13 @@
 //! Input may be gzip-compressed (detected from its first bytes). Parsing
 //! streams: memory holds the model being built, never the text or a token
 //! list, and wildcards are stored per row, never as dense tables.
+//!
+//! Memory is bounded by [`ReadLimits`] (the `_with` readers; 4 GiB by
+//! default): the declared sizes are checked before anything is allocated,
+//! each T/O statement's expansion right after it is read, `R:` matrices
+//! before their values are read, and names and numbers are at most 64 KiB.
+//! A refusal is a [`ModelError::Parse`] at the statement responsible saying
+//! how much memory it would need.
 
 mod lexer;
 mod parser;
@@ -33,14 +40,26 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::path::Path;
 
 use crate::io::{atomic_write, open, wants_gzip};
-use crate::{ModelError, Pomdp};
+use crate::{ModelError, Pomdp, ReadLimits};
 
 /// The gzip magic bytes.
 const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
 
 /// Reads a `.pomdp` model (plain or gzip-compressed) from `reader`; `file`
-/// names the input in error messages.
+/// names the input in error messages. Memory is capped by the default
+/// [`ReadLimits`].
 pub fn read_pomdp<R: Read>(reader: R, file: &str) -> Result<Pomdp, ModelError> {
+    read_pomdp_with(reader, file, &ReadLimits::default())
+}
+
+/// [`read_pomdp`] with the caller's memory cap: a file whose model would
+/// need more is refused at the statement responsible, before the memory is
+/// allocated, with a message saying how much it would need.
+pub fn read_pomdp_with<R: Read>(
+    reader: R,
+    file: &str,
+    limits: &ReadLimits,
+) -> Result<Pomdp, ModelError> {
     let mut buffered = BufReader::with_capacity(1 << 16, reader);
     let head = buffered.fill_buf().map_err(|source| ModelError::Io {
         path: file.to_owned(),
@@ -48,21 +67,29 @@ pub fn read_pomdp<R: Read>(reader: R, file: &str) -> Result<Pomdp, ModelError> {
     })?;
     if head.starts_with(&GZIP_MAGIC) {
         let decoder = flate2::bufread::MultiGzDecoder::new(buffered);
-        parser::parse(BufReader::with_capacity(1 << 16, decoder), file)
+        parser::parse(BufReader::with_capacity(1 << 16, decoder), file, limits)
     } else {
-        parser::parse(buffered, file)
+        parser::parse(buffered, file, limits)
     }
 }
 
 /// Reads a `.pomdp` model from text (errors name the input `<input>`).
 pub fn read_pomdp_str(text: &str) -> Result<Pomdp, ModelError> {
-    parser::parse(text.as_bytes(), "<input>")
+    parser::parse(text.as_bytes(), "<input>", &ReadLimits::default())
 }
 
 /// Reads a `.pomdp` or `.pomdp.gz` file.
 pub fn read_pomdp_file(path: impl AsRef<Path>) -> Result<Pomdp, ModelError> {
+    read_pomdp_file_with(path, &ReadLimits::default())
+}
+
+/// [`read_pomdp_file`] with the caller's memory cap (see [`read_pomdp_with`]).
+pub fn read_pomdp_file_with(
+    path: impl AsRef<Path>,
+    limits: &ReadLimits,
+) -> Result<Pomdp, ModelError> {
     let path = path.as_ref();
-    read_pomdp(open(path)?, &path.display().to_string())
+    read_pomdp_with(open(path)?, &path.display().to_string(), limits)
 }
 
 /// Writes `model` as `.pomdp` text that [`read_pomdp`] reads back to an

@@ -7,17 +7,29 @@ use std::rc::Rc;
 
 use super::lexer::{Keyword, Lexer, Tok, Token};
 use super::rewards::{Pattern, RewardStatement, RewardStatements};
-use super::rows::{Origin, RowTable};
+use super::rows::{ENTRY_BYTES, Origin, RECORD_BYTES, RowTable};
+use crate::limits::{NONZERO_BYTES, OBSERVATION_NONZERO_BYTES, declared_bytes};
 use crate::model::PomdpData;
-use crate::{CsrMatrix, DEFAULT_TOLERANCE, ModelError, Pomdp, Space};
+use crate::{CsrMatrix, DEFAULT_TOLERANCE, ModelError, Pomdp, ReadLimits, Space};
 
-/// Parses a whole `.pomdp` text and validates the model.
-pub(crate) fn parse<R: BufRead>(reader: R, file: &str) -> Result<Pomdp, ModelError> {
+/// Parses a whole `.pomdp` text and validates the model, refusing as soon as
+/// the model read so far would need more memory than `limits` allow.
+pub(crate) fn parse<R: BufRead>(
+    reader: R,
+    file: &str,
+    limits: &ReadLimits,
+) -> Result<Pomdp, ModelError> {
     let mut lex = Lexer::new(reader, file);
-    let preamble = Preamble::parse(&mut lex)?;
-    let mut body = Body::new(&mut lex, preamble)?;
+    let preamble = Preamble::parse(&mut lex, limits)?;
+    let mut body = Body::new(&mut lex, preamble, *limits)?;
     body.statements()?;
     body.finish()
+}
+
+/// Bytes a declared name costs: the name in the space and in the index, and
+/// the index's slot.
+fn name_bytes(name: &str) -> u128 {
+    2 * name.len() as u128 + 80
 }
 
 /// Which set an element reference belongs to.
@@ -43,6 +55,8 @@ impl Kind {
 struct Declared {
     space: Space,
     index: HashMap<String, usize>,
+    /// Memory taken by the names ([`name_bytes`] each).
+    bytes: u128,
 }
 
 /// The five declarations that open a file.
@@ -56,7 +70,7 @@ struct Preamble {
 }
 
 impl Preamble {
-    fn parse<R: BufRead>(lex: &mut Lexer<R>) -> Result<Self, ModelError> {
+    fn parse<R: BufRead>(lex: &mut Lexer<R>, limits: &ReadLimits) -> Result<Self, ModelError> {
         let mut pre = Self::default();
         loop {
             let Token { tok, line, column } = lex.peek()?.clone();
@@ -119,7 +133,7 @@ impl Preamble {
                     if slot.is_some() {
                         return Err(twice());
                     }
-                    *slot = Some(declare(lex, kind)?);
+                    *slot = Some(declare(lex, kind, limits)?);
                 }
             }
         }
@@ -127,14 +141,20 @@ impl Preamble {
     }
 }
 
-/// `states: N` or `states: name name …`.
-fn declare<R: BufRead>(lex: &mut Lexer<R>, kind: Kind) -> Result<Declared, ModelError> {
+/// `states: N` or `states: name name …`; names are looked up in a hash map,
+/// so declaring n names takes O(n) time.
+fn declare<R: BufRead>(
+    lex: &mut Lexer<R>,
+    kind: Kind,
+    limits: &ReadLimits,
+) -> Result<Declared, ModelError> {
     let t = lex.next_token()?;
     match t.tok {
         Tok::Int(n, _) => match n {
             Some(n) if n > 0 && n <= u32::MAX as usize => Ok(Declared {
                 space: Space::numbered(n),
                 index: HashMap::new(),
+                bytes: 0,
             }),
             _ => Err(lex.error_at(
                 t.line,
@@ -147,29 +167,34 @@ fn declare<R: BufRead>(lex: &mut Lexer<R>, kind: Kind) -> Result<Declared, Model
             )),
         },
         Tok::Name(first) => {
+            let mut bytes = name_bytes(&first);
+            let mut index = HashMap::from([(first.clone(), 0)]);
             let mut names = vec![first];
             while let Tok::Name(_) = &lex.peek()?.tok {
                 let t = lex.next_token()?;
                 let Tok::Name(n) = t.tok else {
                     unreachable!("peeked a name")
                 };
-                if names.contains(&n) {
+                if index.contains_key(&n) {
                     return Err(lex.error_at(
                         t.line,
                         t.column,
                         format!("the {} name '{n}' is declared twice", kind.word()),
                     ));
                 }
+                bytes += name_bytes(&n);
+                limits
+                    .check(bytes, || {
+                        format!("{} {} names", names.len() + 1, kind.word())
+                    })
+                    .map_err(|message| lex.error_at(t.line, t.column, message))?;
+                index.insert(n.clone(), names.len());
                 names.push(n);
             }
-            let index = names
-                .iter()
-                .enumerate()
-                .map(|(i, n)| (n.clone(), i))
-                .collect();
             Ok(Declared {
                 space: Space::named(names),
                 index,
+                bytes,
             })
         }
         other => Err(lex.error_at(
@@ -251,13 +276,14 @@ fn no_more_numbers<R: BufRead>(lex: &mut Lexer<R>, n: usize, what: &str) -> Resu
     Ok(())
 }
 
-/// Reads exactly `n` numbers for `what`, handing each to `f(i, value)`.
+/// Reads exactly `n` numbers for `what`, handing each to `f(i, value)`; an
+/// `Err(message)` from `f` (a memory limit reached) is reported at that number.
 fn numbers<R: BufRead>(
     lex: &mut Lexer<R>,
     n: usize,
     signed: bool,
     what: &str,
-    mut f: impl FnMut(usize, f64),
+    mut f: impl FnMut(usize, f64) -> Result<(), String>,
 ) -> Result<(), ModelError> {
     for i in 0..n {
         let t = lex.peek()?;
@@ -272,12 +298,13 @@ fn numbers<R: BufRead>(
                 ),
             ));
         }
+        let (line, column) = (t.line, t.column);
         let v = if signed {
             signed_number(lex, what)?
         } else {
             probability(lex, what)?
         };
-        f(i, v);
+        f(i, v).map_err(|message| lex.error_at(line, column, message))?;
     }
     no_more_numbers(lex, n, what)
 }
@@ -304,10 +331,15 @@ struct Body<'l, R: BufRead> {
     transitions: RowTable,
     observation_table: RowTable,
     rewards: RewardStatements,
+    limits: ReadLimits,
+    /// Memory fixed by the declarations (sizes and names).
+    fixed_bytes: u128,
+    /// Values held by the `R:` statements read so far.
+    reward_values: u64,
 }
 
 impl<'l, R: BufRead> Body<'l, R> {
-    fn new(lex: &'l mut Lexer<R>, pre: Preamble) -> Result<Self, ModelError> {
+    fn new(lex: &'l mut Lexer<R>, pre: Preamble, limits: ReadLimits) -> Result<Self, ModelError> {
         let here = lex.peek()?.clone();
         let missing = |what: &str| {
             lex.error_at(
@@ -327,12 +359,23 @@ impl<'l, R: BufRead> Body<'l, R> {
         let observations = pre.observations.unwrap_or(Declared {
             space: Space::numbered(1),
             index: HashMap::new(),
+            bytes: 0,
         });
         let (ns, na, nz) = (
             states.space.len(),
             actions.space.len(),
             observations.space.len(),
         );
+        let fixed_bytes = declared_bytes(ns, na, nz)
+            + ns as u128 * na as u128 * 2 * u128::from(RECORD_BYTES)
+            + states.bytes
+            + actions.bytes
+            + observations.bytes;
+        limits
+            .check(fixed_bytes, || {
+                format!("the declared sizes ({ns} states x {na} actions x {nz} observations)")
+            })
+            .map_err(|message| lex.error_at(here.line, here.column, message))?;
         let too_big = || {
             lex.error_at(
                 here.line,
@@ -367,6 +410,9 @@ impl<'l, R: BufRead> Body<'l, R> {
             transitions,
             observation_table,
             rewards: RewardStatements::default(),
+            limits,
+            fixed_bytes,
+            reward_values: 0,
         };
         if body.lex.peek()?.tok == Tok::Keyword(Keyword::Start) {
             body.start()?;
@@ -459,7 +505,8 @@ impl<'l, R: BufRead> Body<'l, R> {
                     _ => {
                         let mut start = vec![0.0; ns];
                         numbers(self.lex, ns, false, "the start distribution", |i, v| {
-                            start[i] = v
+                            start[i] = v;
+                            Ok(())
                         })?;
                         let sum: f64 = start.iter().sum();
                         if (sum - 1.0).abs() > DEFAULT_TOLERANCE {
@@ -537,7 +584,10 @@ impl<'l, R: BufRead> Body<'l, R> {
             let t = self.lex.peek()?.clone();
             match &t.tok {
                 Tok::Eof => return Ok(()),
-                Tok::Keyword(Keyword::T) => self.probabilities(Table::Transition)?,
+                Tok::Keyword(Keyword::T) => {
+                    self.probabilities(Table::Transition)?;
+                    self.check_memory(&t)?;
+                }
                 Tok::Keyword(Keyword::O) if self.mdp => {
                     return Err(self.error(
                         &t,
@@ -545,7 +595,10 @@ impl<'l, R: BufRead> Body<'l, R> {
                             .into(),
                     ));
                 }
-                Tok::Keyword(Keyword::O) => self.probabilities(Table::Observation)?,
+                Tok::Keyword(Keyword::O) => {
+                    self.probabilities(Table::Observation)?;
+                    self.check_memory(&t)?;
+                }
                 Tok::Keyword(Keyword::R) => self.reward()?,
                 Tok::Keyword(
                     k @ (Keyword::Discount
@@ -649,11 +702,14 @@ impl<'l, R: BufRead> Body<'l, R> {
                     Rc::clone(&self.start_sparse)
                 }
                 _ if at_number(self.lex)? => {
+                    let (limits, in_use) = (self.limits, self.bytes_in_use());
                     let mut pairs = Vec::new();
                     numbers(self.lex, nc, false, row_label, |c, v| {
                         if v != 0.0 {
                             pairs.push((c as u32, v));
+                            held(&limits, in_use, pairs.len(), row_label)?;
                         }
+                        Ok(())
                     })?;
                     pairs.into()
                 }
@@ -700,15 +756,20 @@ impl<'l, R: BufRead> Body<'l, R> {
             }
             _ if at_number(self.lex)? => {
                 let what = format!("{article} {letter}: matrix ({ns} x {nc})");
+                let (limits, in_use) = (self.limits, self.bytes_in_use());
                 let mut pairs = Vec::new();
                 let mut rows = Vec::with_capacity(ns);
+                let mut nonzeros = 0;
                 numbers(self.lex, ns * nc, false, &what, |i, v| {
                     if v != 0.0 {
                         pairs.push(((i % nc) as u32, v));
+                        nonzeros += 1;
+                        held(&limits, in_use, nonzeros, &what)?;
                     }
                     if i % nc == nc - 1 {
                         rows.push(Rc::<[(u32, f64)]>::from(std::mem::take(&mut pairs)));
                     }
+                    Ok(())
                 })?;
                 let tab = self.table_mut(table);
                 for (s, row) in rows.iter().enumerate() {
@@ -810,10 +871,49 @@ impl<'l, R: BufRead> Body<'l, R> {
         Ok(())
     }
 
+    /// Reads the `n` values of an `R:` statement, refusing first (at the
+    /// statement's values) when holding them would pass the memory limit.
     fn reward_values(&mut self, n: usize, sign: f64, what: &str) -> Result<Vec<f64>, ModelError> {
-        let mut values = vec![0.0; n];
-        numbers(self.lex, n, true, what, |i, v| values[i] = sign * v)?;
+        let at = self.lex.peek()?.clone();
+        let needed = self.bytes_in_use() + n as u128 * 8;
+        self.limits
+            .check(needed, || format!("{what}: {n} reward values"))
+            .map_err(|message| self.error(&at, message))?;
+        let mut values = Vec::new();
+        numbers(self.lex, n, true, what, |_, v| {
+            values.push(sign * v);
+            Ok(())
+        })?;
+        self.reward_values += n as u64;
         Ok(values)
+    }
+
+    /// The memory the model read so far will need once built: the declared
+    /// sizes, the reward values, the non-zeros T and O can have at most, and
+    /// the single entries held while reading.
+    fn bytes_in_use(&self) -> u128 {
+        let (t, o) = (&self.transitions, &self.observation_table);
+        self.fixed_bytes
+            + u128::from(self.reward_values) * 8
+            + u128::from(t.nonzero_bound()) * u128::from(NONZERO_BYTES)
+            + u128::from(o.nonzero_bound()) * u128::from(OBSERVATION_NONZERO_BYTES)
+            + u128::from(t.entries() + o.entries()) * u128::from(ENTRY_BYTES)
+    }
+
+    /// Refuses, at the statement starting at `at`, a model that has grown
+    /// past the memory limit.
+    fn check_memory(&self, at: &Token) -> Result<(), ModelError> {
+        let (t, o) = (&self.transitions, &self.observation_table);
+        self.limits
+            .check(self.bytes_in_use(), || {
+                format!(
+                    "the model as read up to this statement ({} transition and {} observation non-zeros at most, {} reward values)",
+                    t.nonzero_bound(),
+                    o.nonzero_bound(),
+                    self.reward_values
+                )
+            })
+            .map_err(|message| self.error(at, message))
     }
 
     /// Builds the final matrices, checks every row with the line that last
@@ -875,6 +975,14 @@ impl<'l, R: BufRead> Body<'l, R> {
         };
         Pomdp::from_data(data, DEFAULT_TOLERANCE)
     }
+}
+
+/// `Err(message)` when `count` more sparse entries of `what`, read into a
+/// model already needing `in_use` bytes, pass the limit.
+fn held(limits: &ReadLimits, in_use: u128, count: usize, what: &str) -> Result<(), String> {
+    limits.check(in_use + count as u128 * u128::from(ENTRY_BYTES), || {
+        format!("{what} with {count} non-zeros")
+    })
 }
 
 fn article(kind: Kind) -> &'static str {

@@ -41,12 +41,36 @@ pub(crate) struct Origin {
     pub(crate) column: usize,
 }
 
+impl RowAcc {
+    /// At most this many non-zeros in the final row (the base's plus the entries).
+    fn bound(&self, n_cols: usize) -> u64 {
+        let base = match &self.base {
+            Base::Zero => 0,
+            Base::Constant(_) => n_cols,
+            Base::Sparse(pairs) => pairs.len(),
+        };
+        (base + self.entries.len()) as u64
+    }
+}
+
+/// Bytes of one row record while a file is read.
+pub(crate) const RECORD_BYTES: u64 = std::mem::size_of::<RowAcc>() as u64;
+
+/// Bytes of one single entry kept in a row record.
+pub(crate) const ENTRY_BYTES: u64 = std::mem::size_of::<(u32, f64)>() as u64;
+
 /// The rows of one matrix per action (`n_actions` matrices of `n_rows` × `n_cols`).
+///
+/// It keeps two running totals so the reader can bound its memory after
+/// every statement in O(1): the non-zeros the final matrices can have at
+/// most, and the single entries held now.
 #[derive(Debug)]
 pub(crate) struct RowTable {
     n_rows: usize,
     n_cols: usize,
     rows: Vec<RowAcc>,
+    nonzero_bound: u64,
+    entries: u64,
 }
 
 impl RowTable {
@@ -67,14 +91,38 @@ impl RowTable {
             n_rows,
             n_cols,
             rows,
+            nonzero_bound: 0,
+            entries: 0,
         })
     }
 
-    fn row_mut(&mut self, action: usize, row: usize, origin: Origin) -> &mut RowAcc {
+    /// At most this many non-zeros in the final matrices, all actions together.
+    pub(crate) fn nonzero_bound(&self) -> u64 {
+        self.nonzero_bound
+    }
+
+    /// Room for single entries held now (each [`ENTRY_BYTES`]): the
+    /// capacity of the rows' entry vectors, which is the memory they take.
+    pub(crate) fn entries(&self) -> u64 {
+        self.entries
+    }
+
+    /// Applies `write` to one row, keeping the running totals.
+    fn update(
+        &mut self,
+        action: usize,
+        row: usize,
+        origin: Origin,
+        write: impl FnOnce(&mut RowAcc),
+    ) {
+        let n_cols = self.n_cols;
         let acc = &mut self.rows[action * self.n_rows + row];
+        let (bound, entries) = (acc.bound(n_cols), acc.entries.capacity() as u64);
         acc.line = origin.line as u32;
         acc.column = origin.column as u32;
-        acc
+        write(acc);
+        self.nonzero_bound = self.nonzero_bound - bound + acc.bound(n_cols);
+        self.entries = self.entries - entries + acc.entries.capacity() as u64;
     }
 
     /// Overwrites one entry.
@@ -86,22 +134,23 @@ impl RowTable {
         value: f64,
         origin: Origin,
     ) {
-        let acc = self.row_mut(action, row, origin);
-        if value == 0.0 && matches!(acc.base, Base::Zero) && acc.entries.is_empty() {
-            return;
-        }
-        acc.entries.push((col as u32, value));
+        self.update(action, row, origin, |acc| {
+            if value != 0.0 || !matches!(acc.base, Base::Zero) || !acc.entries.is_empty() {
+                acc.entries.push((col as u32, value));
+            }
+        });
     }
 
     /// Overwrites a whole row with a constant.
     pub(crate) fn set_constant(&mut self, action: usize, row: usize, value: f64, origin: Origin) {
-        let acc = self.row_mut(action, row, origin);
-        acc.base = if value == 0.0 {
-            Base::Zero
-        } else {
-            Base::Constant(value)
-        };
-        acc.entries.clear();
+        self.update(action, row, origin, |acc| {
+            acc.base = if value == 0.0 {
+                Base::Zero
+            } else {
+                Base::Constant(value)
+            };
+            acc.entries = Vec::new();
+        });
     }
 
     /// Overwrites a whole row with a sparse vector (non-zero pairs in increasing column order).
@@ -112,9 +161,10 @@ impl RowTable {
         values: &Rc<[(u32, f64)]>,
         origin: Origin,
     ) {
-        let acc = self.row_mut(action, row, origin);
-        acc.base = Base::Sparse(Rc::clone(values));
-        acc.entries.clear();
+        self.update(action, row, origin, |acc| {
+            acc.base = Base::Sparse(Rc::clone(values));
+            acc.entries = Vec::new();
+        });
     }
 
     /// Where row `row` of `action` was last written.
@@ -209,5 +259,12 @@ mod tests {
         assert_eq!(m.row(0), (&[0u32, 1][..], &[0.25, 0.5][..]));
         assert_eq!(m.row(1), (&[0u32, 1, 2][..], &[0.4, 0.1, 0.6][..]));
         assert_eq!(m.row(2), (&[2u32][..], &[0.7][..]));
+        // Row 0: 3 (constant) + 2 entries; row 1: 2 (sparse) + 1; row 2: 2 entries.
+        assert_eq!(t.nonzero_bound(), 10);
+        let held: usize = t.rows.iter().map(|r| r.entries.capacity()).sum();
+        assert!(held >= 5);
+        assert_eq!(t.entries(), held as u64);
+        let nnz: usize = (0..3).map(|r| m.row(r).0.len()).sum();
+        assert!(nnz as u64 <= t.nonzero_bound());
     }
 }
