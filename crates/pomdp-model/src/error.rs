@@ -120,7 +120,7 @@ pub enum ModelError {
     /// [`crate::ReadLimits`] allow (a saved model; `.pomdp` text reports it as
     /// a [`ModelError::Parse`] at the statement responsible).
     #[error("{file}: {message}")]
-    TooLarge {
+    ExceedsReadLimits {
         /// The file name.
         file: String,
         /// What would need how much, and the limit.

@@ -97,7 +97,7 @@ pub fn from_bytes_with(bytes: &[u8], file: &str, limits: &ReadLimits) -> Result<
         .saturating_mul(CLAIM_PER_BYTE)
         .min(limits.max_bytes());
     let (data, used) = decode_bounded(payload, claim).map_err(|e| match e {
-        DecodeError::LimitExceeded => ModelError::TooLarge {
+        DecodeError::LimitExceeded => ModelError::ExceedsReadLimits {
             file: file.to_owned(),
             message: format!(
                 "the model data asks for more memory than a {}-byte payload can hold \
@@ -116,7 +116,7 @@ pub fn from_bytes_with(bytes: &[u8], file: &str, limits: &ReadLimits) -> Result<
             payload.len() - used
         )));
     }
-    check_sizes(&data, limits).map_err(|message| ModelError::TooLarge {
+    check_sizes(&data, limits).map_err(|message| ModelError::ExceedsReadLimits {
         file: file.to_owned(),
         message,
     })?;
@@ -192,7 +192,7 @@ pub fn load_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<Pomdp, M
         .read_to_end(&mut bytes)
         .map_err(|source| io_error(path, source))?;
     if bytes.len() as u64 > limits.max_bytes() {
-        return Err(ModelError::TooLarge {
+        return Err(ModelError::ExceedsReadLimits {
             file: name,
             message: format!(
                 "the file is longer than the reader's limit of {}",
@@ -236,7 +236,7 @@ mod tests {
         let bytes = with_observations(4_000_000_000);
         assert!(bytes.len() < 100);
         match from_bytes(&bytes, "m.bcpomdp") {
-            Err(ModelError::TooLarge { message, .. }) => {
+            Err(ModelError::ExceedsReadLimits { message, .. }) => {
                 assert!(message.contains("4000000000 observations"), "{message}");
                 assert!(message.contains("would need about 29.8 GiB"), "{message}");
             }

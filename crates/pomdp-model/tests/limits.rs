@@ -283,7 +283,7 @@ fn byte_23_of_a_saved_tiger_set_to_0xfd_is_a_clear_error() {
     let (result, peak) = peak_during(|| saved::from_bytes(&bytes, "tiger.bcpomdp"));
     assert!(peak < SMALL, "peak {peak}");
     match result {
-        Err(ModelError::TooLarge { file, message }) => {
+        Err(ModelError::ExceedsReadLimits { file, message }) => {
             assert_eq!(file, "tiger.bcpomdp");
             assert!(
                 message.contains("a length inside it is damaged"),
@@ -322,7 +322,7 @@ fn a_saved_model_longer_than_the_cap_is_refused_unread() {
     let result = saved::load_with(&path, &tight);
     std::fs::remove_file(&path).unwrap();
     match result {
-        Err(ModelError::TooLarge { message, .. }) => {
+        Err(ModelError::ExceedsReadLimits { message, .. }) => {
             assert!(
                 message.contains("longer than the reader's limit of 64 B"),
                 "{message}"
