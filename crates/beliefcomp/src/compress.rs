@@ -36,7 +36,11 @@ impl Method {
 #[derive(clap::Args, Debug)]
 pub struct CompressArgs {
     /// CSV file of numbers: one distribution per column (rows = states), or
-    /// one per row with `--rows`. Blank lines and lines starting with `#` are skipped.
+    /// one per row with `--rows`. Blank lines and lines starting with `#` are
+    /// skipped. A first line with no number in it is a header and is
+    /// skipped; a first column that is not a number on any line is a label
+    /// column and is skipped (so the reproductions' `beliefs.csv`, with its
+    /// `state,b0,...` header and state names, reads as it is).
     #[arg(long)]
     pub input: PathBuf,
     /// Compression method.
@@ -59,28 +63,69 @@ pub struct CompressArgs {
     pub rows: bool,
 }
 
-/// A CSV of numbers, with the file line number of every row.
+/// A CSV of numbers, with the file line number of every row, and what was
+/// recognised around the numbers.
 struct Table {
     rows: Vec<Vec<f64>>,
     lines: Vec<usize>,
+    /// The line number of a header row that was skipped.
+    header: Option<usize>,
+    /// Whether a leading label column was skipped.
+    labels: bool,
 }
 
+fn is_number(field: &str) -> bool {
+    field.trim().parse::<f64>().is_ok()
+}
+
+/// The data lines of a CSV (blank lines and `#` comments skipped) with their
+/// line numbers, split into trimmed fields.
+fn data_lines(text: &str) -> Vec<(usize, Vec<&str>)> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| {
+            let t = l.trim();
+            !t.is_empty() && !t.starts_with('#')
+        })
+        .map(|(k, l)| (k + 1, l.trim().split(',').map(str::trim).collect()))
+        .collect()
+}
+
+/// Reads a CSV of numbers, recognising (auto-detection, documented in
+/// `--help`):
+/// - a **header row**: the first data line, when none of its fields is a
+///   number (e.g. `state,b0,b1,...`), is skipped;
+/// - a **label column**: the first field of every other data line, when it
+///   is not a number on any of them while the line has more fields (e.g.
+///   `0 (c0p0)`), is skipped.
+///
+/// Anything else that is not a finite non-negative number is an error naming
+/// the line and field, as are ragged lines.
 fn read_table(path: &Path) -> anyhow::Result<Table> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = data_lines(&text);
+    let header = match lines.first() {
+        Some((line, fields)) if !fields.iter().any(|f| is_number(f)) => Some(*line),
+        _ => None,
+    };
+    if header.is_some() {
+        lines.remove(0);
+    }
+    let labels = !lines.is_empty()
+        && lines
+            .iter()
+            .all(|(_, fields)| fields.len() > 1 && !is_number(fields[0]));
     let mut table = Table {
         rows: Vec::new(),
         lines: Vec::new(),
+        header,
+        labels,
     };
-    for (k, line) in text.lines().enumerate() {
-        let line_no = k + 1;
-        let trimmed = line.trim();
-        if trimmed.is_empty() || trimmed.starts_with('#') {
-            continue;
-        }
+    let skip = usize::from(labels);
+    for (line_no, fields) in lines {
         let mut row = Vec::new();
-        for (f, field) in trimmed.split(',').enumerate() {
-            let field = field.trim();
+        for (f, field) in fields.iter().enumerate().skip(skip) {
             let value: f64 = field.parse().map_err(|_| {
                 anyhow::anyhow!(
                     "{}: line {line_no}, field {}: `{field}` is not a number",
@@ -110,9 +155,9 @@ fn read_table(path: &Path) -> anyhow::Result<Table> {
             bail!(
                 "{}: line {line_no} has {} fields but line {} has {}; every line needs the same number",
                 path.display(),
-                row.len(),
+                row.len() + skip,
                 table.lines[0],
-                first.len()
+                first.len() + skip
             );
         }
         table.rows.push(row);
@@ -151,7 +196,7 @@ fn to_matrix(table: &Table, rows: bool, path: &Path) -> anyhow::Result<(Vec<f64>
                     "{}: column {} (field {} of lines {}-{}) sums to 0",
                     path.display(),
                     j + 1,
-                    j + 1,
+                    j + 1 + usize::from(table.labels),
                     table.lines[0],
                     table.lines[n_lines - 1]
                 );
@@ -230,6 +275,18 @@ pub fn run(args: &CompressArgs) -> anyhow::Result<()> {
         bail!("--max-bases must be at least 1");
     }
     let table = read_table(&args.input)?;
+    if let Some(line) = table.header {
+        eprintln!(
+            "{}: line {line} has no number: read as a header and skipped",
+            args.input.display()
+        );
+    }
+    if table.labels {
+        eprintln!(
+            "{}: the first column is not numeric: read as labels and skipped",
+            args.input.display()
+        );
+    }
     let (data, dim) = to_matrix(&table, args.rows, &args.input)?;
     let dist = Distributions::new(&data, dim)?;
     let n = dist.n_cols();

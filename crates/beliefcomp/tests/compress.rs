@@ -139,6 +139,78 @@ fn reads_one_distribution_per_row() {
 }
 
 #[test]
+fn a_header_row_and_a_label_column_are_recognised_and_skipped() {
+    // The reproductions' beliefs.csv: `state,b0,...` header, state names.
+    let dir = scratch("labelled");
+    let plain = blob_csv();
+    let labelled: String = std::iter::once(
+        std::iter::once("state".to_string())
+            .chain((0..10).map(|j| format!("b{j}")))
+            .collect::<Vec<_>>()
+            .join(","),
+    )
+    .chain(
+        plain
+            .lines()
+            .enumerate()
+            .map(|(i, l)| format!("{i} (c0p{i}),{l}")),
+    )
+    .collect::<Vec<_>>()
+    .join("\n");
+    let compress = |name: &str, text: &str| {
+        let input = dir.join(format!("{name}.csv"));
+        std::fs::write(&input, text).unwrap();
+        let out = dir.join(name);
+        let (ok, stdout, stderr) = run(&[
+            "--input",
+            input.to_str().unwrap(),
+            "--method",
+            "pca",
+            "--bases",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{name}: {stderr}");
+        (
+            stdout,
+            stderr,
+            std::fs::read_to_string(out.join("errors.csv")).unwrap(),
+        )
+    };
+    let (_, quiet, expected) = compress("plain", &plain);
+    assert!(
+        !quiet.contains("header") && !quiet.contains("labels"),
+        "{quiet}"
+    );
+    let (stdout, stderr, errors) = compress("labelled", &labelled);
+    assert!(
+        stdout.contains("10 distributions over 12 states"),
+        "{stdout}"
+    );
+    assert!(
+        stderr.contains("line 1 has no number: read as a header"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("first column is not numeric: read as labels"),
+        "{stderr}"
+    );
+    assert_eq!(errors, expected, "the same numbers give the same table");
+    // Header alone, and labels alone, are recognised each on their own.
+    let header_only = format!(
+        "{}\n{plain}",
+        (0..10)
+            .map(|j| format!("b{j}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    assert_eq!(compress("header", &header_only).2, expected);
+    let labels_only: String = labelled.lines().skip(1).collect::<Vec<_>>().join("\n");
+    assert_eq!(compress("labels", &labels_only).2, expected);
+}
+
+#[test]
 fn malformed_csv_is_a_clear_error_with_its_line() {
     let dir = scratch("bad");
     let cases = [
@@ -179,6 +251,19 @@ fn malformed_csv_is_a_clear_error_with_its_line() {
             "line 2: the distribution sums to 0",
         ),
         ("empty", "# nothing\n\n", false, "no data lines"),
+        ("header only", "a,b\n", false, "no data lines"),
+        (
+            "label on some lines only",
+            "0.5,0.5\nx,0.5\n",
+            false,
+            "line 2, field 1: `x` is not a number",
+        ),
+        (
+            "text after the header",
+            "a,b\n0.5,0.5\n0.5,abc\n",
+            false,
+            "line 3, field 2: `abc` is not a number",
+        ),
     ];
     for (name, text, rows, expected) in cases {
         let input = dir.join(format!("{}.csv", name.replace(' ', "_")));
