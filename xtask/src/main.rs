@@ -1,4 +1,4 @@
-//! `cargo xtask reproduce toy [--quick] [--out DIR] [--seed S] [--config FILE]`:
+//! `cargo xtask reproduce toy [--quick] [--fresh] [--out DIR] [--seed S] [--config FILE]`:
 //! regenerates the paper's experiments, figures and report.
 
 mod files;
@@ -59,6 +59,10 @@ struct ReproduceArgs {
     /// Settings file (default: fixtures/<scenario>.toml in the workspace).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Recompute every stage. Without it, a stage is reused only when its
+    /// settings, seed and the code (a hash of this binary) are unchanged.
+    #[arg(long)]
+    fresh: bool,
 }
 
 /// The workspace root (the parent of this crate's folder).
@@ -88,6 +92,7 @@ fn main() -> Result<()> {
                 config,
                 seed: args.seed,
                 quick: args.quick,
+                fresh: args.fresh,
             })
         }
     }

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::files::{read_beliefs, save_atomic, write_atomic, write_beliefs, write_csv};
 use crate::progress;
-use crate::stage::Stages;
+use crate::stage::{CodeFingerprint, Stages};
 
 /// What the command line asked for.
 #[derive(Debug, Clone)]
@@ -35,6 +35,8 @@ pub struct Options {
     pub seed: u64,
     /// CI size.
     pub quick: bool,
+    /// Recompute every stage, ignoring saved results.
+    pub fresh: bool,
 }
 
 /// The seeds of the random stages, all derived from the master seed.
@@ -112,7 +114,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let settings = if opts.quick { full.quick() } else { full };
     let out = &opts.out;
     fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let stages = Stages::new(out);
+    let stages = Stages::new(out, CodeFingerprint::of_running_binary()?, opts.fresh);
     let seeds = Seeds::from_master(opts.seed);
     let mut timings = Vec::new();
 
@@ -129,7 +131,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
 
     // Stage 1: the 200-state sample beliefs (Figure 8).
     let c = &settings.compression;
-    let beliefs_fp = Stages::fingerprint("beliefs", &(&c.model, &c.collection, seeds.beliefs))?;
+    let beliefs_fp = stages.fingerprint("beliefs", &(&c.model, &c.collection, seeds.beliefs))?;
     let beliefs = cached_beliefs(
         &stages,
         "beliefs",
@@ -148,7 +150,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let mut epca = Vec::new();
     for l in 1..=c.max_bases {
         bar.set_message(format!("pca, {l} bases"));
-        let fp = Stages::fingerprint("pca", &(&beliefs_fp, l))?;
+        let fp = stages.fingerprint("pca", &(&beliefs_fp, l))?;
         pca.push(cached_model(
             &stages,
             &out.join(format!("models/pca-{l:02}.bin")),
@@ -163,7 +165,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     }
     for l in 1..=c.max_bases {
         bar.set_message(format!("epca, {l} bases"));
-        let fp = Stages::fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca))?;
+        let fp = stages.fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca))?;
         epca.push(cached_model(
             &stages,
             &out.join(format!("models/epca-{l:02}.bin")),
@@ -198,7 +200,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
 
     // Stage 3: the policy experiment (Figure 15).
     let p = &settings.policy;
-    let pbeliefs_fp = Stages::fingerprint(
+    let pbeliefs_fp = stages.fingerprint(
         "policy-beliefs",
         &(&p.model, &p.collection, seeds.policy_beliefs),
     )?;
@@ -244,7 +246,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         let grid = support != p.support;
         let name = format!("{method}-{bases:02}{}", if grid { "-grid" } else { "" });
         bar.set_message(name.clone());
-        let fp = Stages::fingerprint(
+        let fp = stages.fingerprint(
             &name,
             &(&eval_inputs, &p.epca, seeds.policy_epca, support, bases),
         )?;
@@ -268,7 +270,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     for heuristic in [Heuristic::Ml, Heuristic::Amdp, Heuristic::Qmdp] {
         let name = heuristic.name();
         bar.set_message(name);
-        let fp = Stages::fingerprint(name, &(&eval_inputs, p.amdp_entropy_bins, p.amdp_samples))?;
+        let fp = stages.fingerprint(name, &(&eval_inputs, p.amdp_entropy_bins, p.amdp_samples))?;
         policy.extend(cached_policy(
             &stages,
             out,
