@@ -24,15 +24,18 @@ pub enum ScenarioError {
     /// Planning on or evaluating a compressed belief MDP failed.
     #[error(transparent)]
     BeliefMdp(#[from] belief_mdp::BeliefMdpError),
-    /// Value iteration did not converge within its iteration budget.
+    /// Value iteration on the augmented MDP stopped other than by
+    /// converging (its cap, or certified divergence with γ = 1).
     #[error(
-        "value iteration did not converge in {iterations} iterations (last change {residual:e}); \
-         with discount 1 every policy must reach a reset, so check that the goal is reachable"
+        "value iteration on the augmented MDP stopped by {:?} after {} backups; \
+         with discount 1 every policy must reach a reset, so check that the goal is reachable",
+        info.stop, info.iterations
     )]
-    NotConverged {
-        /// Iterations run.
-        iterations: usize,
-        /// The max-norm change of the last sweep.
-        residual: f64,
+    AmdpNotSolved {
+        /// How value iteration went.
+        info: fvi::ViInfo,
     },
+    /// Building or solving a tabular MDP failed.
+    #[error(transparent)]
+    Fvi(#[from] fvi::FviError),
 }

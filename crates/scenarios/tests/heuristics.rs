@@ -6,7 +6,8 @@ use belief_filter::{Controller, collect_beliefs};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use scenarios::heuristics::{
-    Amdp, AmdpController, AmdpParams, ExplorationController, MlController, QmdpController, entropy,
+    Amdp, AmdpController, AmdpParams, EntropyController, ExplorationController, MlController,
+    QmdpController, entropy,
 };
 use scenarios::mdp::{MdpSolution, ValueIteration, solve_mdp};
 use scenarios::toy::{DECLARE, LEFT, RIGHT, SENSE};
@@ -120,6 +121,7 @@ fn the_amdp_is_built_from_sampled_beliefs_and_acts() {
     let samples = collect_beliefs(m, &mut collector, 300, &mut rng).unwrap();
     let params = AmdpParams {
         entropy_bins: 8,
+        entropy_weight: 1.0,
         value_iteration: ValueIteration::default(),
     };
     let amdp = Arc::new(Amdp::build(m, &samples, sol.clone(), params).unwrap());
@@ -152,4 +154,65 @@ fn the_amdp_is_built_from_sampled_beliefs_and_acts() {
 fn entropy_of_uniform_is_log_n() {
     assert!((entropy(&[0.25; 4]) - 4f64.ln()).abs() < 1e-12);
     assert_eq!(entropy(&[1.0, 0.0]), 0.0);
+}
+
+#[test]
+fn the_entropy_heuristic_gathers_information_when_uncertain_and_follows_the_mdp_otherwise() {
+    let toy = toy();
+    let sol = mdp(&toy);
+    let m = toy.pomdp();
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let mut c = EntropyController::new(m, sol.clone(), 0.5).unwrap();
+    let b0 = m.initial_belief();
+    let expected: Vec<f64> = (0..m.n_actions())
+        .map(|a| c.expected_entropy(b0, a).unwrap())
+        .collect();
+    let chosen = c.act(&(), b0, &mut rng);
+    assert!(
+        expected.iter().all(|&h| expected[chosen] <= h),
+        "chose {chosen} with expected entropies {expected:?}"
+    );
+    // Sensing the corridor is informative at b0: it beats declaring (which
+    // restarts from b0 and so keeps its entropy).
+    assert!(expected[SENSE] < expected[DECLARE] - 0.1, "{expected:?}");
+    assert!((expected[DECLARE] - entropy(b0)).abs() < 1e-12);
+    // A certain belief is below any threshold: the MDP's action (declare at a goal).
+    let mut certain = vec![0.0; 40];
+    certain[toy.state(1, 15)] = 1.0;
+    assert_eq!(c.act(&(), &certain, &mut rng), DECLARE);
+    assert!(EntropyController::new(m, sol, 1.5).is_err());
+}
+
+#[test]
+fn the_amdp_entropy_term_is_checked_and_penalises_declaring_when_uncertain() {
+    let toy = toy();
+    let sol = mdp(&toy);
+    let m = toy.pomdp();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut collector =
+        ExplorationController::new(sol.clone(), 0.5, vec![LEFT, RIGHT, SENSE]).unwrap();
+    let samples = collect_beliefs(m, &mut collector, 300, &mut rng).unwrap();
+    let with = |w: f64| {
+        Amdp::build(
+            m,
+            &samples,
+            sol.clone(),
+            AmdpParams {
+                entropy_bins: 8,
+                entropy_weight: w,
+                value_iteration: ValueIteration::default(),
+            },
+        )
+    };
+    assert!(with(-1.0).is_err() && with(f64::NAN).is_err());
+    // A certain belief has zero entropy; its augmented state (lowest bin)
+    // averages beliefs of little entropy, so a moderate weight still declares.
+    let mut certain = vec![0.0; 40];
+    certain[toy.state(1, 15)] = 1.0;
+    for w in [0.0, 1.0] {
+        assert_eq!(with(w).unwrap().action(&certain), DECLARE, "weight {w}");
+    }
+    // A large weight (10 per nat: declaring at b0 would cost > 30) makes
+    // declaring from the uncertain b0 worse than gathering information first.
+    assert_ne!(with(10.0).unwrap().action(m.initial_belief()), DECLARE);
 }

@@ -221,7 +221,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     )?;
     let t = Instant::now();
     let mut resumed = true;
-    let n_controllers = 2 * p.bases.len() + 3 + p.grid_comparison_bases.len();
+    let n_controllers = 2 * p.bases.len() + 4 + p.grid_comparison_bases.len();
     let bar = progress::bar("policies", n_controllers as u64);
     let mut policy = Vec::new();
     let mut policy_grid = Vec::new();
@@ -267,10 +267,21 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         }
         bar.inc(1);
     }
-    for heuristic in [Heuristic::Ml, Heuristic::Amdp, Heuristic::Qmdp] {
+    for heuristic in [
+        Heuristic::Ml,
+        Heuristic::Amdp,
+        Heuristic::Entropy,
+        Heuristic::Qmdp,
+    ] {
         let name = heuristic.name();
         bar.set_message(name);
-        let fp = stages.fingerprint(name, &(&eval_inputs, p.amdp_entropy_bins, p.amdp_samples))?;
+        let heuristic_inputs = (
+            p.amdp_entropy_bins,
+            p.amdp_samples,
+            p.amdp_entropy_weight,
+            p.entropy_threshold,
+        );
+        let fp = stages.fingerprint(name, &(&eval_inputs, heuristic_inputs))?;
         policy.extend(cached_policy(
             &stages,
             out,

@@ -1,5 +1,7 @@
 //! The augmented MDP (AMDP) of Roy & Thrun (1999): the belief summarised by
-//! its most likely state and its discretised entropy.
+//! its most likely state and its discretised entropy, with an entropy
+//! penalty on ending the episode, so that it "attempts to find the policy that
+//! will result in the lowest-entropy belief in reaching the goal" (section 7).
 
 use std::collections::{BTreeMap, HashSet, VecDeque};
 use std::sync::Arc;
@@ -7,6 +9,8 @@ use std::sync::Arc;
 use belief_filter::{BeliefSet, Controller, GenerativeModel, filter};
 use pomdp_model::Pomdp;
 use rand::RngCore;
+
+use fvi::{StopReason, TabularMdp, TabularRow, ViParams, value_iteration};
 
 use crate::ScenarioError;
 use crate::mdp::{MdpSolution, ValueIteration, argmax};
@@ -25,6 +29,11 @@ pub fn entropy(belief: &[f64]) -> f64 {
 pub struct AmdpParams {
     /// Entropy bins, equal width over [0, ln |S|].
     pub entropy_bins: usize,
+    /// λ of the entropy term: reward units per nat of belief entropy H(b)
+    /// charged on the probability that the action ends the episode (at
+    /// the goal, for the toy's declare_goal). Zero gives the plain
+    /// belief-averaged reward of eq. 32.
+    pub entropy_weight: f64,
     /// Value iteration limits on the augmented MDP.
     pub value_iteration: ValueIteration,
 }
@@ -78,6 +87,12 @@ impl Amdp {
                 "the AMDP needs at least one entropy bin".to_string(),
             ));
         }
+        if !(params.entropy_weight.is_finite() && params.entropy_weight >= 0.0) {
+            return Err(ScenarioError::Config(format!(
+                "the AMDP's entropy weight {} must be a finite number >= 0",
+                params.entropy_weight
+            )));
+        }
         if samples.is_empty() || samples.n_states() != pomdp.n_states() {
             return Err(ScenarioError::Config(format!(
                 "the AMDP needs sample beliefs over the model's {} states (got {} beliefs over {})",
@@ -107,8 +122,10 @@ impl Amdp {
             counts[x] += 1;
             for a in 0..na {
                 let slot = &mut sums[x * na + a];
-                slot.reward += pomdp.expected_reward(&(), &belief, a);
-                let stay = 1.0 - pomdp.reset_probability(&(), &belief, a);
+                let reset = pomdp.reset_probability(&(), &belief, a).clamp(0.0, 1.0);
+                slot.reward += pomdp.expected_reward(&(), &belief, a)
+                    - params.entropy_weight * reset * entropy(&belief);
+                let stay = 1.0 - reset;
                 if stay <= 0.0 {
                     continue;
                 }
@@ -143,6 +160,10 @@ impl Amdp {
         Ok(amdp)
     }
 
+    /// Solves the augmented model with fvi's value iteration: one tabular
+    /// row per (augmented state, action); augmented states no sample
+    /// reached get rows that end the episode at once (nothing leads there,
+    /// since every posterior's state was sampled).
     fn solve(
         &mut self,
         models: &[AugmentedModel],
@@ -150,36 +171,35 @@ impl Amdp {
         limits: ValueIteration,
     ) -> Result<(), ScenarioError> {
         let na = self.n_actions;
-        let mut values = vec![0.0; models.len()];
-        for iteration in 1..=limits.max_iterations {
-            let mut residual: f64 = 0.0;
-            for (x, model) in models.iter().enumerate() {
-                let Some(model) = model else { continue };
-                for (a, (reward, succ)) in model.iter().enumerate() {
-                    let future: f64 = succ.iter().map(|&(y, p)| p * values[y]).sum();
-                    self.q[x * na + a] = reward + gamma * future;
-                }
-                let best = self.q[x * na..(x + 1) * na]
-                    .iter()
-                    .copied()
-                    .fold(f64::NEG_INFINITY, f64::max);
-                residual = residual.max((best - values[x]).abs());
-                values[x] = best;
-            }
-            if residual <= limits.tolerance {
-                return Ok(());
-            }
-            if !residual.is_finite() || iteration == limits.max_iterations {
-                return Err(ScenarioError::NotConverged {
-                    iterations: iteration,
-                    residual,
-                });
+        let mut rows = Vec::with_capacity(models.len() * na);
+        for model in models {
+            match model {
+                Some(actions) => rows.extend(actions.iter().map(|(reward, succ)| {
+                    let moving: f64 = succ.iter().map(|&(_, p)| p).sum();
+                    TabularRow {
+                        reward: *reward,
+                        transitions: succ.clone(),
+                        terminal_probability: (1.0 - moving).max(0.0),
+                    }
+                })),
+                None => rows.extend((0..na).map(|_| TabularRow {
+                    terminal_probability: 1.0,
+                    ..TabularRow::default()
+                })),
             }
         }
-        Err(ScenarioError::NotConverged {
-            iterations: 0,
-            residual: f64::INFINITY,
-        })
+        let tabular = TabularMdp::new(models.len(), na, rows)?;
+        let params = ViParams::new(gamma)
+            .tolerance(limits.tolerance)
+            .max_iterations(limits.max_iterations);
+        let solution = value_iteration(&tabular, &params)?;
+        if solution.info.stop != StopReason::Converged {
+            return Err(ScenarioError::AmdpNotSolved {
+                info: solution.info,
+            });
+        }
+        self.q = tabular.q_values(gamma, &solution.values)?;
+        Ok(())
     }
 
     /// The augmented state `argmax b · bins + entropy bin`.

@@ -15,7 +15,9 @@ use epca::Compressor;
 use fvi::Averager;
 use serde::{Deserialize, Serialize};
 
-use crate::heuristics::{Amdp, AmdpController, AmdpParams, MlController, QmdpController};
+use crate::heuristics::{
+    Amdp, AmdpController, AmdpParams, EntropyController, MlController, QmdpController,
+};
 use crate::mdp::{MdpSolution, ValueIteration, solve_mdp};
 use crate::toy::{PolicySettings, Support, collect_toy_beliefs};
 use crate::{ScenarioError, Toy};
@@ -119,8 +121,10 @@ impl PolicyRow {
 pub enum Heuristic {
     /// Most likely state + MDP policy.
     Ml,
-    /// Augmented MDP (most likely state × entropy bin).
+    /// Augmented MDP (most likely state × entropy bin, entropy term).
     Amdp,
+    /// The entropy heuristic (Cassandra, Kaelbling & Kurien 1996).
+    Entropy,
     /// QMDP.
     Qmdp,
 }
@@ -131,6 +135,7 @@ impl Heuristic {
         match self {
             Self::Ml => "ml",
             Self::Amdp => "amdp",
+            Self::Entropy => "entropy",
             Self::Qmdp => "qmdp",
         }
     }
@@ -179,12 +184,18 @@ pub fn evaluate_heuristic(
     let eval = match heuristic {
         Heuristic::Ml => evaluate_with(toy, || MlController::new(mdp.clone()), settings, seed)?,
         Heuristic::Qmdp => evaluate_with(toy, || QmdpController::new(mdp.clone()), settings, seed)?,
+        Heuristic::Entropy => {
+            let prototype =
+                EntropyController::new(toy.pomdp(), mdp.clone(), settings.entropy_threshold)?;
+            evaluate_with(toy, || prototype.clone(), settings, seed)?
+        }
         Heuristic::Amdp => {
             let mut sampling = settings.collection.clone();
             sampling.beliefs = settings.amdp_samples;
             let samples = collect_toy_beliefs(toy, &sampling, seed.wrapping_add(1))?;
             let params = AmdpParams {
                 entropy_bins: settings.amdp_entropy_bins,
+                entropy_weight: settings.amdp_entropy_weight,
                 value_iteration: ValueIteration::default(),
             };
             let amdp = Arc::new(Amdp::build(toy.pomdp(), &samples, mdp.clone(), params)?);

@@ -83,6 +83,12 @@ pub struct PolicySettings {
     pub horizon: usize,
     /// Entropy bins of the AMDP.
     pub amdp_entropy_bins: usize,
+    /// λ of the AMDP's entropy term, reward per nat of H(b) on ending the
+    /// episode (docs/toy.md).
+    pub amdp_entropy_weight: f64,
+    /// κ of the entropy heuristic: above this normalised entropy
+    /// H(b)/ln|S| it minimises the expected posterior entropy.
+    pub entropy_threshold: f64,
     /// Beliefs sampled (with the collection controller) to build the AMDP model.
     pub amdp_samples: usize,
 }
@@ -236,6 +242,18 @@ impl ToyExperiment {
         }
         if p.amdp_entropy_bins == 0 || p.amdp_samples == 0 || self.quick.amdp_samples == 0 {
             return bad("[policy] amdp_entropy_bins and amdp_samples must be at least 1".into());
+        }
+        if !(p.amdp_entropy_weight.is_finite() && p.amdp_entropy_weight >= 0.0) {
+            return bad(format!(
+                "[policy] amdp_entropy_weight = {} must be a finite number >= 0",
+                p.amdp_entropy_weight
+            ));
+        }
+        if !(0.0..=1.0).contains(&p.entropy_threshold) {
+            return bad(format!(
+                "[policy] entropy_threshold = {} must lie in [0, 1]",
+                p.entropy_threshold
+            ));
         }
         if self.quick.compression_beliefs < 2 || self.quick.epca_iterations == 0 {
             return bad("[quick] compression_beliefs must be >= 2 and epca_iterations >= 1".into());
