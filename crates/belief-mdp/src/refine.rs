@@ -86,7 +86,7 @@ where
     C: Compressor,
 {
     let mut plan = match plan.averager {
-        SupportAverager::Knn(_) => plan,
+        SupportAverager::Knn(_) | SupportAverager::Belief(_) => plan,
         SupportAverager::Grid(_) => {
             let points = plan.averager.points();
             solve(mdp, knn(&points, plan_params)?, plan_params)?
