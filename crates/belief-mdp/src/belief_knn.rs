@@ -4,11 +4,14 @@
 
 use std::fmt;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
+use belief_filter::{Controller, GenerativeModel};
 use epca::Compressor;
 use fvi::Averager;
+use rand::RngCore;
 
-use crate::BeliefMdpError;
+use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 
 type Reconstruct = dyn Fn(&[f64]) -> Option<Vec<f64>> + Send + Sync;
 
@@ -112,6 +115,13 @@ impl BeliefKnn {
         &self.beliefs[i]
     }
 
+    /// `Σ_i w_i V_i` over the k support points nearest to `belief` itself
+    /// (no compression).
+    pub fn value_of_belief(&self, belief: &[f64], values: &[f64]) -> f64 {
+        let near = self.nearest(belief);
+        near.iter().map(|&i| values[i]).sum::<f64>() / near.len() as f64
+    }
+
     /// The k nearest support points to `belief`, nearest first.
     fn nearest(&self, belief: &[f64]) -> Vec<usize> {
         let own = dot(belief, belief);
@@ -167,5 +177,111 @@ impl Averager for BeliefKnn {
     fn nearest_point(&self, x: &[f64]) -> usize {
         let belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
         self.nearest(&belief)[0]
+    }
+}
+
+/// One-step lookahead on V from the exact belief, valuing each exact
+/// posterior through [`BeliefKnn::value_of_belief`]:
+///
+/// `a* = argmax_a  R(b,a) + γ Σ_z p(z|b_a) V(b'_{a,z})`  (+ the reset term),
+///
+/// the lookahead of [`crate::CompressedController`] with the posterior's
+/// nearest support beliefs found from the posterior itself rather than from
+/// the reconstruction of its compression (the same up to the compression's
+/// error, and no projection per successor: several times faster). Ties go
+/// to the lowest action; an action whose model fails is skipped and
+/// counted; if all fail, action 0 is taken (counted as a fallback).
+pub struct BeliefLookahead<'a, 'm, M: GenerativeModel, C> {
+    mdp: &'a BeliefMdp<'m, M, C>,
+    averager: &'a BeliefKnn,
+    values: &'a [f64],
+    counts: Arc<[AtomicUsize; 2]>,
+}
+
+impl<M: GenerativeModel, C> Clone for BeliefLookahead<'_, '_, M, C> {
+    fn clone(&self) -> Self {
+        Self {
+            mdp: self.mdp,
+            averager: self.averager,
+            values: self.values,
+            counts: Arc::clone(&self.counts),
+        }
+    }
+}
+
+impl<'a, 'm, M: GenerativeModel<Visible = ()>, C: Compressor> BeliefLookahead<'a, 'm, M, C> {
+    /// A controller greedy on `values` (one per support point of `averager`).
+    pub fn new(
+        mdp: &'a BeliefMdp<'m, M, C>,
+        averager: &'a BeliefKnn,
+        values: &'a [f64],
+    ) -> Result<Self, BeliefMdpError> {
+        if values.len() != averager.n_points() {
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "values vs support points",
+                expected: averager.n_points(),
+                found: values.len(),
+            });
+        }
+        if averager.beliefs[0].len() != mdp.model().n_hidden() {
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "support beliefs vs the model's hidden states",
+                expected: mdp.model().n_hidden(),
+                found: averager.beliefs[0].len(),
+            });
+        }
+        Ok(Self {
+            mdp,
+            averager,
+            values,
+            counts: Arc::default(),
+        })
+    }
+
+    /// Failures and fallbacks so far, over this controller and its clones.
+    pub fn failures(&self) -> ControllerFailures {
+        ControllerFailures {
+            failures: self.counts[0].load(Ordering::Relaxed),
+            fallbacks: self.counts[1].load(Ordering::Relaxed),
+        }
+    }
+}
+
+impl<M: GenerativeModel<Visible = ()>, C: Compressor> Controller<()>
+    for BeliefLookahead<'_, '_, M, C>
+{
+    fn act(&mut self, _visible: &(), belief: &[f64], _rng: &mut dyn RngCore) -> usize {
+        let gamma = self.mdp.model().discount();
+        let mut best: Option<(usize, f64)> = None;
+        for a in 0..self.mdp.model().n_actions() {
+            match self.mdp.exact_transition(&(), belief, a) {
+                Ok(t) => {
+                    let future: f64 = t
+                        .successors
+                        .iter()
+                        .map(|s| {
+                            s.probability
+                                * self.averager.value_of_belief(&s.coordinates, self.values)
+                        })
+                        .sum();
+                    let q = t.reward + gamma * future;
+                    if q.is_finite() && best.is_none_or(|(_, b)| q > b) {
+                        best = Some((a, q));
+                    } else if !q.is_finite() {
+                        self.counts[0].fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+                Err(_) => {
+                    self.counts[0].fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        }
+        best.map_or_else(
+            || {
+                self.counts[1].fetch_add(1, Ordering::Relaxed);
+                0
+            },
+            |(a, _)| a,
+        )
     }
 }

@@ -30,7 +30,7 @@ mod plan;
 pub mod refine;
 pub mod support;
 
-pub use belief_knn::BeliefKnn;
+pub use belief_knn::{BeliefKnn, BeliefLookahead};
 pub use controller::{CompressedController, ControllerFailures};
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, Trial, evaluate, run_trial, trial_rng};

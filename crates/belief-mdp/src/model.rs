@@ -10,6 +10,15 @@ use crate::BeliefMdpError;
 /// as one (the belief-wide test needs no per-state probing then).
 const RESET_EPS: f64 = 1e-12;
 
+/// How [`BeliefMdp`] represents a posterior.
+#[derive(Debug, Clone, Copy)]
+enum Posterior<'w> {
+    /// Compressed, warm-started from these coordinates.
+    Compressed(Option<&'w [f64]>),
+    /// The exact belief.
+    Exact,
+}
+
 /// One successor of a belief under an action.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Successor<V> {
@@ -166,6 +175,29 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
         warm_start: Option<&[f64]>,
         action: usize,
     ) -> Result<BeliefTransition<M::Visible>, BeliefMdpError> {
+        self.transition_as(visible, belief, Posterior::Compressed(warm_start), action)
+    }
+
+    /// [`BeliefMdp::transition`] without the compression: each successor's
+    /// `coordinates` hold the exact posterior belief (eq. 35), and the reset
+    /// successor holds b₀. For controllers whose averager measures distances
+    /// between beliefs ([`crate::BeliefKnn`]).
+    pub fn exact_transition(
+        &self,
+        visible: &M::Visible,
+        belief: &[f64],
+        action: usize,
+    ) -> Result<BeliefTransition<M::Visible>, BeliefMdpError> {
+        self.transition_as(visible, belief, Posterior::Exact, action)
+    }
+
+    fn transition_as(
+        &self,
+        visible: &M::Visible,
+        belief: &[f64],
+        posterior: Posterior<'_>,
+        action: usize,
+    ) -> Result<BeliefTransition<M::Visible>, BeliefMdpError> {
         let model = self.model;
         if action >= model.n_actions() {
             return Err(BeliefMdpError::ActionOutOfRange {
@@ -197,7 +229,7 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
                 visible,
                 &staying,
                 stay_mass,
-                warm_start,
+                posterior,
                 action,
                 &mut successors,
             )?;
@@ -213,7 +245,10 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
                     probability: mass,
                     observation: None,
                     visible: self.initial_visible.clone(),
-                    coordinates: self.initial_coordinates.clone(),
+                    coordinates: match posterior {
+                        Posterior::Compressed(_) => self.initial_coordinates.clone(),
+                        Posterior::Exact => model.initial().1,
+                    },
                 });
             }
         }
@@ -254,7 +289,7 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
         visible: &M::Visible,
         belief: &[f64],
         mass: f64,
-        warm_start: Option<&[f64]>,
+        posterior_as: Posterior<'_>,
         action: usize,
         out: &mut Vec<Successor<M::Visible>>,
     ) -> Result<f64, BeliefMdpError> {
@@ -308,7 +343,10 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
                 probability: mass * p / total,
                 observation: Some(z),
                 visible: next_visible.clone(),
-                coordinates: self.compress(&posterior, warm_start)?,
+                coordinates: match posterior_as {
+                    Posterior::Compressed(warm_start) => self.compress(&posterior, warm_start)?,
+                    Posterior::Exact => posterior,
+                },
             });
         }
         if kept < total {

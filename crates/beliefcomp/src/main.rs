@@ -8,6 +8,8 @@ mod check;
 mod checks;
 mod compress;
 mod convert;
+mod evaluate;
+mod saved_plan;
 mod solve;
 
 use std::process::ExitCode;
@@ -32,6 +34,8 @@ enum Command {
     Compress(compress::CompressArgs),
     /// Collect beliefs, compress, build the belief MDP, solve it and evaluate the policy.
     Solve(solve::SolveArgs),
+    /// Re-evaluate a plan saved by `solve --save-plan` on a model.
+    Evaluate(evaluate::EvaluateArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +45,7 @@ fn main() -> ExitCode {
         Command::Convert(args) => convert::run(args),
         Command::Compress(args) => compress::run(args),
         Command::Solve(args) => solve::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,14 +9,16 @@ use belief_filter::{BeliefSet, CollectInfo, CollectParams};
 use belief_mdp::refine::refine;
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
-    BeliefKnn, BeliefMdp, CompressedController, EvaluationParams, IdentityCompressor, PlanParams,
-    RefineParams, SupportAverager, absorbing_states, collect_covering, default_collect_horizon,
-    estimated_bytes, evaluate, solve, support_averager,
+    BeliefKnn, BeliefLookahead, BeliefMdp, Checked, CompressedController,
+    CompressedModelController, ControllerFailures, Evaluation, EvaluationParams,
+    IdentityCompressor, PlanParams, RefineParams, SupportAverager, absorbing_states,
+    collect_covering, default_collect_horizon, estimated_bytes, evaluate, solve, support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
 
 use crate::bases;
 use crate::checks::{Bounds, Health, ValueCheck};
+use crate::saved_plan::{self, SaveCompressor, SavedAverager, SavedPlan};
 use fvi::{Averager, GridMode};
 use pomdp_model::Pomdp;
 
@@ -47,6 +49,20 @@ pub enum SupportChoice {
     Training,
     /// Grid nodes and training beliefs together (k-nearest-neighbour averager).
     Both,
+}
+
+/// Which online controller the evaluation runs.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerChoice {
+    /// One-step lookahead on V from the exact belief: exact reward and exact
+    /// posteriors, each valued through the averager (with the belief metric,
+    /// from the posterior's nearest support beliefs directly, no projection).
+    /// The default: compression error enters only through V.
+    Lookahead,
+    /// The paper's Table-2 policy: compress the belief, then act greedily on
+    /// the low-dimensional model at b̃ (reward and successors of the
+    /// reconstruction): what the compressed representation alone achieves.
+    Table2,
 }
 
 /// How the k nearest support points of a successor are measured.
@@ -126,6 +142,19 @@ pub struct SolveArgs {
     /// Refuse settings whose estimated memory exceeds this many GiB.
     #[arg(long, default_value_t = 4.0)]
     pub max_memory_gb: f64,
+    /// End every episode at a reset (as published Hallway numbers do)
+    /// instead of going on from b₀: the model's resets are sent to an
+    /// added absorbing zero-reward state (`episode-end`), for planning and
+    /// evaluation alike. With γ = 1 episodes end at a reset anyway.
+    #[arg(long)]
+    pub episodic: bool,
+    /// Write the plan (compressor, support, averager, values) to this file
+    /// for `beliefcomp evaluate`.
+    #[arg(long)]
+    pub save_plan: Option<PathBuf>,
+    /// The online controller evaluated.
+    #[arg(long, value_enum, default_value = "lookahead")]
+    pub controller: ControllerChoice,
     /// Make controller failures, fallback steps and non-finite values an
     /// error (exit status 1) instead of a notice on stderr.
     #[arg(long)]
@@ -154,6 +183,11 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     }
     let model = pomdp_model::load(&args.file)
         .with_context(|| format!("cannot load {}", args.file.display()))?;
+    let model = if args.episodic && model.discount() < 1.0 {
+        pbvi::absorbing_form(&model, model.discount())?
+    } else {
+        model
+    };
     if let Some(l) = args.bases {
         check_bases(args, &model, l)?;
     }
@@ -332,7 +366,7 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
     Ok(())
 }
 
-fn pipeline<C: Compressor + Clone + 'static>(
+fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     args: &SolveArgs,
     model: &Pomdp,
     setup: &Setup<'_>,
@@ -400,19 +434,35 @@ fn pipeline<C: Compressor + Clone + 'static>(
     let value_initial = plan.value_at(mdp.initial_coordinates())?;
     let values = plan.values();
     let start = Instant::now();
-    let prototype = CompressedController::new(&mdp, &plan.averager, values)?;
-    let eval = evaluate(
-        model,
-        || prototype.clone(),
-        &EvaluationParams {
-            trials: args.trials,
-            horizon,
-            seed: args.seed,
+    let eval_params = EvaluationParams {
+        trials: args.trials,
+        horizon,
+        seed: args.seed,
+    }
+    .check()?;
+    if let Some(path) = &args.save_plan {
+        SavedPlan {
+            format: saved_plan::FORMAT.into(),
+            version: saved_plan::VERSION,
+            compressor: format!("{:?}", args.compressor).to_lowercase(),
+            compressor_bytes: compressor.to_bytes()?,
+            states: model.n_states(),
+            episodic: args.episodic,
+            averager: SavedAverager::of(&plan.averager),
+            values: values.to_vec(),
+            value_initial,
         }
-        .check()?,
+        .save(path)?;
+    }
+    let (eval, failures) = evaluate_plan(
+        model,
+        &mdp,
+        &plan.averager,
+        values,
+        args.controller,
+        &eval_params,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
-    let failures = prototype.failures();
     let steps: usize = eval.trials.iter().map(|t| t.steps).sum();
     let health = Health::new(
         failures.failures,
@@ -440,6 +490,7 @@ fn pipeline<C: Compressor + Clone + 'static>(
             "actions": model.n_actions(),
             "observations": model.n_observations(),
             "discount": model.discount(),
+            "episodic": args.episodic,
             "compressor": format!("{:?}", args.compressor).to_lowercase(),
             "bases": compressor.n_bases(),
             "bases_selection": setup.selection.as_ref().map(|c| c.held_out_kl.iter()
@@ -482,6 +533,7 @@ fn pipeline<C: Compressor + Clone + 'static>(
             "std_reward": finite_or_null(eval.std_dev),
             "ci95_low": finite_or_null(eval.ci95.0),
             "ci95_high": finite_or_null(eval.ci95.1),
+            "controller": format!("{:?}", args.controller).to_lowercase(),
             "trials": eval.trials.len(),
             "horizon": horizon,
             "mean_steps": eval.mean_steps,
@@ -567,7 +619,8 @@ fn pipeline<C: Compressor + Clone + 'static>(
             eval.trials.len()
         );
         println!(
-            "controller   {} failures, {} fallback steps of {steps} ({:.2}%)",
+            "controller   {:?}: {} failures, {} fallback steps of {steps} ({:.2}%)",
+            args.controller,
             health.failures,
             health.fallbacks,
             100.0 * health.fallback_share()
@@ -581,7 +634,38 @@ fn pipeline<C: Compressor + Clone + 'static>(
     health.enforce(args.strict)
 }
 
-fn finite_or_null(x: f64) -> Option<f64> {
+/// Runs `controller` on the plan (`values` at the support points of
+/// `averager`) over the seeded trials; returns the evaluation and the
+/// controller's failure counts.
+pub fn evaluate_plan<C: Compressor>(
+    model: &Pomdp,
+    mdp: &BeliefMdp<'_, Pomdp, C>,
+    averager: &SupportAverager,
+    values: &[f64],
+    controller: ControllerChoice,
+    params: &Checked<EvaluationParams>,
+) -> anyhow::Result<(Evaluation, ControllerFailures)> {
+    Ok(match (controller, averager) {
+        (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
+            let prototype = BeliefLookahead::new(mdp, knn, values)?;
+            let eval = evaluate(model, || prototype.clone(), params)?;
+            (eval, prototype.failures())
+        }
+        (ControllerChoice::Lookahead, _) => {
+            let prototype = CompressedController::new(mdp, averager, values)?;
+            let eval = evaluate(model, || prototype.clone(), params)?;
+            (eval, prototype.failures())
+        }
+        (ControllerChoice::Table2, _) => {
+            let prototype = CompressedModelController::new(mdp, averager, values)?;
+            let eval = evaluate(model, || prototype.clone(), params)?;
+            (eval, prototype.failures())
+        }
+    })
+}
+
+/// `x`, or JSON null when it is not finite.
+pub fn finite_or_null(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
 }
 
@@ -602,6 +686,12 @@ mod tests {
     }
 
     impl std::error::Error for Broken {}
+
+    impl SaveCompressor for Flaky {
+        fn to_bytes(&self) -> anyhow::Result<Vec<u8>> {
+            Ok(Vec::new())
+        }
+    }
 
     /// The identity compressor, which fails every projection after the
     /// first `limit` (planning needs fewer; evaluation needs many more).

@@ -147,3 +147,68 @@ fn too_many_bases_are_refused_and_the_bounds_are_reported() {
     assert_eq!(json["controller_failures"], 0);
     assert_eq!(json["bases"], 1);
 }
+
+#[test]
+fn a_saved_plan_evaluates_to_the_same_numbers() {
+    let dir = std::env::temp_dir().join(format!("beliefcomp-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (compressor, support) in [("epca", "training"), ("pca", "grid"), ("none", "training")] {
+        let plan = dir.join(format!("{compressor}.json"));
+        let out = solve(&[
+            "--compressor",
+            compressor,
+            "--bases",
+            "1",
+            "--support",
+            support,
+            "--trials",
+            "100",
+            "--json",
+            "--save-plan",
+            plan.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let solved: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
+            .arg("evaluate")
+            .arg(tiger())
+            .args([
+                "--plan",
+                plan.to_str().unwrap(),
+                "--trials",
+                "100",
+                "--json",
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let again: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        for key in [
+            "mean_reward",
+            "std_reward",
+            "ci95_low",
+            "ci95_high",
+            "value_initial",
+        ] {
+            assert_eq!(solved[key], again[key], "{compressor}: {key}");
+        }
+        assert_eq!(solved["support_points"], again["support_points"]);
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
+        .arg("evaluate")
+        .arg(tiger())
+        .args(["--plan", tiger().to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a beliefcomp plan"));
+    std::fs::remove_dir_all(&dir).ok();
+}
