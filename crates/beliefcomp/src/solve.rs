@@ -729,7 +729,17 @@ mod tests {
 
     fn run_with(strict: bool) -> anyhow::Result<()> {
         let tiger = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/tiger.pomdp");
-        let mut argv = vec!["solve", tiger, "--compressor", "none", "--trials", "50"];
+        // Coordinates: the lookahead then compresses every posterior.
+        let mut argv = vec![
+            "solve",
+            tiger,
+            "--compressor",
+            "none",
+            "--metric",
+            "coordinates",
+            "--trials",
+            "50",
+        ];
         if strict {
             argv.push("--strict");
         }
