@@ -10,7 +10,7 @@ use faer::{Accum, MatMut, MatRef, Par, Side};
 use serde::{Deserialize, Serialize};
 
 use crate::data::{validate_coordinates, validate_distribution};
-use crate::family::Family;
+use crate::family::{Family, Kernels};
 use crate::fitted::FittedModel;
 use crate::linalg::{newton_direction, packed_kron_columns, packed_len, unpack_into};
 use crate::params::FitInfo;
@@ -519,7 +519,7 @@ impl<F: Family> FittedModel for EpcaModel<F> {
     /// (its mean is its natural parameter, and it minimises the squared L2
     /// error as PCA does); `None` otherwise (eq. 28 is not linear).
     fn linear_reconstruction(&self, coordinates: &[f64]) -> Result<Option<Vec<f64>>, EpcaError> {
-        if F::NAME != crate::Gaussian::NAME || self.data.normalized {
+        if F::NAME != <crate::Gaussian as Kernels>::NAME || self.data.normalized {
             return Ok(None);
         }
         validate_coordinates(coordinates, self.data.n_bases)?;
