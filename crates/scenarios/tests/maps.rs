@@ -50,7 +50,7 @@ fn the_six_shared_maps_have_the_sizes_of_sources_md() {
         );
         let map = read_carmen(&path).unwrap_or_else(|e| panic!("{file}: {e}"));
         assert_eq!((map.width(), map.height()), (w, h), "{file}: grid size");
-        assert!((map.resolution() - 0.1).abs() < 1e-6, "{file}: resolution");
+        assert_eq!(map.resolution(), 0.1, "{file}: resolution");
         let (free, occupied, unknown) = map.class_counts();
         assert!(
             free > 0 && occupied > 0,

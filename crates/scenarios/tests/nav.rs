@@ -8,7 +8,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use scenarios::maps::{OccupancyMap, read_map};
 use scenarios::nav::{
-    AXES, BeamParams, CorridorNavigation, FORWARD, GridNavigation, RelativeBeam, beam_range,
+    AXES, BeamParams, BeamSpec, CorridorNavigation, FORWARD, GridNavigation, RelativeBeam,
+    beam_range, joint_distribution,
 };
 use scenarios::wean::WeanExperiment;
 
@@ -167,7 +168,7 @@ fn beam_noise_spreads_one_bin_and_folds_at_the_ends() {
     let end: f64 = p.reading_distribution(0).iter().map(|x| x.1).sum();
     assert!((end - 1.0).abs() < 1e-15);
     assert!((p.reading_distribution(4)[0].1 - 0.85).abs() < 1e-15);
-    let joint = p.joint_distribution(&[1, 4]);
+    let joint = joint_distribution(&[(p, 1), (p, 4)]);
     assert_eq!(joint.len(), 3 * 2);
     assert!((joint.iter().map(|x| x.1).sum::<f64>() - 1.0).abs() < 1e-15);
     assert!(
@@ -228,13 +229,19 @@ fn drive(nav: &CorridorNavigation, steps: usize, seed: u64) -> (usize, Vec<f64>)
 
 fn noise_free_sensing(map: &OccupancyMap, exact_motion: bool) -> CorridorNavigation {
     let mut config = settings().corridor;
-    config.beam.hit_probability = 1.0;
-    config.beams = vec![
+    config.beams = [
         RelativeBeam::Front,
         RelativeBeam::Back,
         RelativeBeam::Left,
         RelativeBeam::Right,
-    ];
+    ]
+    .map(|direction| BeamSpec {
+        direction,
+        max_range: 2.0,
+        bin: 0.5,
+        hit_probability: 1.0,
+    })
+    .to_vec();
     if exact_motion {
         config.move_probability = 1.0;
         config.overshoot_probability = 0.0;
@@ -293,4 +300,24 @@ fn both_models_round_trip_through_the_pomdp_text_format() {
         }
         assert_eq!(back.initial_belief(), pomdp.initial_belief());
     }
+}
+
+#[test]
+fn the_side_sensor_reads_the_same_whichever_way_the_robot_faces() {
+    let map = fixture_map();
+    let nav = CorridorNavigation::new(&map, settings().corridor).unwrap();
+    let n = nav.n_positions();
+    let mut openings = 0;
+    for i in 0..n {
+        let (f, b) = (nav.ranges(nav.state(i, 0)), nav.ranges(nav.state(i, 1)));
+        assert_eq!(
+            f[1], b[1],
+            "position {i}: the side reading depends on the heading"
+        );
+        // Front facing forward + front facing backward spans the corridor.
+        assert!((f[0] + b[0] - (n as f64) * 0.2).abs() < 1e-9 || f[0] == 44.0 || b[0] == 44.0);
+        openings += usize::from(f[1] >= 2.5);
+    }
+    // The fixture's only opening deeper than 2.5 m is the 1.2 m lab door: 6 cells.
+    assert_eq!(openings, 6);
 }

@@ -265,7 +265,12 @@ fn read_grid(c: &mut Cursor<'_>) -> Result<OccupancyMap, MapError> {
             };
         }
     }
-    OccupancyMap::new(nx, ny, f64::from(resolution), cells)
+    // The shortest decimal that round-trips the f32 (0.1, not 0.100000001).
+    let resolution: f64 = resolution
+        .to_string()
+        .parse()
+        .unwrap_or(f64::from(resolution));
+    OccupancyMap::new(nx, ny, resolution, cells)
 }
 
 /// PLACES: `n`, then per place `type`, a 20-byte name and 2, 3 or 6 floats.

@@ -102,7 +102,7 @@ pub fn resample(map: &OccupancyMap, params: &ResampleParams) -> Result<Occupancy
         }
     }
     let places: Vec<Place> = map.places().to_vec();
-    Ok(OccupancyMap::new(w, h, k as f64 * map.resolution(), cells)?.with_places(places))
+    Ok(OccupancyMap::new(w, h, params.resolution, cells)?.with_places(places))
 }
 
 /// Which cells of a map become states.

@@ -70,9 +70,9 @@ impl BeamParams {
                 self.max_range, self.bin
             )));
         }
-        if self.bins() > 64 {
+        if self.bins() > 1024 {
             return Err(ScenarioError::Config(format!(
-                "{prefix}: max_range / bin gives {} bins; at most 64",
+                "{prefix}: max_range / bin gives {} bins; at most 1024",
                 self.bins()
             )));
         }
@@ -113,45 +113,47 @@ impl BeamParams {
         p.retain(|&(_, q)| q > 0.0);
         p
     }
+}
 
-    /// The sparse joint distribution of several independent beams whose
-    /// true bins are `true_bins`: observation `Σ_k bin_k · bins^k`.
-    pub fn joint_distribution(&self, true_bins: &[usize]) -> Vec<(usize, f64)> {
-        let n = self.bins();
-        let mut joint = vec![(0usize, 1.0f64)];
-        let mut radix = 1usize;
-        for &b in true_bins {
-            let single = self.reading_distribution(b);
-            joint = joint
+/// The sparse joint distribution of independent beams, beam k with
+/// parameters `beams[k].0` and true bin `beams[k].1`: observation
+/// `Σ_k bin_k · Π_{j<k} bins_j` (mixed radix, first beam fastest).
+pub fn joint_distribution(beams: &[(BeamParams, usize)]) -> Vec<(usize, f64)> {
+    let mut joint = vec![(0usize, 1.0f64)];
+    let mut radix = 1usize;
+    for (params, b) in beams {
+        let single = params.reading_distribution(*b);
+        joint = joint
+            .iter()
+            .flat_map(|&(z, p)| single.iter().map(move |&(k, q)| (z + k * radix, p * q)))
+            .collect();
+        radix *= params.bins();
+    }
+    joint.sort_unstable_by_key(|&(z, _)| z);
+    joint
+}
+
+/// Number of joint observations, `Π bins_k` (`None` on overflow).
+pub fn joint_observations(beams: &[BeamParams]) -> Option<usize> {
+    beams
+        .iter()
+        .try_fold(1usize, |n, b| n.checked_mul(b.bins()))
+}
+
+/// The observation names: one reading per beam, e.g. `r2-0-3-1`.
+pub fn observation_names(beams: &[BeamParams]) -> Vec<String> {
+    let total = joint_observations(beams).unwrap_or(0);
+    (0..total)
+        .map(|mut z| {
+            let digits: Vec<String> = beams
                 .iter()
-                .flat_map(|&(z, p)| single.iter().map(move |&(k, q)| (z + k * radix, p * q)))
+                .map(|b| {
+                    let d = z % b.bins();
+                    z /= b.bins();
+                    d.to_string()
+                })
                 .collect();
-            radix *= n;
-        }
-        joint.sort_unstable_by_key(|&(z, _)| z);
-        joint
-    }
-
-    /// Number of joint observations of `beams` beams, `bins^beams`.
-    pub fn joint_observations(&self, beams: usize) -> Option<usize> {
-        self.bins().checked_pow(beams as u32)
-    }
-
-    /// The observation names: one digit group per beam, e.g. `r2-0-3-1`.
-    pub fn observation_names(&self, beams: usize) -> Vec<String> {
-        let n = self.bins();
-        let total = self.joint_observations(beams).unwrap_or(0);
-        (0..total)
-            .map(|mut z| {
-                let digits: Vec<String> = (0..beams)
-                    .map(|_| {
-                        let d = z % n;
-                        z /= n;
-                        d.to_string()
-                    })
-                    .collect();
-                format!("r{}", digits.join("-"))
-            })
-            .collect()
-    }
+            format!("r{}", digits.join("-"))
+        })
+        .collect()
 }

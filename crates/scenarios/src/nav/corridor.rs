@@ -5,7 +5,10 @@
 use pomdp_model::{CsrMatrix, Pomdp, Space};
 use serde::{Deserialize, Serialize};
 
-use super::beams::{BeamParams, Step, beam_range, left_of};
+use super::beams::{
+    BeamParams, Step, beam_range, joint_distribution, joint_observations, left_of,
+    observation_names,
+};
 use super::merge_row;
 use crate::ScenarioError;
 use crate::maps::{OccupancyMap, ResampleParams, resample};
@@ -48,16 +51,47 @@ pub enum RelativeBeam {
     Left,
     /// 90° to the right.
     Right,
+    /// The longer of the left and right beams: a side-looking sensor that
+    /// does not know which side it saw (it detects openings, not their side).
+    Side,
 }
 
 impl RelativeBeam {
-    fn step(self, facing: Step) -> Step {
+    /// The grid steps this sensor looks along (two for [`RelativeBeam::Side`]).
+    fn steps(self, facing: Step) -> Vec<Step> {
         let l = left_of(facing);
+        let r = (-l.0, -l.1);
         match self {
-            Self::Front => facing,
-            Self::Back => (-facing.0, -facing.1),
-            Self::Left => l,
-            Self::Right => (-l.0, -l.1),
+            Self::Front => vec![facing],
+            Self::Back => vec![(-facing.0, -facing.1)],
+            Self::Left => vec![l],
+            Self::Right => vec![r],
+            Self::Side => vec![l, r],
+        }
+    }
+}
+
+/// One range sensor of the corridor robot: its direction, binning and noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeamSpec {
+    /// Where it looks, relative to the way the robot faces.
+    pub direction: RelativeBeam,
+    /// Readings are capped here (metres).
+    pub max_range: f64,
+    /// Width of a reading bin (metres).
+    pub bin: f64,
+    /// P(the true bin); the rest goes to the two neighbouring bins.
+    pub hit_probability: f64,
+}
+
+impl BeamSpec {
+    /// The binning and noise.
+    pub fn params(&self) -> BeamParams {
+        BeamParams {
+            max_range: self.max_range,
+            bin: self.bin,
+            hit_probability: self.hit_probability,
         }
     }
 }
@@ -96,10 +130,8 @@ pub struct CorridorConfig {
     pub move_probability: f64,
     /// P(a motion advances two cells). The rest leaves the robot in place.
     pub overshoot_probability: f64,
-    /// The beams, relative to the way the robot faces.
-    pub beams: Vec<RelativeBeam>,
-    /// Binning and noise of each beam.
-    pub beam: BeamParams,
+    /// The range sensors.
+    pub beams: Vec<BeamSpec>,
     /// R(s, at_goal) at the goal.
     pub goal_reward: f64,
     /// R(s, at_goal) anywhere else.
@@ -142,7 +174,9 @@ impl CorridorConfig {
         if self.beams.is_empty() {
             return bad("beams needs at least one beam".into());
         }
-        self.beam.check("corridor.beam")?;
+        for (k, b) in self.beams.iter().enumerate() {
+            b.params().check(&format!("corridor.beams[{k}]"))?;
+        }
         for (name, r) in [
             ("goal_reward", self.goal_reward),
             ("wrong_goal_reward", self.wrong_goal_reward),
@@ -311,7 +345,13 @@ impl Layout {
         self.config
             .beams
             .iter()
-            .map(|b| beam_range(&self.map, x, y, b.step(facing), self.config.beam.max_range))
+            .map(|b| {
+                b.direction
+                    .steps(facing)
+                    .into_iter()
+                    .map(|d| beam_range(&self.map, x, y, d, b.max_range))
+                    .fold(0.0, f64::max)
+            })
             .collect()
     }
 
@@ -391,15 +431,19 @@ impl Layout {
             .map(|(s, &p)| (s, p))
             .collect();
         let reset = CsrMatrix::from_rows(ns, (0..ns).map(|_| reset_row.clone()))?;
-        let n_obs = c
-            .beam
-            .joint_observations(c.beams.len())
+        let params: Vec<BeamParams> = c.beams.iter().map(BeamSpec::params).collect();
+        let n_obs = joint_observations(&params)
             .ok_or_else(|| ScenarioError::Config("too many beam observations".into()))?;
         let readings = CsrMatrix::from_rows(
             n_obs,
             (0..ns).map(|s| {
-                let bins: Vec<usize> = self.ranges(s).iter().map(|&r| c.beam.bin_of(r)).collect();
-                c.beam.joint_distribution(&bins)
+                let bins: Vec<(BeamParams, usize)> = self
+                    .ranges(s)
+                    .iter()
+                    .zip(&params)
+                    .map(|(&r, p)| (*p, p.bin_of(r)))
+                    .collect();
+                joint_distribution(&bins)
             }),
         )?;
         let silent = CsrMatrix::from_rows(n_obs, (0..ns).map(|_| vec![(0, 1.0)]))?;
@@ -426,7 +470,7 @@ impl Layout {
                 .map(String::from)
                 .to_vec(),
         );
-        let observations = Space::named(c.beam.observation_names(c.beams.len()));
+        let observations = Space::named(observation_names(&params));
         Ok(Pomdp::builder(states, actions, observations)
             .discount(c.discount)
             .transition(FORWARD, motion(1)?)

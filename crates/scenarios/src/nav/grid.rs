@@ -4,7 +4,10 @@
 use pomdp_model::{CsrMatrix, Pomdp, Space};
 use serde::{Deserialize, Serialize};
 
-use super::beams::{AXES, BeamParams, Step, beam_range, left_of};
+use super::beams::{
+    AXES, BeamParams, Step, beam_range, joint_distribution, joint_observations, left_of,
+    observation_names,
+};
 use super::merge_row;
 use crate::ScenarioError;
 use crate::maps::{CellIndex, CellSelection, OccupancyMap, ResampleParams, resample};
@@ -135,9 +138,8 @@ fn target(map: &OccupancyMap, cells: &CellIndex, s: usize, step: Step) -> usize 
 
 fn build(map: &OccupancyMap, cells: &CellIndex, c: &GridNavConfig) -> Result<Pomdp, ScenarioError> {
     let n = cells.len();
-    let n_obs = c
-        .beams
-        .joint_observations(AXES.len())
+    let beams = [c.beams; 4];
+    let n_obs = joint_observations(&beams)
         .ok_or_else(|| ScenarioError::Config("too many beam observations".into()))?;
     let stay = 1.0 - c.move_probability - 2.0 * c.slip_probability;
     let motion = |step: Step| {
@@ -166,11 +168,14 @@ fn build(map: &OccupancyMap, cells: &CellIndex, c: &GridNavConfig) -> Result<Pom
     let observation = CsrMatrix::from_rows(
         n_obs,
         cells.cells().iter().map(|&(x, y)| {
-            let bins: Vec<usize> = AXES
+            let bins: Vec<(BeamParams, usize)> = AXES
                 .iter()
-                .map(|&d| c.beams.bin_of(beam_range(map, x, y, d, c.beams.max_range)))
+                .map(|&d| {
+                    let range = beam_range(map, x, y, d, c.beams.max_range);
+                    (c.beams, c.beams.bin_of(range))
+                })
                 .collect();
-            c.beams.joint_distribution(&bins)
+            joint_distribution(&bins)
         }),
     )?;
     let free: Vec<bool> = cells
@@ -191,7 +196,7 @@ fn build(map: &OccupancyMap, cells: &CellIndex, c: &GridNavConfig) -> Result<Pom
             .collect(),
     );
     let actions = Space::named(GRID_ACTIONS.map(String::from).to_vec());
-    let observations = Space::named(c.beams.observation_names(AXES.len()));
+    let observations = Space::named(observation_names(&beams));
     let mut builder = Pomdp::builder(states, actions, observations)
         .discount(c.discount)
         .rewards(vec![c.move_reward; n * AXES.len()])

@@ -8,9 +8,13 @@ mod beams;
 mod corridor;
 mod grid;
 
-pub use beams::{AXES, BeamParams, Step, beam_range, left_of};
+pub use beams::{
+    AXES, BeamParams, Step, beam_range, joint_distribution, joint_observations, left_of,
+    observation_names,
+};
 pub use corridor::{
-    AT_GOAL, BACKWARD, Compass, CorridorConfig, CorridorNavigation, FORWARD, RelativeBeam, Start,
+    AT_GOAL, BACKWARD, BeamSpec, Compass, CorridorConfig, CorridorNavigation, FORWARD,
+    RelativeBeam, Start,
 };
 pub use grid::{GRID_ACTIONS, GridNavConfig, GridNavigation};
 
