@@ -5,39 +5,92 @@
 use belief_filter::Controller;
 use rand::RngCore;
 
-/// A belief stored densely with the list of its non-zero states, so that
-/// dot products touch only its support.
+/// A belief (or any non-negative vector) stored sparsely: its non-zero
+/// states, increasing, and their values. Dot products and the sawtooth
+/// touch only the support.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Belief {
-    dense: Vec<f64>,
+    n_states: usize,
     support: Vec<u32>,
+    values: Vec<f64>,
 }
 
 impl Belief {
-    /// Wraps a dense belief (or any non-negative vector).
+    /// The non-zero entries of a dense vector.
     pub fn new(dense: Vec<f64>) -> Self {
-        let support = (0..dense.len() as u32)
-            .filter(|&s| dense[s as usize] != 0.0)
-            .collect();
-        Self { dense, support }
+        let (support, values) = dense
+            .iter()
+            .enumerate()
+            .filter(|&(_, &p)| p != 0.0)
+            .map(|(s, &p)| (s as u32, p))
+            .unzip();
+        Self {
+            n_states: dense.len(),
+            support,
+            values,
+        }
     }
 
-    /// The dense values.
-    pub fn dense(&self) -> &[f64] {
-        &self.dense
+    /// From increasing states and their (non-zero) values.
+    pub(crate) fn from_sparse(n_states: usize, support: Vec<u32>, values: Vec<f64>) -> Self {
+        debug_assert!(support.windows(2).all(|w| w[0] < w[1]));
+        Self {
+            n_states,
+            support,
+            values,
+        }
     }
 
-    /// The states of non-zero probability, increasing.
+    /// |S|.
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    /// The states of non-zero value, increasing.
     pub fn support(&self) -> &[u32] {
         &self.support
     }
 
-    /// `Σ_s v(s) b(s)` over the support.
-    pub fn dot(&self, v: &[f64]) -> f64 {
+    /// The values at [`Belief::support`].
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// `(state, value)` over the support.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
         self.support
             .iter()
-            .map(|&s| v[s as usize] * self.dense[s as usize])
-            .sum()
+            .zip(&self.values)
+            .map(|(&s, &p)| (s as usize, p))
+    }
+
+    /// The sum of the values.
+    pub fn mass(&self) -> f64 {
+        self.values.iter().sum()
+    }
+
+    /// The belief divided by its mass.
+    pub fn normalised(&self) -> Self {
+        let mass = self.mass();
+        Self {
+            n_states: self.n_states,
+            support: self.support.clone(),
+            values: self.values.iter().map(|p| p / mass).collect(),
+        }
+    }
+
+    /// The dense vector.
+    pub fn to_dense(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.n_states];
+        for (s, p) in self.iter() {
+            out[s] = p;
+        }
+        out
+    }
+
+    /// `Σ_s v(s) b(s)` over the support.
+    pub fn dot(&self, v: &[f64]) -> f64 {
+        self.iter().map(|(s, p)| v[s] * p).sum()
     }
 }
 

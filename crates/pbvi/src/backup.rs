@@ -17,12 +17,10 @@ pub(crate) fn successors(pomdp: &Pomdp, belief: &Belief, action: usize) -> Vec<(
     let ns = pomdp.n_states();
     let mut predicted = vec![0.0; ns];
     let t = pomdp.transition(action);
-    for &s in belief.support() {
-        let s = s as usize;
+    for (s, p) in belief.iter() {
         if ends_episode(pomdp, s, action) {
             continue;
         }
-        let p = belief.dense()[s];
         let (next, probs) = t.row(s);
         for (&s2, &q) in next.iter().zip(probs) {
             predicted[s2 as usize] += p * q;
@@ -32,15 +30,17 @@ pub(crate) fn successors(pomdp: &Pomdp, belief: &Belief, action: usize) -> Vec<(
     let mut out = Vec::new();
     for z in 0..pomdp.n_observations() {
         let (states, likelihoods) = by_z.row(z);
-        let mut u = vec![0.0; ns];
-        let mut mass = 0.0;
+        let mut support = Vec::new();
+        let mut values = Vec::new();
         for (&s2, &o) in states.iter().zip(likelihoods) {
             let v = o * predicted[s2 as usize];
-            u[s2 as usize] = v;
-            mass += v;
+            if v > 0.0 {
+                support.push(s2);
+                values.push(v);
+            }
         }
-        if mass > 0.0 {
-            out.push((z, Belief::new(u)));
+        if !support.is_empty() {
+            out.push((z, Belief::from_sparse(ns, support, values)));
         }
     }
     out
@@ -49,9 +49,8 @@ pub(crate) fn successors(pomdp: &Pomdp, belief: &Belief, action: usize) -> Vec<(
 /// `Σ_s b(s) R(s,a)`.
 fn expected_reward(pomdp: &Pomdp, belief: &Belief, action: usize) -> f64 {
     belief
-        .support()
         .iter()
-        .map(|&s| belief.dense()[s as usize] * pomdp.reward(s as usize, action))
+        .map(|(s, p)| p * pomdp.reward(s, action))
         .sum()
 }
 
@@ -78,9 +77,8 @@ impl ByState {
     fn best(&self, u: &Belief, scratch: &mut [f64]) -> usize {
         let k = self.n_vectors;
         scratch.fill(0.0);
-        for &s in u.support() {
-            let p = u.dense()[s as usize];
-            let row = &self.data[s as usize * k..(s as usize + 1) * k];
+        for (s, p) in u.iter() {
+            let row = &self.data[s * k..(s + 1) * k];
             for (acc, &v) in scratch.iter_mut().zip(row) {
                 *acc += p * v;
             }

@@ -40,14 +40,17 @@ pub(crate) struct BeliefPoints {
 impl BeliefPoints {
     /// Adds `belief` unless it is already there; returns its index and
     /// whether it is new.
-    pub(crate) fn insert(&mut self, belief: Vec<f64>) -> (usize, bool) {
-        let key: Vec<u64> = belief.iter().map(|p| p.to_bits()).collect();
+    pub(crate) fn insert(&mut self, belief: Belief) -> (usize, bool) {
+        let key: Vec<u64> = belief
+            .iter()
+            .flat_map(|(s, p)| [s as u64, p.to_bits()])
+            .collect();
         if let Some(&i) = self.index.get(&key) {
             return (i, false);
         }
         let i = self.points.len();
         self.index.insert(key, i);
-        self.points.push(Belief::new(belief));
+        self.points.push(belief);
         (i, true)
     }
 
@@ -72,11 +75,11 @@ pub(crate) fn collect(
     rng: &mut dyn RngCore,
 ) -> Result<BeliefPoints, PbviError> {
     let mut points = BeliefPoints::default();
-    points.insert(pomdp.initial_belief().to_vec());
+    points.insert(Belief::new(pomdp.initial_belief().to_vec()));
     let mut controller = RandomController::new(pomdp.n_actions());
     let set = collect_beliefs(pomdp, &mut controller, steps, rng)?;
     for j in 0..set.len() {
-        points.insert(set.belief(j).to_vec());
+        points.insert(Belief::new(set.belief(j).to_vec()));
     }
     Ok(points)
 }

@@ -230,6 +230,7 @@ pub fn fast_informed_q(
         // acc[z * |A| + a'] = Σ_s' T(s'|s,a) O(z|s',a) Q(s',a'), over the
         // observations touched only.
         let mut acc = vec![0.0; nz * na];
+        let mut seen = vec![false; nz];
         let mut touched: Vec<usize> = Vec::new();
         for (a, slot) in out.iter_mut().enumerate() {
             let mut future = 0.0;
@@ -241,7 +242,8 @@ pub fn fast_informed_q(
                     for (&z, &o) in zs.iter().zip(os) {
                         let z = z as usize;
                         let cell = &mut acc[z * na..(z + 1) * na];
-                        if !touched.contains(&z) {
+                        if !seen[z] {
+                            seen[z] = true;
                             touched.push(z);
                         }
                         let w = t * o;
@@ -255,6 +257,7 @@ pub fn fast_informed_q(
                     let cell = &mut acc[z * na..(z + 1) * na];
                     future += max_of(cell);
                     cell.fill(0.0);
+                    seen[z] = false;
                 }
                 touched.clear();
             }

@@ -219,7 +219,7 @@ pub fn solve_with_progress(
         upper_backups: 0,
     };
     let b0 = state.beliefs.get(0).clone();
-    state.add_upper_point(b0.dense().to_vec());
+    state.add_upper_point(b0);
 
     let mut history = vec![state.record(0, start)];
     progress(&history[0]);
@@ -285,7 +285,7 @@ impl State<'_> {
     }
 
     /// Adds an upper point (valued by the current bound) unless present.
-    fn add_upper_point(&mut self, belief: Vec<f64>) -> usize {
+    fn add_upper_point(&mut self, belief: Belief) -> usize {
         let (i, new) = self.upper_points.insert(belief);
         if new {
             let b = self.upper_points.get(i).clone();
@@ -330,17 +330,15 @@ impl State<'_> {
             };
             let mut next: Option<(f64, Belief)> = None;
             for (_, u) in successors(self.pomdp, &b, action) {
-                let mass: f64 = u.support().iter().map(|&s| u.dense()[s as usize]).sum();
+                let mass = u.mass();
                 let excess = self.upper.value(&u) - self.lower_value(&u) - mass * next_threshold;
                 if excess > 0.0 && next.as_ref().is_none_or(|(g, _)| excess > *g) {
                     next = Some((excess, u));
                 }
             }
             let Some((_, u)) = next else { break };
-            let mass: f64 = u.support().iter().map(|&s| u.dense()[s as usize]).sum();
-            let j = self.add_upper_point(u.dense().iter().map(|p| p / mass).collect());
-            self.beliefs
-                .insert(self.upper_points.get(j).dense().to_vec());
+            let j = self.add_upper_point(u.normalised());
+            self.beliefs.insert(self.upper_points.get(j).clone());
             path.push(j);
             threshold = next_threshold;
         }
@@ -409,14 +407,18 @@ impl State<'_> {
 /// forever), `α_a = R(·,a) + γ T_a α_a` with no future after an episode's
 /// end, iterated from 0. With γ < 1 the iterate, lowered by the contraction
 /// slack `γ/(1−γ)·residual`, is a lower bound whether or not it converged;
-/// with γ = 1 an action is kept only if its values converge (it reaches an
-/// episode end from every state).
+/// with γ = 1 an action is kept only if an episode end is reachable under it
+/// from every state (then the chain ends with probability 1 and the value
+/// is finite) and its values converge.
 fn blind_lower_bound(pomdp: &Pomdp, params: &BoundsParams) -> Result<AlphaVectors, PbviError> {
     let (ns, na) = (pomdp.n_states(), pomdp.n_actions());
     let gamma = pomdp.discount();
     let blind: Vec<Option<Vec<f64>>> = (0..na)
         .into_par_iter()
         .map(|a| {
+            if gamma >= 1.0 && !always_ends(pomdp, a) {
+                return None;
+            }
             let t = pomdp.transition(a);
             let mut alpha = vec![0.0; ns];
             let mut residual = f64::INFINITY;
@@ -467,4 +469,21 @@ fn blind_lower_bound(pomdp: &Pomdp, params: &BoundsParams) -> Result<AlphaVector
         return Err(PbviError::NoInitialLowerBound);
     }
     Ok(alphas)
+}
+
+/// Whether, repeating `action`, an episode end is reachable from every state.
+fn always_ends(pomdp: &Pomdp, action: usize) -> bool {
+    let ns = pomdp.n_states();
+    let predecessors = pomdp.transition(action).transpose();
+    let mut reaches: Vec<bool> = (0..ns).map(|s| ends_episode(pomdp, s, action)).collect();
+    let mut stack: Vec<usize> = (0..ns).filter(|&s| reaches[s]).collect();
+    while let Some(s) = stack.pop() {
+        for &p in predecessors.row(s).0 {
+            if !reaches[p as usize] {
+                reaches[p as usize] = true;
+                stack.push(p as usize);
+            }
+        }
+    }
+    reaches.into_iter().all(|r| r)
 }

@@ -55,10 +55,7 @@ impl SawtoothBound {
     /// Stores point `i` (`i == n_points()` appends) with upper value `value`.
     pub fn set(&mut self, i: usize, belief: &Belief, value: f64) {
         let support = belief.support().to_vec();
-        let inverse: Vec<f64> = support
-            .iter()
-            .map(|&s| 1.0 / belief.dense()[s as usize])
-            .collect();
+        let inverse: Vec<f64> = belief.values().iter().map(|p| 1.0 / p).collect();
         let excess = value - belief.dot(&self.corners);
         let point = Point {
             support,
@@ -75,18 +72,33 @@ impl SawtoothBound {
 
     /// UB at a (possibly unnormalised) belief.
     pub fn value(&self, belief: &Belief) -> f64 {
+        let dense = belief.to_dense();
         let mut best_excess = 0.0_f64;
         for p in self.points.iter().filter(|p| p.excess < 0.0) {
-            let mut ratio = f64::INFINITY;
-            for (&s, &inv) in p.support.iter().zip(&p.inverse) {
-                ratio = ratio.min(belief.dense()[s as usize] * inv);
-                if ratio == 0.0 {
-                    break;
-                }
-            }
-            best_excess = best_excess.min(ratio * p.excess);
+            best_excess = best_excess.min(ratio(p, &dense) * p.excess);
         }
         let sawtooth = belief.dot(&self.corners) + best_excess;
-        sawtooth.min(self.fib.value(belief.dense()))
+        let fib = (0..self.fib.n_actions())
+            .map(|a| {
+                belief
+                    .iter()
+                    .map(|(s, q)| q * self.fib.q(s, a))
+                    .sum::<f64>()
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        sawtooth.min(fib)
     }
+}
+
+/// `φ(b) = min_{s ∈ supp p} b(s) / p(s)` with b dense (0 as soon as b
+/// misses a state of p's support).
+fn ratio(point: &Point, dense: &[f64]) -> f64 {
+    let mut ratio = f64::INFINITY;
+    for (&s, &inv) in point.support.iter().zip(&point.inverse) {
+        ratio = ratio.min(dense[s as usize] * inv);
+        if ratio == 0.0 {
+            break;
+        }
+    }
+    ratio
 }
