@@ -1,6 +1,12 @@
 //! Model files: an 8-byte magic, a format version, the model kind, then the
 //! bincode 2 (serde) body. Anything else — a truncated file, another
 //! format, another kind of model — is an error.
+//!
+//! Memory is bounded: the body is decoded with bincode's size limit at
+//! [`MAX_MODEL_BYTES`] (the decoder counts the memory every value it decodes
+//! takes and stops past the limit), and vectors grow only as their elements
+//! are actually read, so a damaged length costs at most the bytes the file
+//! really holds. The loaders then check the decoded sizes against each other.
 
 use std::io::{Read, Write};
 use std::path::Path;
@@ -14,6 +20,10 @@ use crate::EpcaError;
 pub const MAGIC: &[u8; 8] = b"EPCAMODL";
 /// Version of the layout after the magic.
 pub const FORMAT_VERSION: u32 = 1;
+
+/// The most memory a model body may decode to: 2 GiB (a model of 20,000
+/// states, 20 bases and 10⁵ training beliefs takes about 20 MB).
+pub(crate) const MAX_MODEL_BYTES: usize = 2 << 30;
 
 pub(crate) fn write_model<T: Serialize>(
     mut w: impl Write,
@@ -69,8 +79,14 @@ pub(crate) fn read_model<T: DeserializeOwned>(
             String::from_utf8_lossy(&found)
         )));
     }
-    bincode::serde::decode_from_std_read(&mut r, bincode::config::standard())
-        .map_err(|e| EpcaError::Format(format!("the body is truncated or corrupted ({e})")))
+    let config = bincode::config::standard().with_limit::<MAX_MODEL_BYTES>();
+    bincode::serde::decode_from_std_read(&mut r, config).map_err(|e| match e {
+        bincode::error::DecodeError::LimitExceeded => EpcaError::Format(format!(
+            "the body would decode to more than {} GiB, the limit for a model file",
+            MAX_MODEL_BYTES >> 30
+        )),
+        e => EpcaError::Format(format!("the body is truncated or corrupted ({e})")),
+    })
 }
 
 /// Writes through a temporary file and renames, so a crash never leaves a

@@ -87,3 +87,46 @@ fn truncated_foreign_and_mismatched_files_are_errors() {
         Err(EpcaError::Io(_))
     ));
 }
+
+#[test]
+fn damaged_lengths_anywhere_are_format_errors_not_aborts() {
+    // Issue 16 found saved POMDP models aborting on a damaged length; the
+    // same damage here: every byte after the magic set to every varint
+    // prefix (0xFB..=0xFE announce 2-, 4-, 8- and 16-byte integers) or to
+    // 0xFF loads or fails with a format error; none panics or aborts.
+    let (v, d) = data();
+    let dist = Distributions::new(&v, d).unwrap();
+    let m = Epca::params(2).max_iterations(3).fit(dist).unwrap();
+    let mut bytes = Vec::new();
+    m.save(&mut bytes).unwrap();
+    let mut pca_bytes = Vec::new();
+    Pca::params(2)
+        .fit(dist)
+        .unwrap()
+        .save(&mut pca_bytes)
+        .unwrap();
+    let mut refused = 0;
+    for at in 8..bytes.len().max(pca_bytes.len()) {
+        for prefix in [0xFB, 0xFC, 0xFD, 0xFE, 0xFF] {
+            if at < bytes.len() {
+                let mut damaged = bytes.clone();
+                damaged[at] = prefix;
+                match EpcaModel::<Exponential>::load(damaged.as_slice()) {
+                    Ok(_) => {}
+                    Err(EpcaError::Format(_)) => refused += 1,
+                    Err(other) => panic!("byte {at} = {prefix:#x}: {other:?}"),
+                }
+            }
+            if at < pca_bytes.len() {
+                let mut damaged = pca_bytes.clone();
+                damaged[at] = prefix;
+                match PcaModel::load(damaged.as_slice()) {
+                    Ok(_) => {}
+                    Err(EpcaError::Format(_)) => refused += 1,
+                    Err(other) => panic!("pca byte {at} = {prefix:#x}: {other:?}"),
+                }
+            }
+        }
+    }
+    assert!(refused > 0);
+}
