@@ -1,7 +1,9 @@
 //! `cargo xtask reproduce toy [--quick] [--out DIR] [--seed S] [--config FILE]`:
-//! regenerates the paper's experiments, figures and report.
+//! regenerates the paper's experiments, figures and report;
+//! `cargo xtask fuzz [TARGET] [--time S]` runs the fuzz targets.
 
 mod files;
+mod fuzz;
 mod plot;
 mod progress;
 mod stage;
@@ -27,6 +29,8 @@ struct Cli {
 enum Command {
     /// Runs one scenario end to end: data, figures (PNG + SVG), CSVs and report.md.
     Reproduce(ReproduceArgs),
+    /// Runs the cargo-fuzz targets of fuzz/ (nightly toolchain; see docs/reliability.md).
+    Fuzz(fuzz::FuzzArgs),
 }
 
 /// The scenarios of the paper.
@@ -70,6 +74,7 @@ fn workspace_root() -> PathBuf {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Fuzz(args) => fuzz::run(&workspace_root(), &args),
         Command::Reproduce(args) => {
             let root = workspace_root();
             let name = match args.scenario {

@@ -1,0 +1,268 @@
+//! `cargo xtask fuzz [TARGET] [--time S]`: runs the cargo-fuzz targets of
+//! `fuzz/` one at a time (nightly toolchain, `nice -n 19`, one libFuzzer
+//! job), after making their seed corpora, and prints what each run did.
+//!
+//! Seeds are made at run time under `fuzz/seeds/` (ignored by git): the
+//! `.pomdp` files of `../shared/data/pomdp` (when present) and `fixtures/`,
+//! the same models gzip-compressed and saved as `.bcpomdp`, and small E-PCA
+//! and PCA models fitted here. Each run's libFuzzer log is kept in
+//! `fuzz/logs/<target>.log` and one line per run is appended to
+//! `fuzz/logs/runs.csv`; a crash, hang or out-of-memory input is left in
+//! `fuzz/artifacts/<target>/` and fails the command.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, Result, bail, ensure};
+use epca::{Distributions, Epca, Gaussian, Pca};
+use pomdp_model::{format, saved};
+
+/// The fuzz targets, in the order they run.
+pub const TARGETS: [&str; 4] = ["pomdp_text", "pomdp_gzip", "saved_model", "epca_model"];
+
+/// Seeds larger than this are left out (they would slow every execution).
+const MAX_SEED_BYTES: u64 = 256 << 10;
+
+/// Options of `cargo xtask fuzz`.
+#[derive(Debug, clap::Args)]
+pub struct FuzzArgs {
+    /// One target (default: all, one after the other).
+    #[arg(value_parser = clap::builder::PossibleValuesParser::new(TARGETS))]
+    target: Option<String>,
+    /// Seconds per target (libFuzzer's -max_total_time).
+    #[arg(long, default_value_t = 300)]
+    time: u64,
+}
+
+/// Runs the chosen targets.
+pub fn run(root: &Path, args: &FuzzArgs) -> Result<()> {
+    ensure!(args.time > 0, "--time must be at least 1 second");
+    let probe = Command::new("cargo")
+        .args(["+nightly", "fuzz", "--version"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        bail!(
+            "cargo fuzz on the nightly toolchain is needed: `rustup toolchain install nightly` \
+             and `cargo install cargo-fuzz`"
+        );
+    }
+    let fuzz = root.join("fuzz");
+    let targets: Vec<&str> = match &args.target {
+        Some(t) => vec![t.as_str()],
+        None => TARGETS.to_vec(),
+    };
+    let mut failed = Vec::new();
+    for target in targets {
+        let seeds = fuzz.join("seeds").join(target);
+        let n = make_seeds(root, target, &seeds)?;
+        println!("== fuzz {target}: {n} seeds, {} s", args.time);
+        let stats = run_target(&fuzz, target, &seeds, args.time)?;
+        println!(
+            "   {} executions in {} s ({} per s), corpus {} inputs, peak RSS {} MB, {}",
+            stats.executions,
+            stats.seconds,
+            stats.executions / stats.seconds.max(1),
+            stats.corpus,
+            stats.peak_rss_mb,
+            if stats.ok { "no failure" } else { "FAILED" }
+        );
+        if !stats.ok {
+            failed.push(target);
+        }
+    }
+    ensure!(
+        failed.is_empty(),
+        "fuzz targets failed: {} (inputs in fuzz/artifacts/, logs in fuzz/logs/)",
+        failed.join(", ")
+    );
+    Ok(())
+}
+
+/// What one libFuzzer run reported.
+struct Stats {
+    executions: u64,
+    seconds: u64,
+    corpus: u64,
+    peak_rss_mb: u64,
+    ok: bool,
+}
+
+/// Builds and runs `target` for `seconds`; parses the final statistics of its log.
+fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<Stats> {
+    let corpus = fuzz.join("corpus").join(target);
+    let artifacts = fuzz.join("artifacts").join(target);
+    let logs = fuzz.join("logs");
+    for dir in [&corpus, &artifacts, &logs] {
+        fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let mut libfuzzer = vec![
+        "-jobs=1".to_owned(),
+        "-workers=1".to_owned(),
+        format!("-max_total_time={seconds}"),
+        "-timeout=10".to_owned(),
+        "-rss_limit_mb=2048".to_owned(),
+        "-max_len=65536".to_owned(),
+        "-print_final_stats=1".to_owned(),
+        format!("-artifact_prefix={}/", artifacts.display()),
+    ];
+    if target == "pomdp_text" {
+        libfuzzer.push(format!("-dict={}", fuzz.join("dict/pomdp.dict").display()));
+    }
+    // libFuzzer writes the job's output to fuzz-0.log in the working folder.
+    let status = Command::new("nice")
+        .args([
+            "-n",
+            "19",
+            "cargo",
+            "+nightly",
+            "fuzz",
+            "run",
+            "--sanitizer",
+            "none",
+        ])
+        .arg("--fuzz-dir")
+        .arg(fuzz)
+        .arg(target)
+        .arg(&corpus)
+        .arg(seeds)
+        .arg("--")
+        .args(&libfuzzer)
+        .current_dir(&logs)
+        .status()
+        .context("cannot run cargo fuzz")?;
+    let job_log = logs.join("fuzz-0.log");
+    let log_path = logs.join(format!("{target}.log"));
+    fs::rename(&job_log, &log_path).with_context(|| {
+        format!(
+            "no libFuzzer log {} (did the build fail?)",
+            job_log.display()
+        )
+    })?;
+    let log = fs::read_to_string(&log_path)?;
+    let stat = |name: &str| {
+        log.lines()
+            .filter_map(|l| l.strip_prefix(&format!("stat::{name}:")))
+            .filter_map(|v| v.trim().parse::<u64>().ok())
+            .next_back()
+            .unwrap_or(0)
+    };
+    let failures = fs::read_dir(&artifacts)?.filter_map(|e| e.ok()).count();
+    let stats = Stats {
+        executions: stat("number_of_executed_units"),
+        seconds: log
+            .lines()
+            .filter_map(|l| l.strip_prefix("Done "))
+            .filter_map(|l| l.split(" in ").nth(1))
+            .filter_map(|l| l.split_whitespace().next()?.parse().ok())
+            .next_back()
+            .unwrap_or(seconds),
+        corpus: fs::read_dir(&corpus)?.count() as u64,
+        peak_rss_mb: stat("peak_rss_mb"),
+        ok: status.success() && failures == 0,
+    };
+    let csv = logs.join("runs.csv");
+    let mut line = String::new();
+    if !csv.exists() {
+        line.push_str("target,seconds,executions,corpus,peak_rss_mb,failures\n");
+    }
+    line.push_str(&format!(
+        "{target},{},{},{},{},{failures}\n",
+        stats.seconds, stats.executions, stats.corpus, stats.peak_rss_mb
+    ));
+    use std::io::Write;
+    fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&csv)?
+        .write_all(line.as_bytes())?;
+    Ok(stats)
+}
+
+/// Fills `dir` with the seeds of `target`; returns how many.
+fn make_seeds(root: &Path, target: &str, dir: &Path) -> Result<usize> {
+    if dir.exists() {
+        fs::remove_dir_all(dir)?;
+    }
+    fs::create_dir_all(dir)?;
+    if target == "epca_model" {
+        return epca_seeds(dir);
+    }
+    let mut n = 0;
+    for path in pomdp_sources(root)? {
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        let stem = name.trim_end_matches(".gz");
+        match target {
+            "pomdp_text" => {
+                fs::copy(&path, dir.join(stem))?;
+            }
+            _ => {
+                let Ok(model) = format::read_pomdp_file(&path) else {
+                    continue;
+                };
+                if target == "pomdp_gzip" {
+                    format::write_pomdp_file(&model, dir.join(format!("{stem}.gz")))?;
+                } else {
+                    saved::save(&model, dir.join(format!("{stem}.bcpomdp")))?;
+                }
+            }
+        }
+        n += 1;
+    }
+    Ok(n)
+}
+
+/// The uncompressed `.pomdp` files of `fixtures/` and of the shared data
+/// folder (when present), up to [`MAX_SEED_BYTES`] each.
+fn pomdp_sources(root: &Path) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for dir in [root.join("fixtures"), root.join("../shared/data/pomdp")] {
+        let Ok(entries) = fs::read_dir(&dir) else {
+            println!("   (no seeds from {}: not found)", dir.display());
+            continue;
+        };
+        for entry in entries.filter_map(|e| e.ok()) {
+            let path = entry.path();
+            let name = path.to_string_lossy().to_ascii_lowercase();
+            let small = entry.metadata().is_ok_and(|m| m.len() <= MAX_SEED_BYTES);
+            if name.ends_with(".pomdp") && small {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
+/// Small E-PCA (exponential, normalised, Gaussian) and PCA models of
+/// distributions made here.
+fn epca_seeds(dir: &Path) -> Result<usize> {
+    let (d, n) = (6, 9);
+    let values: Vec<f64> = (0..d * n)
+        .map(|i| 1.0 + ((i * 7919) % 13) as f64)
+        .collect::<Vec<_>>()
+        .chunks(d)
+        .flat_map(|c| {
+            let s: f64 = c.iter().sum();
+            c.iter().map(move |v| v / s).collect::<Vec<_>>()
+        })
+        .collect();
+    let data = Distributions::new(&values, d)?;
+    let save = |name: &str, write: &dyn Fn(&mut Vec<u8>) -> Result<()>| -> Result<()> {
+        let mut bytes = Vec::new();
+        write(&mut bytes)?;
+        fs::write(dir.join(name), bytes)?;
+        Ok(())
+    };
+    let exp = Epca::params(2).max_iterations(5).fit(data)?;
+    save("exponential.model", &|b| Ok(exp.save(b)?))?;
+    let norm = Epca::normalized(2).max_iterations(5).fit(data)?;
+    save("normalized.model", &|b| Ok(norm.save(b)?))?;
+    let gauss = Epca::with_family::<Gaussian>(2)
+        .max_iterations(5)
+        .fit(data)?;
+    save("gaussian.model", &|b| Ok(gauss.save(b)?))?;
+    let pca = Pca::params(2).fit(data)?;
+    save("pca.model", &|b| Ok(pca.save(b)?))?;
+    Ok(4)
+}
