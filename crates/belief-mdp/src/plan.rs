@@ -12,7 +12,7 @@ use fvi::{
 
 use crate::params::{Checked, PlanParams};
 use crate::support::{self, BoundingBox, SupportKind};
-use crate::{BeliefMdp, BeliefMdpError};
+use crate::{BeliefKnn, BeliefMdp, BeliefMdpError};
 
 /// The averager over the support points B̃*: a regular grid, or k nearest
 /// neighbours over an arbitrary point set.
@@ -22,6 +22,8 @@ pub enum SupportAverager {
     Grid(GridAverager),
     /// k-nearest-neighbour over training points (and grid nodes).
     Knn(KnnAverager),
+    /// k-nearest-neighbour between reconstructed beliefs ([`BeliefKnn`]).
+    Belief(BeliefKnn),
 }
 
 impl Averager for SupportAverager {
@@ -29,6 +31,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.n_points(),
             Self::Knn(k) => k.n_points(),
+            Self::Belief(b) => b.n_points(),
         }
     }
 
@@ -36,6 +39,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.dim(),
             Self::Knn(k) => k.dim(),
+            Self::Belief(b) => b.dim(),
         }
     }
 
@@ -43,6 +47,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.point(i),
             Self::Knn(k) => k.point(i),
+            Self::Belief(b) => b.point(i),
         }
     }
 
@@ -50,6 +55,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.weights(x, out),
             Self::Knn(k) => k.weights(x, out),
+            Self::Belief(b) => b.weights(x, out),
         }
     }
 
@@ -57,6 +63,7 @@ impl Averager for SupportAverager {
         match self {
             Self::Grid(g) => g.nearest_point(x),
             Self::Knn(k) => k.nearest_point(x),
+            Self::Belief(b) => b.nearest_point(x),
         }
     }
 }
@@ -77,6 +84,7 @@ impl SupportAverager {
             Self::Grid(g) if g.mode() == GridMode::Cell => 1,
             Self::Grid(g) => 1 << g.counts().iter().filter(|&&c| c > 1).count().min(30),
             Self::Knn(k) => k.k(),
+            Self::Belief(b) => b.k(),
         }
     }
 }
