@@ -1,9 +1,16 @@
 //! The `beliefcomp` command line: check, convert, compress and solve POMDPs
 //! in Cassandra's `.pomdp` format (or saved models) and belief data in CSV.
 
+#![recursion_limit = "256"]
+
+mod bases;
 mod check;
+mod checks;
 mod compress;
 mod convert;
+mod evaluate;
+mod perseus;
+mod saved_plan;
 mod solve;
 
 use std::process::ExitCode;
@@ -28,6 +35,8 @@ enum Command {
     Compress(compress::CompressArgs),
     /// Collect beliefs, compress, build the belief MDP, solve it and evaluate the policy.
     Solve(solve::SolveArgs),
+    /// Re-evaluate a plan saved by `solve --save-plan` on a model.
+    Evaluate(evaluate::EvaluateArgs),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +46,7 @@ fn main() -> ExitCode {
         Command::Convert(args) => convert::run(args),
         Command::Compress(args) => compress::run(args),
         Command::Solve(args) => solve::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

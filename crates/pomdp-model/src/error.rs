@@ -116,6 +116,24 @@ pub enum ModelError {
         /// What is wrong.
         message: String,
     },
+    /// A file whose model would need more memory than the reader's
+    /// [`crate::ReadLimits`] allow (a saved model; `.pomdp` text reports it as
+    /// a [`ModelError::Parse`] at the statement responsible).
+    #[error("{file}: {message}")]
+    ExceedsReadLimits {
+        /// The file name.
+        file: String,
+        /// What would need how much, and the limit.
+        message: String,
+    },
+    /// A parameter out of its allowed range.
+    #[error("invalid parameter `{name}`: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// Why the value is refused and what is allowed.
+        reason: String,
+    },
     /// A model that cannot be written in the requested format (e.g. a name
     /// the `.pomdp` grammar cannot express).
     #[error("cannot write the model: {0}")]
