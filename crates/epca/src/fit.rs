@@ -31,7 +31,54 @@ impl<F: Family> EpcaValidParams<F> {
         data: Distributions<'_>,
         observer: impl FnMut(&IterationReport),
     ) -> Result<EpcaModel<F>, EpcaError> {
-        run(self, data, observer, Path::Batched)
+        run(self, data, observer, Path::Batched, None)
+    }
+
+    /// Like [`EpcaValidParams::fit`], with the first start warm: the bases
+    /// and coordinates of `previous` (a fit with one basis fewer to the same
+    /// data) plus one new basis and coordinate row drawn as a random start
+    /// would draw them; the other `restarts − 1` starts are random. The
+    /// lowest penalised objective wins, as always. Fitting l = 1, 2, … this
+    /// way starts every fit near the previous optimum, which (with zeros in
+    /// the data, where no finite optimum exists) keeps the error table from
+    /// rising where a cold start would stall in a worse local minimum.
+    ///
+    /// # Errors
+    /// As [`EpcaValidParams::fit`], and [`EpcaError::SizeMismatch`] when
+    /// `previous` has other than l − 1 bases or another data shape.
+    pub fn fit_extending(
+        &self,
+        data: Distributions<'_>,
+        previous: &EpcaModel<F>,
+    ) -> Result<EpcaModel<F>, EpcaError> {
+        let l = self.n_bases();
+        let checks = [
+            (
+                "bases of the warm-start model (l - 1)",
+                l - 1,
+                crate::Compressor::n_bases(previous),
+            ),
+            (
+                "states of the warm-start model",
+                data.n_rows(),
+                crate::Compressor::dim(previous),
+            ),
+            (
+                "training distributions of the warm-start model",
+                data.n_cols(),
+                previous.n_train(),
+            ),
+        ];
+        for (what, expected, found) in checks {
+            if expected != found {
+                return Err(EpcaError::SizeMismatch {
+                    what,
+                    expected,
+                    found,
+                });
+            }
+        }
+        run(self, data, |_| {}, Path::Batched, Some(previous))
     }
 
     /// The straightforward implementation: one column of B̃ or row of U at a
@@ -42,7 +89,7 @@ impl<F: Family> EpcaValidParams<F> {
         data: Distributions<'_>,
         observer: impl FnMut(&IterationReport),
     ) -> Result<EpcaModel<F>, EpcaError> {
-        run(self, data, observer, Path::Unbatched)
+        run(self, data, observer, Path::Unbatched, None)
     }
 }
 
@@ -185,11 +232,30 @@ fn unbatched_total<F: Family>(p: &Problem, st: &State, s: Sweep) -> f64 {
     total
 }
 
+/// A random start whose first l − 1 bases and coordinate rows are those of
+/// `previous` (the new basis and coordinate row stay as drawn).
+fn extend_start<F: Family>(
+    mut st: State,
+    previous: &EpcaModel<F>,
+    d: usize,
+    n: usize,
+    l: usize,
+) -> State {
+    st.u[..d * (l - 1)].copy_from_slice(previous.basis());
+    let old = previous.coordinates();
+    for j in 0..n {
+        st.bt[j * l..j * l + l - 1].copy_from_slice(&old[j * (l - 1)..(j + 1) * (l - 1)]);
+    }
+    st.offsets.copy_from_slice(previous.offsets());
+    st
+}
+
 fn run<F: Family>(
     params: &EpcaValidParams<F>,
     data: Distributions<'_>,
     mut observer: impl FnMut(&IterationReport),
     path: Path,
+    warm: Option<&EpcaModel<F>>,
 ) -> Result<EpcaModel<F>, EpcaError> {
     let (d, n, l) = (data.n_rows(), data.n_cols(), params.n_bases());
     if l > d {
@@ -212,6 +278,10 @@ fn run<F: Family>(
             params.init_scale(),
             path == Path::Batched,
         );
+        let st = match warm {
+            Some(previous) if restart == 0 => extend_start(st, previous, d, n, l),
+            _ => st,
+        };
         let (st, history, last, divergence, stop) =
             run_start(params, &p, st, restart, path, &mut observer);
         finals.push(last);

@@ -425,3 +425,42 @@ fn orthonormalisation_gives_the_same_bits_whatever_the_thread_count() {
     assert_eq!(a.basis(), b.basis());
     assert_eq!(a.coordinates(), b.coordinates());
 }
+
+#[test]
+fn a_warm_start_from_one_basis_fewer_never_ends_above_it() {
+    // The warm start begins at the previous fit (plus a small random basis),
+    // and sweeps never raise the objective, so it cannot end above it.
+    let (d, n) = (30, 40);
+    let data = common::blobs(3, d, n);
+    let dist = Distributions::new(&data, d).unwrap();
+    let params = |l: usize| Epca::params(l).max_iterations(40).tolerance(0.0).seed(7);
+    let mut previous = params(1).fit(dist).unwrap();
+    for l in 2..=5 {
+        let warm = params(l)
+            .check()
+            .unwrap()
+            .fit_extending(dist, &previous)
+            .unwrap();
+        let (before, after) = (previous.info().divergence, warm.info().divergence);
+        assert!(
+            after <= before * (1.0 + 1e-9) + 1e-9,
+            "{l} bases: divergence {after} above the {} -basis {before}",
+            l - 1
+        );
+        assert_eq!(warm.info().best_restart, 0);
+        previous = warm;
+    }
+    // The warm model must have exactly one basis fewer, on the same data.
+    let err = params(3)
+        .check()
+        .unwrap()
+        .fit_extending(dist, &params(1).fit(dist).unwrap());
+    assert!(matches!(
+        err,
+        Err(EpcaError::SizeMismatch {
+            expected: 2,
+            found: 1,
+            ..
+        })
+    ));
+}

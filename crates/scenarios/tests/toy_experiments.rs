@@ -47,7 +47,7 @@ fn epca_with_four_bases_reconstructs_the_collected_beliefs() {
     let toy = Toy::new(s.model.clone()).unwrap();
     let beliefs = collect_toy_beliefs(&toy, &s.collection, 11).unwrap();
     assert_eq!(beliefs.belief(0), toy.pomdp().initial_belief());
-    let model = fit_epca(&beliefs, 4, &s.epca, 12).unwrap();
+    let model = fit_epca(&beliefs, 4, &s.epca, 12, None).unwrap();
     let row = error_row("epca", &model, &beliefs).unwrap();
     assert!(
         row.mean_kl < 0.05,
@@ -75,7 +75,7 @@ fn the_epca_policy_beats_the_ml_heuristic_beyond_the_trial_noise() {
     s.trials = 1000;
     let toy = Toy::new(s.model.clone()).unwrap();
     let training = collect_toy_beliefs(&toy, &s.collection, 21).unwrap();
-    let model = fit_epca(&training, 4, &s.epca, 22).unwrap();
+    let model = fit_epca(&training, 4, &s.epca, 22, None).unwrap();
     let epca =
         evaluate_compressed(&toy, "epca", &model, &training, Support::Training, &s, 23).unwrap();
     let ml = evaluate_heuristic(&toy, Heuristic::Ml, &s, 23).unwrap();

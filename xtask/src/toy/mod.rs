@@ -163,10 +163,14 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         )?);
         bar.inc(1);
     }
+    let mut previous_fp = String::new();
     for l in 1..=c.max_bases {
         bar.set_message(format!("epca, {l} bases"));
-        let fp = stages.fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca))?;
-        epca.push(cached_model(
+        // A warm-started fit depends on the previous one, so on its stamp.
+        let fp =
+            stages.fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca, &previous_fp))?;
+        let warm = epca.last().filter(|_| c.epca.warm_start && l > 1);
+        let model = cached_model(
             &stages,
             &out.join(format!("models/epca-{l:02}.bin")),
             &format!("epca-{l:02}"),
@@ -174,8 +178,12 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &mut resumed,
             |p| Ok(p.map(EpcaModel::<Exponential>::load_file).transpose()?),
             |m, p| Ok(m.save_file(p)?),
-            || Ok(fit_epca(&beliefs, l, &c.epca, seeds.epca)?),
-        )?);
+            || Ok(fit_epca(&beliefs, l, &c.epca, seeds.epca, warm)?),
+        )?;
+        epca.push(model);
+        if c.epca.warm_start {
+            previous_fp = fp;
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -253,7 +261,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         let results = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
             let (small, training, seed) = (&small, &training, seeds.trials);
             if method == "epca" {
-                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca)?;
+                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
                 score_compressed(small, method, &model, training, support, p, seed)
             } else {
                 let model = fit_pca(training, bases)?;

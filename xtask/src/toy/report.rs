@@ -133,17 +133,46 @@ pub fn render(m: &Measured) -> Result<String> {
          renormalised first, footnote 4). Squared L2: on the reconstruction each method \
          minimises — PCA's raw linear U·b̃ (footnote 4 is not applied), E-PCA's eq. 28."
     );
-    let _ = writeln!(s, "\nE-PCA fits (sweeps, stop reason):");
+    let warm = c.epca.warm_start;
+    let _ = writeln!(
+        s,
+        "\nE-PCA fits (sweeps and stop reason of the start kept; {} start(s) per fit{}):",
+        c.epca.restarts,
+        if warm {
+            ", the first extending the fit with one basis fewer, the others random"
+        } else {
+            ", all random"
+        }
+    );
     for model in &m.epca {
         let info = model.info();
+        let l = epca::Compressor::n_bases(model);
+        let kept = if warm && l > 1 && info.best_restart == 0 {
+            "warm start".to_string()
+        } else {
+            format!("start {}", info.best_restart + 1)
+        };
         let _ = write!(
             s,
-            " {} bases: {} ({:?});",
-            epca::Compressor::n_bases(model),
-            info.iterations,
-            info.stop
+            " {l} bases: {} ({:?}, {kept});",
+            info.iterations, info.stop
         );
     }
+    let rising: Vec<usize> = (2..=c.max_bases)
+        .filter(|&l| match (row(m, "epca", l - 1), row(m, "epca", l)) {
+            (Some(a), Some(b)) => b.mean_kl > a.mean_kl,
+            _ => false,
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "\n\nE-PCA's mean KL {}.",
+        if rising.is_empty() {
+            "does not increase with the number of bases anywhere in this table".to_string()
+        } else {
+            format!("increases from l − 1 to l bases at l = {rising:?}")
+        }
+    );
     let _ = writeln!(s, "\n\n## Policies (policy.csv, policy-grid.csv)\n");
     let _ = writeln!(
         s,

@@ -51,19 +51,28 @@ pub fn fit_pca(beliefs: &BeliefSet, bases: usize) -> Result<PcaModel, ScenarioEr
 }
 
 /// E-PCA with the exponential link (eq. 6-8) and `bases` bases, fitted by
-/// Gordon's alternating Newton steps (eq. 26-27).
+/// Gordon's alternating Newton steps (eq. 26-27), `settings.restarts`
+/// starts, the lowest penalised objective kept. With `previous` (the fit
+/// with `bases − 1` to the same beliefs) the first start extends it
+/// ([`epca::EpcaValidParams::fit_extending`]).
 pub fn fit_epca(
     beliefs: &BeliefSet,
     bases: usize,
     settings: &EpcaSettings,
     seed: u64,
+    previous: Option<&EpcaModel<Exponential>>,
 ) -> Result<EpcaModel<Exponential>, ScenarioError> {
-    Ok(Epca::params(bases)
+    let params = Epca::params(bases)
         .max_iterations(settings.max_iterations)
         .tolerance(settings.tolerance)
         .restarts(settings.restarts)
         .seed(seed)
-        .fit(distributions(beliefs)?)?)
+        .check()?;
+    let data = distributions(beliefs)?;
+    Ok(match previous {
+        Some(previous) => params.fit_extending(data, previous)?,
+        None => params.fit(data)?,
+    })
 }
 
 /// The reconstruction errors of a fitted model on its training beliefs, as
@@ -84,7 +93,8 @@ pub fn error_row<M: FittedModel>(
     Ok(ErrorRow::new(method, model.n_bases(), &errors))
 }
 
-/// The full table of Figures 9 and 11(a): PCA then E-PCA, bases 1..=`max_bases`.
+/// The full table of Figures 9 and 11(a): PCA then E-PCA, bases 1..=`max_bases`
+/// (E-PCA warm-started from the previous fit when `settings.warm_start`).
 pub fn compression_table(
     beliefs: &BeliefSet,
     max_bases: usize,
@@ -95,12 +105,12 @@ pub fn compression_table(
     for l in 1..=max_bases {
         rows.push(error_row("pca", &fit_pca(beliefs, l)?, beliefs)?);
     }
+    let mut previous = None;
     for l in 1..=max_bases {
-        rows.push(error_row(
-            "epca",
-            &fit_epca(beliefs, l, settings, seed)?,
-            beliefs,
-        )?);
+        let warm = previous.as_ref().filter(|_| settings.warm_start);
+        let model = fit_epca(beliefs, l, settings, seed, warm)?;
+        rows.push(error_row("epca", &model, beliefs)?);
+        previous = Some(model);
     }
     Ok(rows)
 }

@@ -27,6 +27,11 @@ pub struct EpcaSettings {
     pub tolerance: f64,
     /// Random restarts; the lowest penalised objective is kept.
     pub restarts: usize,
+    /// Whether the fit with l bases starts (its first start) from the fit
+    /// with l − 1 (bases 1..=max of the compression experiment, fitted in
+    /// order), so the error table does not rise where a cold start stalls.
+    #[serde(default)]
+    pub warm_start: bool,
 }
 
 /// The compression experiment (Figures 8-11) on the large instance.
