@@ -76,8 +76,17 @@ fn the_epca_policy_beats_the_ml_heuristic_beyond_the_trial_noise() {
     let toy = Toy::new(s.model.clone()).unwrap();
     let training = collect_toy_beliefs(&toy, &s.collection, 21).unwrap();
     let model = fit_epca(&training, 4, &s.epca, 22, None).unwrap();
-    let epca =
-        evaluate_compressed(&toy, "epca", &model, &training, Support::Training, &s, 23).unwrap();
+    let epca = evaluate_compressed(
+        &toy,
+        "epca",
+        &model,
+        &training,
+        Support::Training,
+        &s,
+        23,
+        24,
+    )
+    .unwrap();
     let ml = evaluate_heuristic(&toy, Heuristic::Ml, &s, 23).unwrap();
     assert_eq!(
         (epca.paper.trials, epca.lookahead.trials, ml.trials),

@@ -242,8 +242,9 @@ fn policy_series(results: &[&PolicyResult], label: &str, span: (f64, f64), dashe
     if let [r] = results
         && r.row.bases.is_none()
     {
-        // A heuristic does not depend on the bases: a flat line across the plot.
-        return Series::dashed(label, vec![span.0, span.1], vec![r.row.mean_reward; 2])
+        // A heuristic does not depend on the bases: a flat solid line
+        // without markers across the plot.
+        return Series::line(label, vec![span.0, span.1], vec![r.row.mean_reward; 2])
             .with_errors(vec![half(r); 2]);
     }
     let x = results
@@ -277,8 +278,7 @@ fn fig15(m: &Measured, out: &Path) -> Result<()> {
     };
     let mut panel = Panel::new(
         format!(
-            "mean total reward, {} trials (bars: 95% CI); solid: paper's controller \
-             (compress, greedy on the low-dimensional model); dashed: lookahead on the exact belief",
+            "mean reward, {} trials (95% CI); with markers: paper's controller; dashed: lookahead",
             m.settings.policy.trials
         ),
         "number of bases",
@@ -301,7 +301,7 @@ fn fig15(m: &Measured, out: &Path) -> Result<()> {
     }
     Figure::new(
         format!(
-            "Figure 15: policies on the 40-state toy problem; support: {}",
+            "Figure 15: 40-state toy; support: {}",
             support_name(m.settings.policy.support, m.settings.policy.grid_points)
         ),
         1,
@@ -314,12 +314,8 @@ fn fig15(m: &Measured, out: &Path) -> Result<()> {
 /// How the support points B̃* of `policy.csv` were chosen, in words.
 pub fn support_name(support: Support, points: usize) -> String {
     match support {
-        Support::Grid => format!("regular grid of at most {points} nodes, multilinear"),
-        Support::Training => {
-            format!("at most {points} compressed training beliefs + b0, 1-nearest-neighbour")
-        }
-        Support::Both => {
-            format!("grid of at most {points} nodes and as many training beliefs, 1-NN")
-        }
+        Support::Grid => format!("regular grid <= {points} nodes, multilinear"),
+        Support::Training => format!("<= {points} training beliefs + b0, 1-NN"),
+        Support::Both => format!("<= {points} grid nodes + training beliefs, 1-NN"),
     }
 }

@@ -47,6 +47,7 @@ struct Seeds {
     policy_beliefs: u64,
     policy_epca: u64,
     trials: u64,
+    selection: u64,
 }
 
 impl Seeds {
@@ -57,6 +58,7 @@ impl Seeds {
             policy_beliefs: seed.wrapping_add(2),
             policy_epca: seed.wrapping_add(3),
             trials: seed.wrapping_add(4),
+            selection: seed.wrapping_add(5),
         }
     }
 }
@@ -238,8 +240,10 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         &p.support,
         p.grid_points,
         p.trials,
+        p.selection_trials,
         p.horizon,
         seeds.trials,
+        seeds.selection,
     );
     for (method, bases, support) in p
         .bases
@@ -259,13 +263,13 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &(&eval_inputs, &p.epca, seeds.policy_epca, support, bases),
         )?;
         let results = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
-            let (small, training, seed) = (&small, &training, seeds.trials);
+            let (small, training) = (&small, &training);
             if method == "epca" {
                 let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
-                score_compressed(small, method, &model, training, support, p, seed)
+                score_compressed(small, method, &model, training, support, p, seeds)
             } else {
                 let model = fit_pca(training, bases)?;
-                score_compressed(small, method, &model, training, support, p, seed)
+                score_compressed(small, method, &model, training, support, p, seeds)
             }
         })?;
         if grid {
@@ -425,11 +429,20 @@ fn score_compressed<C: FittedModel>(
     training: &BeliefSet,
     support: Support,
     p: &PolicySettings,
-    seed: u64,
+    seeds: Seeds,
 ) -> Result<Vec<PolicyResult>> {
     let t = Instant::now();
     let kl = error_row(method, compressor, training)?.mean_kl;
-    let c = evaluate_compressed(small, method, compressor, training, support, p, seed)?;
+    let c = evaluate_compressed(
+        small,
+        method,
+        compressor,
+        training,
+        support,
+        p,
+        seeds.trials,
+        seeds.selection,
+    )?;
     let seconds = t.elapsed().as_secs_f64();
     Ok([c.paper, c.lookahead]
         .into_iter()

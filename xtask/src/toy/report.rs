@@ -30,11 +30,18 @@ fn policy<'a>(m: &'a Measured, name: &str) -> Vec<&'a PolicyResult> {
         .collect()
 }
 
+/// The best number of bases, chosen on the selection trials (their own
+/// seed), never on the reported trials; `None` when none has selection
+/// scores.
 fn best<'a>(results: &[&'a PolicyResult]) -> Option<&'a PolicyResult> {
     results
         .iter()
         .copied()
-        .max_by(|a, b| a.row.mean_reward.total_cmp(&b.row.mean_reward))
+        .filter(|r| r.row.selection_mean.is_some())
+        .max_by(|a, b| {
+            let score = |r: &PolicyResult| r.row.selection_mean.unwrap_or(f64::NEG_INFINITY);
+            score(a).total_cmp(&score(b))
+        })
 }
 
 fn ci(r: &PolicyResult) -> String {
@@ -176,7 +183,7 @@ pub fn render(m: &Measured) -> Result<String> {
     let _ = writeln!(s, "\n\n## Policies (policy.csv, policy-grid.csv)\n");
     let _ = writeln!(
         s,
-        "| controller | support | mean reward | 95% CI | success rate | mean steps | support points | planned V(b0) | training KL | failures | fallbacks | seconds |"
+        "| controller | support | mean reward | 95% CI | selection-trials mean | success rate | mean steps | support points | planned V(b0) | training KL | failures | fallbacks | seconds |"
     );
     let _ = writeln!(
         s,
@@ -199,11 +206,12 @@ pub fn render(m: &Measured) -> Result<String> {
     {
         let _ = writeln!(
             s,
-            "| {} | {support} | {} | {} to {} | {:.3} | {:.1} | {} | {} | {} | {} | {} | {:.1} |",
+            "| {} | {support} | {} | {} to {} | {} | {:.3} | {:.1} | {} | {} | {} | {} | {} | {:.1} |",
             label(r),
             num(r.row.mean_reward),
             num(r.row.ci95_low),
             num(r.row.ci95_high),
+            r.row.selection_mean.map(num).unwrap_or_else(|| "-".into()),
             r.row.success_rate,
             r.row.mean_steps,
             r.support_points
@@ -222,7 +230,9 @@ pub fn render(m: &Measured) -> Result<String> {
          act greedily on the low-dimensional model at b̃); `-lookahead` rows plan on the same \
          values but value actions on the exact belief. Failures count failed compressions or \
          action evaluations, fallbacks the steps where every action failed and action 0 was \
-         taken; `seconds` is planning plus evaluating both controllers.\n"
+         taken; `seconds` is planning plus evaluating both controllers. The best number of bases \
+         of each method (the claims above) is chosen on the selection trials, which have their \
+         own seed; the reported mean is over the other, reported trials.\n"
     );
     controller_comparison(m, &mut s);
     let _ = writeln!(s, "\n## Run time\n");
@@ -258,15 +268,23 @@ fn low_probability_claim(m: &Measured, claims: &mut Vec<Claim>) -> Result<()> {
                 .filter(|&s| b[s] > 0.0)
                 .map(|s| (b[s] - r4[s]).abs() / b[s])
                 .fold(0.0, f64::max);
+            let (plo, phi) = (ex.peak_window.0 as usize, ex.peak_window.1 as usize);
+            let peak_error = |r: &[f64]| (plo..=phi).map(|s| (b[s] - r[s]).abs()).fold(0.0, f64::max);
+            let peak = b[plo..=phi].iter().copied().fold(0.0, f64::max);
             format!(
-                "{} Relative to the belief there (about {}), the {l4}-basis error is up to {:.0}%: E-PCA's exponential link keeps the reconstruction positive and of the right order in the tail, but not accurate to a few digits. The {l3}-basis reconstruction is further off there and visibly off at the peaks (fig11). How small the tail error gets depends on how far the tail reaches, which depends on our noise constants; the paper does not give its tail values.",
+                "{} Relative to the belief there (about {}), the {l4}-basis error is up to {:.0}%. Near the highest peak (states {plo} to {phi}, peak {}), the largest |b - r| is {} with {l3} bases and {} with {l4} bases ({:.1}% and {:.1}% of the peak). The paper does not give its tail values.",
                 if e4 <= 2e-9 * 10.0 {
                     format!("Holds: {} is of the order of the paper's 2e-9.", num(e4))
                 } else {
                     format!("Differs: {} is {:.0}x the paper's 2e-9 in absolute terms.", num(e4), e4 / 2e-9)
                 },
                 num(b[lo..=hi].iter().sum::<f64>() / (hi - lo + 1) as f64),
-                100.0 * relative
+                100.0 * relative,
+                num(peak),
+                num(peak_error(&ex.reconstructions.0)),
+                num(peak_error(r4)),
+                100.0 * peak_error(&ex.reconstructions.0) / peak,
+                100.0 * peak_error(r4) / peak
             )
         },
     });
@@ -439,8 +457,8 @@ fn policy_claims(m: &Measured, claims: &mut Vec<Claim>) {
         claims.push(Claim {
             paper: "The E-PCA policy does approximately twice as well as the maximum-likelihood heuristic (Figure 15).".into(),
             measured: format!(
-                "Best E-PCA ({}): {}. ML heuristic: {}. Ratio {:.2}; the confidence intervals {}.",
-                label(e), ci(e), ci(l), ratio,
+                "Best E-PCA, the paper's controller ({}, chosen on {} selection trials of their own seed): {}. ML heuristic: {}. Ratio {:.2}; the confidence intervals {}.",
+                label(e), m.settings.policy.selection_trials, ci(e), ci(l), ratio,
                 if separated { "do not overlap" } else { "overlap" }
             ),
             verdict: if separated && (1.5..=2.5).contains(&ratio) {
@@ -499,7 +517,7 @@ fn policy_claims(m: &Measured, claims: &mut Vec<Claim>) {
         claims.push(Claim {
             paper: "On this small problem conventional PCA fares reasonably well.".into(),
             measured: format!(
-                "Best PCA ({}): {}; best E-PCA: {}; ML: {}.",
+                "Best PCA, the paper's controller ({}, chosen on the selection trials): {}; best E-PCA: {}; ML: {}.",
                 label(pc), ci(pc), best_epca.map_or("-".into(), ci), ci(l)
             ),
             verdict: if pc.row.ci95_low > l.row.ci95_high {
@@ -532,12 +550,18 @@ fn policy_claims(m: &Measured, claims: &mut Vec<Claim>) {
             ),
             verdict: if best_epca.is_some_and(|e| e.row.ci95_low > g.row.ci95_high) {
                 format!(
-                    "Our regular grid does worse than the training-belief support, which is why policy.csv uses the latter. The grid plan promises {} at b0 but achieves {}, with {:.1} steps per trial against {:.1}: the planned values are optimistic and the online controller wastes steps. Our explanation: exact corridor sensing makes one corridor's probability exactly 0, which E-PCA approaches only with very large coordinates, so the bounding box of the coordinates is huge, a grid of {} nodes is coarse along every axis, and interpolation mixes beliefs that know their corridor with beliefs that do not. The paper gives no grid resolution; we report the deviation rather than tune it away.",
+                    "Our regular grid ({} nodes) does worse than the training-belief support, which is why policy.csv uses the latter. The grid plan's value at b0 is {} and it achieves {} ({}); it takes {:.1} steps per trial against {:.1} for the training-belief support. The paper gives no grid resolution; docs/toy.md gives our explanation (not measured by this run).",
+                    g.support_points.unwrap_or(0),
                     g.initial_value.map_or("-".into(), num),
                     num(g.row.mean_reward),
+                    match g.initial_value {
+                        Some(v) if v > g.row.ci95_high => "the plan is optimistic: its value lies above the achieved 95% CI",
+                        Some(v) if v < g.row.ci95_low => "the plan is pessimistic: its value lies below the achieved 95% CI",
+                        Some(_) => "the plan's value lies within the achieved 95% CI",
+                        None => "no planned value",
+                    },
                     g.row.mean_steps,
-                    best_epca.map_or(0.0, |e| e.row.mean_steps),
-                    g.support_points.unwrap_or(0)
+                    best_epca.map_or(0.0, |e| e.row.mean_steps)
                 )
             } else {
                 "The regular grid does as well as the training-belief support in this run.".into()
@@ -548,9 +572,9 @@ fn policy_claims(m: &Measured, claims: &mut Vec<Claim>) {
         claims.push(Claim {
             paper: "(Not in the paper.) QMDP, today's standard baseline.".into(),
             measured: format!("QMDP: {}, success rate {:.3}, {:.1} steps per trial.", ci(q), q.row.success_rate, q.row.mean_steps),
-            verdict: if q.row.success_rate == 0.0 {
+            verdict: if q.row.success_rate == 0.0 && q.row.mean_steps >= m.settings.policy.horizon as f64 {
                 format!(
-                    "QMDP assumes all uncertainty vanishes after one step, so it never pays for sense_corridor (which costs more than a move), and with both corridors equally likely declaring is worth less than moving on: it never declares and every trial runs to the {}-step horizon. The textbook QMDP failure on a problem that needs information gathering.",
+                    "No QMDP trial ended before the {}-step horizon, so QMDP never declared in this run (a declare ends the trial). QMDP assumes all uncertainty vanishes after one step, so it does not pay for information; the textbook QMDP failure on a problem that needs information gathering.",
                     m.settings.policy.horizon
                 )
             } else if ml.is_some_and(|l| q.row.ci95_low > l.row.ci95_high) {

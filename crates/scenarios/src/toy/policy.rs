@@ -53,6 +53,10 @@ pub struct PolicyRow {
     /// back to action 0.
     #[serde(default)]
     pub fallbacks: usize,
+    /// Mean reward on the selection trials (own seed), on which the best
+    /// number of bases is chosen; `None` for the heuristics.
+    #[serde(default)]
+    pub selection_mean: Option<f64>,
 }
 
 impl PolicyRow {
@@ -92,6 +96,7 @@ impl PolicyRow {
             success_rate: successes as f64 / eval.trials.len() as f64,
             failures: 0,
             fallbacks: 0,
+            selection_mean: None,
         }
     }
 
@@ -145,8 +150,16 @@ fn evaluation_settings(
     settings: &PolicySettings,
     seed: u64,
 ) -> Result<Checked<EvaluationParams>, BeliefMdpError> {
+    trials_settings(settings, settings.trials, seed)
+}
+
+fn trials_settings(
+    settings: &PolicySettings,
+    trials: usize,
+    seed: u64,
+) -> Result<Checked<EvaluationParams>, BeliefMdpError> {
     EvaluationParams {
-        trials: settings.trials,
+        trials,
         horizon: settings.horizon,
         seed,
     }
@@ -234,7 +247,10 @@ pub struct CompressedPolicy {
 /// iteration with γ = the model's discount) and evaluates both controllers
 /// on it over the same seeded trials: the paper's (compress, then greedy on
 /// the low-dimensional model at b̃) and the online lookahead (exact belief,
-/// one-step lookahead on V).
+/// one-step lookahead on V). Each is also run on `settings.selection_trials`
+/// trials seeded by `selection_seed` ([`PolicyRow::selection_mean`]), on
+/// which a caller chooses the best number of bases.
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate_compressed<C: Compressor>(
     toy: &Toy,
     method: &str,
@@ -243,6 +259,7 @@ pub fn evaluate_compressed<C: Compressor>(
     support: Support,
     settings: &PolicySettings,
     seed: u64,
+    selection_seed: u64,
 ) -> Result<CompressedPolicy, ScenarioError> {
     let mdp = BeliefMdp::new(toy.pomdp(), compressor)?;
     let coordinates = compress_beliefs(compressor, training)?;
@@ -263,15 +280,21 @@ pub fn evaluate_compressed<C: Compressor>(
     }
     let initial_value = plan.value_at(mdp.initial_coordinates())?;
     let bases = Some(compressor.n_bases());
+    let selection = trials_settings(settings, settings.selection_trials, selection_seed)?;
+    // The selection trials first: the failure counts then cover both sets.
     let paper = CompressedModelController::new(&mdp, &plan.averager, plan.values())?;
+    let paper_selection = evaluate(toy.pomdp(), || paper.clone(), &selection)?.mean;
     let eval = evaluate_with(toy, || paper.clone(), settings, seed)?;
-    let paper_row =
+    let mut paper_row =
         PolicyRow::from_evaluation(method, bases, &eval, toy).with_failures(paper.failures());
+    paper_row.selection_mean = Some(paper_selection);
     let lookahead = CompressedController::new(&mdp, &plan.averager, plan.values())?;
+    let lookahead_selection = evaluate(toy.pomdp(), || lookahead.clone(), &selection)?.mean;
     let eval = evaluate_with(toy, || lookahead.clone(), settings, seed)?;
-    let lookahead_row =
+    let mut lookahead_row =
         PolicyRow::from_evaluation(&format!("{method}-lookahead"), bases, &eval, toy)
             .with_failures(lookahead.failures());
+    lookahead_row.selection_mean = Some(lookahead_selection);
     Ok(CompressedPolicy {
         paper: paper_row,
         lookahead: lookahead_row,

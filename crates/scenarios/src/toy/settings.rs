@@ -84,6 +84,9 @@ pub struct PolicySettings {
     pub grid_comparison_bases: Vec<usize>,
     /// Trials per controller (the paper: 10,000).
     pub trials: usize,
+    /// Trials, on their own seed, on which the best number of bases of each
+    /// compressed method is chosen (so the reported trials do not choose it).
+    pub selection_trials: usize,
     /// Steps per trial at most (a trial ends at declare_goal).
     pub horizon: usize,
     /// Entropy bins of the AMDP.
@@ -116,6 +119,8 @@ pub struct QuickSettings {
     pub grid_comparison_bases: Vec<usize>,
     /// Trials per controller.
     pub trials: usize,
+    /// Selection trials per compressed controller.
+    pub selection_trials: usize,
     /// Beliefs sampled for the AMDP model.
     pub amdp_samples: usize,
 }
@@ -153,6 +158,7 @@ impl ToyExperiment {
         s.policy.grid_points = q.grid_points;
         s.policy.grid_comparison_bases = q.grid_comparison_bases.clone();
         s.policy.trials = q.trials;
+        s.policy.selection_trials = q.selection_trials;
         s.policy.amdp_samples = q.amdp_samples;
         s
     }
@@ -239,7 +245,11 @@ impl ToyExperiment {
                 ));
             }
         }
-        if p.trials < 2 || self.quick.trials < 2 {
+        if p.trials < 2
+            || self.quick.trials < 2
+            || p.selection_trials < 2
+            || self.quick.selection_trials < 2
+        {
             return bad("trials must be at least 2 (a confidence interval needs two)".into());
         }
         if p.horizon == 0 || p.grid_points == 0 || self.quick.grid_points == 0 {
