@@ -1,3 +1,7 @@
+#![doc = include_str!("../README.md")]
+//!
+//! ## In this crate
+//!
 //! The compressed belief space as a continuous MDP for fitted value iteration
 //! (Table 2), the online controller that filters the true belief and acts on
 //! its compression, and honest evaluation by simulation.
@@ -30,7 +34,7 @@ mod plan;
 pub mod refine;
 pub mod support;
 
-pub use belief_knn::BeliefKnn;
+pub use belief_knn::{BeliefKnn, BeliefLookahead};
 pub use controller::{CompressedController, ControllerFailures};
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, Trial, evaluate, run_trial, trial_rng};
