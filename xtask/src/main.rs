@@ -1,6 +1,7 @@
 //! `cargo xtask reproduce toy [--quick] [--out DIR] [--seed S] [--config FILE]`:
 //! regenerates the paper's experiments, figures and report.
 
+mod benchmarks;
 mod files;
 mod plot;
 mod progress;
@@ -27,6 +28,12 @@ struct Cli {
 enum Command {
     /// Runs one scenario end to end: data, figures (PNG + SVG), CSVs and report.md.
     Reproduce(ReproduceArgs),
+    /// Runs `beliefcomp solve` on the standard files and writes docs/benchmarks.md.
+    Benchmarks {
+        /// Folder of the .pomdp files.
+        #[arg(long, default_value = "../shared/data/pomdp")]
+        data: PathBuf,
+    },
 }
 
 /// The scenarios of the paper.
@@ -70,6 +77,10 @@ fn workspace_root() -> PathBuf {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Benchmarks { data } => {
+            let root = workspace_root();
+            benchmarks::run(&root, &root.join(data), &benchmarks::default_out(&root))
+        }
         Command::Reproduce(args) => {
             let root = workspace_root();
             let name = match args.scenario {

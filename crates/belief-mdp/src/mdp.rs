@@ -89,12 +89,15 @@ pub fn tabular_mdp(pomdp: &Pomdp) -> Result<TabularMdp, BeliefMdpError> {
                 };
             }
             let (cols, probs) = pomdp.transition(a).row(s);
+            // Rows of a file sum to one only to the model's tolerance (Tag:
+            // 1 + 1e-6); fvi wants a distribution to rounding.
+            let total: f64 = probs.iter().sum();
             TabularRow {
                 reward,
                 transitions: cols
                     .iter()
                     .map(|&c| c as usize)
-                    .zip(probs.iter().copied())
+                    .zip(probs.iter().map(|p| p / total))
                     .collect(),
                 terminal_probability: 0.0,
             }

@@ -295,12 +295,20 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     ) -> Result<f64, BeliefMdpError> {
         let model = self.model;
         let mut predicted = filter::predict(model, visible, belief, action)?;
-        let absorbed: f64 = predicted
-            .iter()
-            .zip(&self.absorbing)
-            .filter(|(_, a)| **a)
-            .map(|(p, _)| p)
-            .sum();
+        // A share of the predicted mass (rows of T may sum to 1 only to the
+        // model's tolerance, so it is measured against the total).
+        let absorbed: f64 = if self.absorbing.is_empty() {
+            0.0
+        } else {
+            let total: f64 = predicted.iter().sum();
+            predicted
+                .iter()
+                .zip(&self.absorbing)
+                .filter(|(_, a)| **a)
+                .map(|(p, _)| p)
+                .sum::<f64>()
+                / total
+        };
         if absorbed >= 1.0 - RESET_EPS {
             return Ok(mass);
         }
