@@ -2,6 +2,7 @@
 //! regenerates the paper's experiments, figures and report;
 //! `cargo xtask fuzz [TARGET] [--time S]` runs the fuzz targets.
 
+mod benchmarks;
 mod files;
 mod fuzz;
 mod plot;
@@ -31,6 +32,12 @@ enum Command {
     Reproduce(ReproduceArgs),
     /// Runs the cargo-fuzz targets of fuzz/ (nightly toolchain; see docs/reliability.md).
     Fuzz(fuzz::FuzzArgs),
+    /// Runs `beliefcomp solve` on the standard files and writes docs/benchmarks.md.
+    Benchmarks {
+        /// Folder of the .pomdp files.
+        #[arg(long, default_value = "../shared/data/pomdp")]
+        data: PathBuf,
+    },
 }
 
 /// The scenarios of the paper.
@@ -79,6 +86,10 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Fuzz(args) => fuzz::run(&workspace_root(), &args),
+        Command::Benchmarks { data } => {
+            let root = workspace_root();
+            benchmarks::run(&root, &root.join(data), &benchmarks::default_out(&root))
+        }
         Command::Reproduce(args) => {
             let root = workspace_root();
             let name = match args.scenario {
