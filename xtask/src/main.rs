@@ -6,6 +6,7 @@ mod plot;
 mod progress;
 mod stage;
 mod toy;
+mod wean;
 
 use std::path::PathBuf;
 
@@ -59,6 +60,10 @@ struct ReproduceArgs {
     /// Settings file (default: fixtures/<scenario>.toml in the workspace).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Map file, CARMEN or the project's text format (wean only; default:
+    /// ../shared/data/maps/thickwean.map when present, else fixtures/wean-like.map).
+    #[arg(long)]
+    map: Option<PathBuf>,
 }
 
 /// The workspace root (the parent of this crate's folder).
@@ -74,8 +79,9 @@ fn main() -> Result<()> {
             let root = workspace_root();
             let name = match args.scenario {
                 Scenario::Toy => "toy",
+                Scenario::Wean => "wean",
                 other => bail!(
-                    "`reproduce {}` is not implemented yet; only `toy` is",
+                    "`reproduce {}` is not implemented yet; only `toy` and `wean` are",
                     format!("{other:?}").to_lowercase()
                 ),
             };
@@ -83,6 +89,19 @@ fn main() -> Result<()> {
             let config = args
                 .config
                 .unwrap_or_else(|| root.join("fixtures").join(format!("{name}.toml")));
+            if args.scenario == Scenario::Wean {
+                return wean::reproduce(&wean::Options {
+                    out,
+                    config,
+                    map: args.map,
+                    root,
+                    seed: args.seed,
+                    quick: args.quick,
+                });
+            }
+            if args.map.is_some() {
+                bail!("--map applies to `reproduce wean` only");
+            }
             toy::reproduce(&toy::Options {
                 out,
                 config,

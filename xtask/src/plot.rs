@@ -22,6 +22,7 @@
 mod font;
 mod geometry;
 mod log_axis;
+pub mod map;
 mod render;
 
 use anyhow::{Context, Result, bail, ensure};

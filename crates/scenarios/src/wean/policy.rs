@@ -332,6 +332,7 @@ pub fn evaluate_corridor_compressed<C: Compressor>(
             }
             OnlineController::Table2 => {
                 let proto = CompressedModelController::new(&mdp, &plan.averager, plan.values())?;
+                let t = settings.table2_trials.min(t);
                 let trials = run_corridor_trials(nav, || proto.clone(), t, h, seed)?;
                 (
                     format!("{method}-table2"),

@@ -37,6 +37,10 @@ pub struct WeanPolicy {
     pub grid_points: usize,
     /// Trials per controller (the paper: 1,000).
     pub trials: usize,
+    /// Trials of the Table-2 controllers: the first this many of the same
+    /// seeded trials (each step projects a posterior for every observation
+    /// of the dense reconstruction, so they cost far more per step).
+    pub table2_trials: usize,
     /// Steps per trial at most (a trial ends at `at_goal`).
     pub horizon: usize,
     /// E-PCA fitting.
@@ -59,6 +63,10 @@ pub struct WeanQuick {
     pub grid_points: usize,
     /// Trials per controller.
     pub trials: usize,
+    /// Trials of the Table-2 controllers.
+    pub table2_trials: usize,
+    /// Steps per trial at most.
+    pub horizon: usize,
 }
 
 /// Everything `cargo xtask reproduce wean` reads.
@@ -96,6 +104,8 @@ impl WeanExperiment {
         s.policy.beliefs = q.policy_beliefs;
         s.policy.grid_points = q.grid_points;
         s.policy.trials = q.trials;
+        s.policy.table2_trials = q.table2_trials;
+        s.policy.horizon = q.horizon;
         s
     }
 
@@ -151,10 +161,21 @@ impl WeanExperiment {
                 p.bases
             ));
         }
-        if p.trials < 2 || self.quick.trials < 2 {
+        if p.table2_trials > p.trials || self.quick.table2_trials > self.quick.trials {
+            return bad("table2_trials must not exceed trials".into());
+        }
+        if p.trials < 2
+            || self.quick.trials < 2
+            || p.table2_trials < 2
+            || self.quick.table2_trials < 2
+        {
             return bad("trials must be at least 2 (a confidence interval needs two)".into());
         }
-        if p.horizon == 0 || p.grid_points == 0 || self.quick.grid_points == 0 {
+        if p.horizon == 0
+            || self.quick.horizon == 0
+            || p.grid_points == 0
+            || self.quick.grid_points == 0
+        {
             return bad("[policy] horizon and grid_points must be at least 1".into());
         }
         if self.quick.compression_beliefs < 2 || self.quick.epca_iterations == 0 {
