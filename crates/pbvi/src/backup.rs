@@ -17,12 +17,10 @@ pub(crate) fn successors(pomdp: &Pomdp, belief: &Belief, action: usize) -> Vec<(
     let ns = pomdp.n_states();
     let mut predicted = vec![0.0; ns];
     let t = pomdp.transition(action);
-    for &s in belief.support() {
-        let s = s as usize;
+    for (s, p) in belief.iter() {
         if ends_episode(pomdp, s, action) {
             continue;
         }
-        let p = belief.dense()[s];
         let (next, probs) = t.row(s);
         for (&s2, &q) in next.iter().zip(probs) {
             predicted[s2 as usize] += p * q;
@@ -32,15 +30,17 @@ pub(crate) fn successors(pomdp: &Pomdp, belief: &Belief, action: usize) -> Vec<(
     let mut out = Vec::new();
     for z in 0..pomdp.n_observations() {
         let (states, likelihoods) = by_z.row(z);
-        let mut u = vec![0.0; ns];
-        let mut mass = 0.0;
+        let mut support = Vec::new();
+        let mut values = Vec::new();
         for (&s2, &o) in states.iter().zip(likelihoods) {
             let v = o * predicted[s2 as usize];
-            u[s2 as usize] = v;
-            mass += v;
+            if v > 0.0 {
+                support.push(s2);
+                values.push(v);
+            }
         }
-        if mass > 0.0 {
-            out.push((z, Belief::new(u)));
+        if !support.is_empty() {
+            out.push((z, Belief::from_sparse(ns, support, values)));
         }
     }
     out
@@ -49,10 +49,42 @@ pub(crate) fn successors(pomdp: &Pomdp, belief: &Belief, action: usize) -> Vec<(
 /// `Σ_s b(s) R(s,a)`.
 fn expected_reward(pomdp: &Pomdp, belief: &Belief, action: usize) -> f64 {
     belief
-        .support()
         .iter()
-        .map(|&s| belief.dense()[s as usize] * pomdp.reward(s as usize, action))
+        .map(|(s, p)| p * pomdp.reward(s, action))
         .sum()
+}
+
+/// Alpha vectors laid out state by state (`|S| × K`), so that the values of
+/// all K vectors at a sparse belief accumulate over contiguous memory.
+pub(crate) struct ByState {
+    n_vectors: usize,
+    data: Vec<f64>,
+}
+
+impl ByState {
+    pub(crate) fn new(alphas: &AlphaVectors) -> Self {
+        let (ns, k) = (alphas.n_states(), alphas.len());
+        let mut data = vec![0.0; ns * k];
+        for j in 0..k {
+            for (s, &v) in alphas.vector(j).iter().enumerate() {
+                data[s * k + j] = v;
+            }
+        }
+        Self { n_vectors: k, data }
+    }
+
+    /// The index of the vector maximising `α · u` (the first on ties).
+    fn best(&self, u: &Belief, scratch: &mut [f64]) -> usize {
+        let k = self.n_vectors;
+        scratch.fill(0.0);
+        for (s, p) in u.iter() {
+            let row = &self.data[s * k..(s + 1) * k];
+            for (acc, &v) in scratch.iter_mut().zip(row) {
+                *acc += p * v;
+            }
+        }
+        crate::bounds::argmax(scratch)
+    }
 }
 
 /// A new alpha vector from the backup of `alphas` at `belief`
@@ -64,17 +96,19 @@ fn expected_reward(pomdp: &Pomdp, belief: &Belief, action: usize) -> f64 {
 pub(crate) fn lower_backup(
     pomdp: &Pomdp,
     alphas: &AlphaVectors,
+    by_state: &ByState,
     belief: &Belief,
 ) -> (Vec<f64>, usize, f64) {
     let ns = pomdp.n_states();
     let gamma = pomdp.discount();
     let mut best: Option<(Vec<f64>, usize, f64)> = None;
     let mut h = vec![0.0; ns];
+    let mut scratch = vec![0.0; alphas.len()];
     for a in 0..pomdp.n_actions() {
         // g_az for every z: the best vector at u_az (vector 0 where z is impossible).
         let mut chosen = vec![0usize; pomdp.n_observations()];
         for (z, u) in successors(pomdp, belief, a) {
-            chosen[z] = alphas.best(&u).map_or(0, |(k, _)| k);
+            chosen[z] = by_state.best(&u, &mut scratch);
         }
         // h(s') = Σ_z O(z|s',a) g_az(s').
         h.fill(0.0);

@@ -11,10 +11,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use belief_filter::BeliefSet;
-use epca::{EpcaModel, ErrorRow, Exponential, PcaModel};
+use epca::{EpcaModel, ErrorRow, Exponential, FittedModel, PcaModel};
 use pomdp_model::format::to_pomdp_string;
 use scenarios::toy::{
-    CompressedPolicy, Heuristic, PolicyRow, Support, collect_toy_beliefs, error_row,
+    Heuristic, PolicyRow, PolicySettings, Support, collect_toy_beliefs, error_row,
     evaluate_compressed, evaluate_heuristic, fit_epca, fit_pca,
 };
 use scenarios::{Toy, ToyExperiment};
@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::files::{read_beliefs, save_atomic, write_atomic, write_beliefs, write_csv};
 use crate::progress;
-use crate::stage::Stages;
+use crate::stage::{CodeFingerprint, Stages};
 
 /// What the command line asked for.
 #[derive(Debug, Clone)]
@@ -35,6 +35,8 @@ pub struct Options {
     pub seed: u64,
     /// CI size.
     pub quick: bool,
+    /// Recompute every stage, ignoring saved results.
+    pub fresh: bool,
 }
 
 /// The seeds of the random stages, all derived from the master seed.
@@ -104,6 +106,7 @@ pub struct Measured {
 /// Runs (or resumes) every stage and writes all outputs into `opts.out`.
 pub fn reproduce(opts: &Options) -> Result<()> {
     let start = Instant::now();
+    crate::plot::check_font()?;
     let text = fs::read_to_string(&opts.config)
         .with_context(|| format!("cannot read the settings file {}", opts.config.display()))?;
     let full =
@@ -111,7 +114,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let settings = if opts.quick { full.quick() } else { full };
     let out = &opts.out;
     fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let stages = Stages::new(out);
+    let stages = Stages::new(out, CodeFingerprint::of_running_binary()?, opts.fresh);
     let seeds = Seeds::from_master(opts.seed);
     let mut timings = Vec::new();
 
@@ -128,7 +131,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
 
     // Stage 1: the 200-state sample beliefs (Figure 8).
     let c = &settings.compression;
-    let beliefs_fp = Stages::fingerprint("beliefs", &(&c.model, &c.collection, seeds.beliefs))?;
+    let beliefs_fp = stages.fingerprint("beliefs", &(&c.model, &c.collection, seeds.beliefs))?;
     let beliefs = cached_beliefs(
         &stages,
         "beliefs",
@@ -147,7 +150,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let mut epca = Vec::new();
     for l in 1..=c.max_bases {
         bar.set_message(format!("pca, {l} bases"));
-        let fp = Stages::fingerprint("pca", &(&beliefs_fp, l))?;
+        let fp = stages.fingerprint("pca", &(&beliefs_fp, l))?;
         pca.push(cached_model(
             &stages,
             &out.join(format!("models/pca-{l:02}.bin")),
@@ -162,7 +165,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     }
     for l in 1..=c.max_bases {
         bar.set_message(format!("epca, {l} bases"));
-        let fp = Stages::fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca))?;
+        let fp = stages.fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca))?;
         epca.push(cached_model(
             &stages,
             &out.join(format!("models/epca-{l:02}.bin")),
@@ -197,7 +200,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
 
     // Stage 3: the policy experiment (Figure 15).
     let p = &settings.policy;
-    let pbeliefs_fp = Stages::fingerprint(
+    let pbeliefs_fp = stages.fingerprint(
         "policy-beliefs",
         &(&p.model, &p.collection, seeds.policy_beliefs),
     )?;
@@ -218,7 +221,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     )?;
     let t = Instant::now();
     let mut resumed = true;
-    let n_controllers = 2 * p.bases.len() + 3 + p.grid_comparison_bases.len();
+    let n_controllers = 2 * p.bases.len() + 4 + p.grid_comparison_bases.len();
     let bar = progress::bar("policies", n_controllers as u64);
     let mut policy = Vec::new();
     let mut policy_grid = Vec::new();
@@ -243,63 +246,43 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         let grid = support != p.support;
         let name = format!("{method}-{bases:02}{}", if grid { "-grid" } else { "" });
         bar.set_message(name.clone());
-        let fp = Stages::fingerprint(
+        let fp = stages.fingerprint(
             &name,
             &(&eval_inputs, &p.epca, seeds.policy_epca, support, bases),
         )?;
-        let result = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
-            let t = Instant::now();
-            let (compressed, kl): (CompressedPolicy, f64) = if method == "epca" {
-                let model = fit_epca(&training, bases, &p.epca, seeds.policy_epca)?;
-                let kl = error_row(method, &model, &training)?.mean_kl;
-                (
-                    evaluate_compressed(
-                        &small,
-                        method,
-                        &model,
-                        &training,
-                        support,
-                        p,
-                        seeds.trials,
-                    )?,
-                    kl,
-                )
+        let results = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
+            let (small, training, seed) = (&small, &training, seeds.trials);
+            if method == "epca" {
+                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca)?;
+                score_compressed(small, method, &model, training, support, p, seed)
             } else {
-                let model = fit_pca(&training, bases)?;
-                let kl = error_row(method, &model, &training)?.mean_kl;
-                (
-                    evaluate_compressed(
-                        &small,
-                        method,
-                        &model,
-                        &training,
-                        support,
-                        p,
-                        seeds.trials,
-                    )?,
-                    kl,
-                )
-            };
-            Ok(PolicyResult {
-                row: compressed.row,
-                support_points: Some(compressed.support_points),
-                initial_value: Some(compressed.initial_value),
-                training_kl: Some(kl),
-                seconds: t.elapsed().as_secs_f64(),
-            })
+                let model = fit_pca(training, bases)?;
+                score_compressed(small, method, &model, training, support, p, seed)
+            }
         })?;
         if grid {
-            policy_grid.push(result)
+            policy_grid.extend(results)
         } else {
-            policy.push(result)
+            policy.extend(results)
         }
         bar.inc(1);
     }
-    for heuristic in [Heuristic::Ml, Heuristic::Amdp, Heuristic::Qmdp] {
+    for heuristic in [
+        Heuristic::Ml,
+        Heuristic::Amdp,
+        Heuristic::Entropy,
+        Heuristic::Qmdp,
+    ] {
         let name = heuristic.name();
         bar.set_message(name);
-        let fp = Stages::fingerprint(name, &(&eval_inputs, p.amdp_entropy_bins, p.amdp_samples))?;
-        policy.push(cached_policy(
+        let heuristic_inputs = (
+            p.amdp_entropy_bins,
+            p.amdp_samples,
+            p.amdp_entropy_weight,
+            p.entropy_threshold,
+        );
+        let fp = stages.fingerprint(name, &(&eval_inputs, heuristic_inputs))?;
+        policy.extend(cached_policy(
             &stages,
             out,
             name,
@@ -308,13 +291,13 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             || {
                 let t = Instant::now();
                 let row = evaluate_heuristic(&small, heuristic, p, seeds.trials)?;
-                Ok(PolicyResult {
+                Ok(vec![PolicyResult {
                     row,
                     support_points: None,
                     initial_value: None,
                     training_kl: None,
                     seconds: t.elapsed().as_secs_f64(),
-                })
+                }])
             },
         )?);
         bar.inc(1);
@@ -425,15 +408,43 @@ fn cached_model<M>(
     Ok(model)
 }
 
-/// A policy evaluation saved as `policy/<name>.json`.
+/// Plans on the belief MDP seen through `compressor` and scores both of its
+/// controllers (the paper's, then the lookahead) on the seeded trials.
+fn score_compressed<C: FittedModel>(
+    small: &Toy,
+    method: &str,
+    compressor: &C,
+    training: &BeliefSet,
+    support: Support,
+    p: &PolicySettings,
+    seed: u64,
+) -> Result<Vec<PolicyResult>> {
+    let t = Instant::now();
+    let kl = error_row(method, compressor, training)?.mean_kl;
+    let c = evaluate_compressed(small, method, compressor, training, support, p, seed)?;
+    let seconds = t.elapsed().as_secs_f64();
+    Ok([c.paper, c.lookahead]
+        .into_iter()
+        .map(|row| PolicyResult {
+            row,
+            support_points: Some(c.support_points),
+            initial_value: Some(c.initial_value),
+            training_kl: Some(kl),
+            seconds,
+        })
+        .collect())
+}
+
+/// The policy evaluations of one stage (both controllers of a compressed
+/// policy, or one heuristic), saved as `policy/<name>.json`.
 fn cached_policy(
     stages: &Stages,
     out: &Path,
     name: &str,
     fingerprint: &str,
     resumed: &mut bool,
-    run: impl FnOnce() -> Result<PolicyResult>,
-) -> Result<PolicyResult> {
+    run: impl FnOnce() -> Result<Vec<PolicyResult>>,
+) -> Result<Vec<PolicyResult>> {
     let path = out.join("policy").join(format!("{name}.json"));
     let stage = format!("policy-{name}");
     if stages.is_done(&stage, fingerprint, std::slice::from_ref(&path)) {

@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::files::{read_beliefs, write_atomic, write_beliefs, write_csv};
 use crate::progress;
-use crate::stage::Stages;
+use crate::stage::{CodeFingerprint, Stages};
 
 /// What the command line asked for.
 #[derive(Debug, Clone)]
@@ -41,6 +41,8 @@ pub struct Options {
     pub seed: u64,
     /// CI size.
     pub quick: bool,
+    /// Recompute every stage.
+    pub fresh: bool,
 }
 
 /// The seeds of the random stages, all derived from the master seed.
@@ -159,7 +161,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let settings = if opts.quick { full.quick() } else { full };
     let out = &opts.out;
     fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let stages = Stages::new(out);
+    let stages = Stages::new(out, CodeFingerprint::of_running_binary()?, opts.fresh);
     let seeds = Seeds::from_master(opts.seed);
     let mut timings = Vec::new();
 
@@ -176,7 +178,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
 
     // Stage 1: the 799-state sample beliefs (Figure 12).
     let c = &settings.compression;
-    let beliefs_fp = Stages::fingerprint(
+    let beliefs_fp = stages.fingerprint(
         "beliefs",
         &(map_choice.hash, &settings.grid, c, seeds.beliefs),
     )?;
@@ -192,7 +194,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
 
     // Stage 2: PCA and E-PCA for 1..=max bases, their errors and the example.
     let t = Instant::now();
-    let fit_fp = Stages::fingerprint(
+    let fit_fp = stages.fingerprint(
         "compression",
         &(&beliefs_fp, &c.epca, c.max_bases, seeds.epca),
     )?;
@@ -251,7 +253,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
 
     // Stage 3: the corridor policies (Figures 16-17).
     let p = &settings.policy;
-    let pbeliefs_fp = Stages::fingerprint(
+    let pbeliefs_fp = stages.fingerprint(
         "policy-beliefs",
         &(
             map_choice.hash,
@@ -291,7 +293,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     bar.set_message("epca");
     let epca_model = fit_epca(&training, p.bases, &p.epca, seeds.policy_epca)?;
     let epca_kl = error_row("epca", &epca_model, &training)?.mean_kl;
-    let fp = Stages::fingerprint("epca", &(&eval_inputs, &p.epca, seeds.policy_epca, p.bases))?;
+    let fp = stages.fingerprint("epca", &(&eval_inputs, &p.epca, seeds.policy_epca, p.bases))?;
     policy.extend(cached_policy(
         &stages,
         out,
@@ -314,7 +316,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     bar.set_message("pca");
     let pca_model = fit_pca(&training, p.bases)?;
     let pca_kl = error_row("pca", &pca_model, &training)?.mean_kl;
-    let fp = Stages::fingerprint("pca", &(&eval_inputs, p.bases))?;
+    let fp = stages.fingerprint("pca", &(&eval_inputs, p.bases))?;
     policy.extend(cached_policy(
         &stages,
         out,
@@ -335,7 +337,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     )?);
     bar.inc(1);
     bar.set_message("ml, qmdp");
-    let fp = Stages::fingerprint("heuristics", &eval_inputs)?;
+    let fp = stages.fingerprint("heuristics", &eval_inputs)?;
     policy.extend(cached_policy(
         &stages,
         out,

@@ -1,0 +1,287 @@
+//! Nearest neighbours measured between beliefs rather than between
+//! coordinates: the averager that makes a full-rank compression plan like
+//! the full belief.
+
+use std::fmt;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use belief_filter::{Controller, GenerativeModel};
+use epca::Compressor;
+use fvi::Averager;
+use rand::RngCore;
+
+use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
+
+type Reconstruct = dyn Fn(&[f64]) -> Option<Vec<f64>> + Send + Sync;
+
+/// k-nearest-neighbour averager over support points B̃* whose distance is
+/// the Euclidean distance between the *reconstructed beliefs* (eq. 28),
+/// ‖r(x) − r(x_i)‖₂, not between the coordinates x and x_i.
+///
+/// Why: the coordinates of E-PCA are natural parameters (logarithms of
+/// probabilities up to a shift), so the Euclidean distance between them is
+/// dominated by the states a belief gives almost no probability: two beliefs
+/// that differ by 10⁻⁹ against 10⁻⁵ on one impossible state are far apart,
+/// while two that differ by 0.3 on a likely state may be close. A successor
+/// is then mapped to a support point whose belief is far from it, and the
+/// plan is wrong even when the compression is exact (4x3 with |S| − 1
+/// bases: 1.38 against the full belief's 1.57). Measured on beliefs, the
+/// nearest support point is the one the full-belief plan would choose.
+///
+/// Weights are uniform over the k nearest (ties to the lowest index), as
+/// the paper's k-NN averager (section 6, after eq. 35). A query is
+/// reconstructed (l·|S|) and compared with every support belief
+/// (n·|S|): affordable for the standard files, costlier than a kd-tree in l
+/// dimensions.
+#[derive(Clone)]
+pub struct BeliefKnn {
+    dim: usize,
+    points: Vec<Vec<f64>>,
+    beliefs: Vec<Vec<f64>>,
+    norms: Vec<f64>,
+    k: usize,
+    reconstruct: Arc<Reconstruct>,
+}
+
+impl fmt::Debug for BeliefKnn {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("BeliefKnn")
+            .field("dim", &self.dim)
+            .field("n_points", &self.points.len())
+            .field("k", &self.k)
+            .finish()
+    }
+}
+
+impl PartialEq for BeliefKnn {
+    fn eq(&self, other: &Self) -> bool {
+        self.k == other.k && self.points == other.points && self.beliefs == other.beliefs
+    }
+}
+
+impl BeliefKnn {
+    /// The averager over `points` (coordinates of `compressor`) with `k`
+    /// neighbours (at least 1, at most the number of points).
+    pub fn new<C: Compressor + Clone + 'static>(
+        compressor: &C,
+        points: Vec<Vec<f64>>,
+        k: usize,
+    ) -> Result<Self, BeliefMdpError> {
+        if points.is_empty() {
+            return Err(BeliefMdpError::NoPoints);
+        }
+        if k == 0 || k > points.len() {
+            return Err(BeliefMdpError::InvalidParameter {
+                name: "neighbours",
+                reason: format!("k = {k} neighbours for {} support points", points.len()),
+            });
+        }
+        let dim = compressor.n_bases();
+        let mut beliefs = Vec::with_capacity(points.len());
+        for p in &points {
+            if p.len() != dim {
+                return Err(BeliefMdpError::SizeMismatch {
+                    what: "coordinates of a support point",
+                    expected: dim,
+                    found: p.len(),
+                });
+            }
+            beliefs.push(
+                compressor
+                    .reconstruct(p)
+                    .map_err(BeliefMdpError::compression)?,
+            );
+        }
+        let norms = beliefs.iter().map(|b| dot(b, b)).collect();
+        let owned = compressor.clone();
+        Ok(Self {
+            dim,
+            points,
+            beliefs,
+            norms,
+            k,
+            reconstruct: Arc::new(move |x| owned.reconstruct(x).ok()),
+        })
+    }
+
+    /// The number of neighbours.
+    pub fn k(&self) -> usize {
+        self.k
+    }
+
+    /// The reconstructed belief of support point `i`.
+    pub fn belief(&self, i: usize) -> &[f64] {
+        &self.beliefs[i]
+    }
+
+    /// `Σ_i w_i V_i` over the k support points nearest to `belief` itself
+    /// (no compression).
+    pub fn value_of_belief(&self, belief: &[f64], values: &[f64]) -> f64 {
+        let near = self.nearest(belief);
+        near.iter().map(|&i| values[i]).sum::<f64>() / near.len() as f64
+    }
+
+    /// The k nearest support points to `belief`, nearest first.
+    fn nearest(&self, belief: &[f64]) -> Vec<usize> {
+        let own = dot(belief, belief);
+        let mut scored: Vec<(f64, usize)> = self
+            .beliefs
+            .iter()
+            .zip(&self.norms)
+            .enumerate()
+            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(belief, b), i))
+            .collect();
+        scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        scored.truncate(self.k);
+        scored.into_iter().map(|(_, i)| i).collect()
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `a · b`, skipping the zeros of `a`.
+fn sparse_dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .filter(|(x, _)| **x != 0.0)
+        .map(|(x, y)| x * y)
+        .sum()
+}
+
+impl Averager for BeliefKnn {
+    fn n_points(&self) -> usize {
+        self.points.len()
+    }
+
+    fn dim(&self) -> usize {
+        self.dim
+    }
+
+    fn point(&self, i: usize) -> &[f64] {
+        &self.points[i]
+    }
+
+    /// Uniform weights on the k support points whose beliefs are nearest to
+    /// the reconstruction of `x`.
+    fn weights(&self, x: &[f64], out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        assert_eq!(x.len(), self.dim, "query point of the wrong length");
+        let belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
+        let w = 1.0 / self.k as f64;
+        out.extend(self.nearest(&belief).into_iter().map(|i| (i, w)));
+    }
+
+    fn nearest_point(&self, x: &[f64]) -> usize {
+        let belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
+        self.nearest(&belief)[0]
+    }
+}
+
+/// One-step lookahead on V from the exact belief, valuing each exact
+/// posterior through [`BeliefKnn::value_of_belief`]:
+///
+/// `a* = argmax_a  R(b,a) + γ Σ_z p(z|b_a) V(b'_{a,z})`  (+ the reset term),
+///
+/// the lookahead of [`crate::CompressedController`] with the posterior's
+/// nearest support beliefs found from the posterior itself rather than from
+/// the reconstruction of its compression (the same up to the compression's
+/// error, and no projection per successor: several times faster). Ties go
+/// to the lowest action; an action whose model fails is skipped and
+/// counted; if all fail, action 0 is taken (counted as a fallback).
+pub struct BeliefLookahead<'a, 'm, M: GenerativeModel, C> {
+    mdp: &'a BeliefMdp<'m, M, C>,
+    averager: &'a BeliefKnn,
+    values: &'a [f64],
+    counts: Arc<[AtomicUsize; 2]>,
+}
+
+impl<M: GenerativeModel, C> Clone for BeliefLookahead<'_, '_, M, C> {
+    fn clone(&self) -> Self {
+        Self {
+            mdp: self.mdp,
+            averager: self.averager,
+            values: self.values,
+            counts: Arc::clone(&self.counts),
+        }
+    }
+}
+
+impl<'a, 'm, M: GenerativeModel<Visible = ()>, C: Compressor> BeliefLookahead<'a, 'm, M, C> {
+    /// A controller greedy on `values` (one per support point of `averager`).
+    pub fn new(
+        mdp: &'a BeliefMdp<'m, M, C>,
+        averager: &'a BeliefKnn,
+        values: &'a [f64],
+    ) -> Result<Self, BeliefMdpError> {
+        if values.len() != averager.n_points() {
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "values vs support points",
+                expected: averager.n_points(),
+                found: values.len(),
+            });
+        }
+        if averager.beliefs[0].len() != mdp.model().n_hidden() {
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "support beliefs vs the model's hidden states",
+                expected: mdp.model().n_hidden(),
+                found: averager.beliefs[0].len(),
+            });
+        }
+        Ok(Self {
+            mdp,
+            averager,
+            values,
+            counts: Arc::default(),
+        })
+    }
+
+    /// Failures and fallbacks so far, over this controller and its clones.
+    pub fn failures(&self) -> ControllerFailures {
+        ControllerFailures {
+            failures: self.counts[0].load(Ordering::Relaxed),
+            fallbacks: self.counts[1].load(Ordering::Relaxed),
+        }
+    }
+}
+
+impl<M: GenerativeModel<Visible = ()>, C: Compressor> Controller<()>
+    for BeliefLookahead<'_, '_, M, C>
+{
+    fn act(&mut self, _visible: &(), belief: &[f64], _rng: &mut dyn RngCore) -> usize {
+        let gamma = self.mdp.model().discount();
+        let mut best: Option<(usize, f64)> = None;
+        for a in 0..self.mdp.model().n_actions() {
+            match self.mdp.exact_transition(&(), belief, a) {
+                Ok(t) => {
+                    let future: f64 = t
+                        .successors
+                        .iter()
+                        .map(|s| {
+                            s.probability
+                                * self.averager.value_of_belief(&s.coordinates, self.values)
+                        })
+                        .sum();
+                    let q = t.reward + gamma * future;
+                    if q.is_finite() && best.is_none_or(|(_, b)| q > b) {
+                        best = Some((a, q));
+                    } else if !q.is_finite() {
+                        self.counts[0].fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+                Err(_) => {
+                    self.counts[0].fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        }
+        best.map_or_else(
+            || {
+                self.counts[1].fetch_add(1, Ordering::Relaxed);
+                0
+            },
+            |(a, _)| a,
+        )
+    }
+}
