@@ -167,12 +167,13 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
             last.gap()
         );
         println!(
-            "evaluation   mean reward {:.4} ± {:.4} (95% CI [{:.4}, {:.4}]) over {} trials of at most {horizon} steps ({evaluate_seconds:.2} s)",
+            "evaluation   mean reward {:.4} ± {:.4} (95% CI [{:.4}, {:.4}]) over {} trials of at most {horizon} steps, {:.2} steps on average ({evaluate_seconds:.2} s)",
             eval.mean,
             (eval.ci95.1 - eval.ci95.0) / 2.0,
             eval.ci95.0,
             eval.ci95.1,
-            eval.trials.len()
+            eval.trials.len(),
+            eval.mean_steps
         );
     }
     Ok(())

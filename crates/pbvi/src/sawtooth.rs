@@ -18,6 +18,9 @@ struct Point {
     support: Vec<u32>,
     /// 1 / b_i(s) over the support.
     inverse: Vec<f64>,
+    /// The state of largest b_i(s) and 1 / b_i there: φ_i(b) ≤ b(s)/b_i(s)
+    /// bounds a point's term cheaply.
+    peak: (u32, f64),
     value: f64,
     excess: f64,
 }
@@ -56,10 +59,17 @@ impl SawtoothBound {
     pub fn set(&mut self, i: usize, belief: &Belief, value: f64) {
         let support = belief.support().to_vec();
         let inverse: Vec<f64> = belief.values().iter().map(|p| 1.0 / p).collect();
+        let peak = support
+            .iter()
+            .zip(&inverse)
+            .fold((0, f64::INFINITY), |best, (&s, &inv)| {
+                if inv < best.1 { (s, inv) } else { best }
+            });
         let excess = value - belief.dot(&self.corners);
         let point = Point {
             support,
             inverse,
+            peak,
             value,
             excess,
         };
@@ -75,6 +85,11 @@ impl SawtoothBound {
         let dense = belief.to_dense();
         let mut best_excess = 0.0_f64;
         for p in self.points.iter().filter(|p| p.excess < 0.0) {
+            // φ ≤ b(peak)/b_i(peak) and the excess is negative, so the term is
+            // at least this: skip the point when that cannot beat the best.
+            if dense[p.peak.0 as usize] * p.peak.1 * p.excess >= best_excess {
+                continue;
+            }
             best_excess = best_excess.min(ratio(p, &dense) * p.excess);
         }
         let sawtooth = belief.dot(&self.corners) + best_excess;
