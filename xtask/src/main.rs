@@ -1,7 +1,9 @@
-//! `cargo xtask reproduce toy [--quick] [--out DIR] [--seed S] [--config FILE]`:
-//! regenerates the paper's experiments, figures and report.
+//! `cargo xtask reproduce toy [--quick] [--fresh] [--out DIR] [--seed S] [--config FILE]`:
+//! regenerates the paper's experiments, figures and report;
+//! `cargo xtask fuzz [TARGET] [--time S]` runs the fuzz targets.
 
 mod files;
+mod fuzz;
 mod plot;
 mod progress;
 mod stage;
@@ -27,6 +29,8 @@ struct Cli {
 enum Command {
     /// Runs one scenario end to end: data, figures (PNG + SVG), CSVs and report.md.
     Reproduce(ReproduceArgs),
+    /// Runs the cargo-fuzz targets of fuzz/ (nightly toolchain; see docs/reliability.md).
+    Fuzz(fuzz::FuzzArgs),
 }
 
 /// The scenarios of the paper.
@@ -50,15 +54,19 @@ struct ReproduceArgs {
     /// Run the same code path at CI size (fewer beliefs, bases and trials).
     #[arg(long)]
     quick: bool,
-    /// Output folder (default: results/<scenario> in the workspace).
+    /// Output folder (default: results/SCENARIO in the workspace).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Master seed; every random stage derives its seed from it.
     #[arg(long, default_value_t = 2005)]
     seed: u64,
-    /// Settings file (default: fixtures/<scenario>.toml in the workspace).
+    /// Settings file (default: fixtures/SCENARIO.toml in the workspace).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Recompute every stage. Without it, a stage is reused only when its
+    /// settings, seed and the code (a hash of this binary) are unchanged.
+    #[arg(long)]
+    fresh: bool,
 }
 
 /// The workspace root (the parent of this crate's folder).
@@ -70,6 +78,7 @@ fn workspace_root() -> PathBuf {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Fuzz(args) => fuzz::run(&workspace_root(), &args),
         Command::Reproduce(args) => {
             let root = workspace_root();
             let name = match args.scenario {
@@ -88,6 +97,7 @@ fn main() -> Result<()> {
                 config,
                 seed: args.seed,
                 quick: args.quick,
+                fresh: args.fresh,
             })
         }
     }

@@ -9,19 +9,31 @@ use belief_filter::{BeliefSet, CollectInfo, CollectParams};
 use belief_mdp::refine::refine;
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
-    BeliefMdp, CompressedController, EvaluationParams, IdentityCompressor, PlanParams,
-    RefineParams, SupportAverager, absorbing_states, collect_covering, default_collect_horizon,
-    estimated_bytes, evaluate, solve, support_averager,
+    BeliefKnn, BeliefLookahead, BeliefMdp, Checked, CompressedController,
+    CompressedModelController, ControllerFailures, Evaluation, EvaluationParams,
+    IdentityCompressor, PlanParams, RefineParams, SupportAverager, absorbing_states,
+    collect_covering, default_collect_horizon, estimated_bytes, evaluate, solve, support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
+
+use crate::bases;
+use crate::checks::{Bounds, Health, ValueCheck};
+use crate::saved_plan::{self, SaveCompressor, SavedAverager, SavedPlan};
 use fvi::{Averager, GridMode};
 use pomdp_model::Pomdp;
 
 /// How beliefs are compressed before planning.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CompressorKind {
-    /// E-PCA with the exponential link (Table 1).
+    /// E-PCA with the normalised exponential link of footnote 5,
+    /// b ≈ e^{U b̃}/Σ e^{U b̃}: the loss is the KL divergence of the belief
+    /// itself, so l = |S| − 1 bases represent every belief.
     Epca,
+    /// E-PCA with the unnormalised exponential link of Table 1 (eq. 6-8):
+    /// the fit also spends coordinates on the scale of e^{U b̃}, which the
+    /// normalised reconstruction (eq. 28) then discards; with few bases the
+    /// beliefs' reconstructions can all collapse towards one belief.
+    EpcaUnnormalised,
     /// Plain (uncentred) PCA, footnote-4 reconstructions.
     Pca,
     /// No compression: the belief's first |S| − 1 entries (tiny |S| only).
@@ -37,6 +49,31 @@ pub enum SupportChoice {
     Training,
     /// Grid nodes and training beliefs together (k-nearest-neighbour averager).
     Both,
+}
+
+/// Which online controller the evaluation runs.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerChoice {
+    /// One-step lookahead on V from the exact belief: exact reward and exact
+    /// posteriors, each valued through the averager (with the belief metric,
+    /// from the posterior's nearest support beliefs directly, no projection).
+    /// The default: compression error enters only through V.
+    Lookahead,
+    /// The paper's Table-2 policy: compress the belief, then act greedily on
+    /// the low-dimensional model at b̃ (reward and successors of the
+    /// reconstruction): what the compressed representation alone achieves.
+    Table2,
+}
+
+/// How the k nearest support points of a successor are measured.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Metric {
+    /// Between the reconstructed beliefs (eq. 28): the nearest support point
+    /// is the one the full-belief plan would choose.
+    Belief,
+    /// Between the compressed coordinates (the paper's averager; for E-PCA
+    /// these are log-probabilities, dominated by near-impossible states).
+    Coordinates,
 }
 
 /// Arguments of `beliefcomp solve`.
@@ -55,14 +92,26 @@ pub struct SolveArgs {
     #[arg(long, value_enum, default_value = "epca")]
     pub compressor: CompressorKind,
     /// Number of bases l (ignored by `--compressor none`, which uses |S| − 1).
-    #[arg(long, default_value_t = 3)]
-    pub bases: usize,
+    /// Default: the smallest l ≤ min(|S| − 1, 8) whose held-out
+    /// reconstruction KL is within 0.001 nats of the best (every fifth belief
+    /// held out).
+    #[arg(long)]
+    pub bases: Option<usize>,
     /// Support-point budget |B̃*| (grid nodes; at most this many training points).
     #[arg(long, default_value_t = 500)]
     pub points: usize,
     /// Where the support points come from.
-    #[arg(long, value_enum, default_value = "grid")]
+    #[arg(long, value_enum, default_value = "training")]
     pub support: SupportChoice,
+    /// Distance of the k-nearest-neighbour averager (training / both
+    /// supports). Default: between beliefs up to 300 states (each query
+    /// costs |S| per support point), between coordinates above.
+    #[arg(long, value_enum)]
+    pub metric: Option<Metric>,
+    /// The E-PCA ridge λ (eq. 26/27); it also pulls projections towards the
+    /// origin, i.e. reconstructions towards less certain beliefs.
+    #[arg(long, default_value_t = 1e-8)]
+    pub ridge: f64,
     /// k of the k-nearest-neighbour averager (training / both supports).
     #[arg(long, default_value_t = 1)]
     pub neighbours: usize,
@@ -93,6 +142,26 @@ pub struct SolveArgs {
     /// Refuse settings whose estimated memory exceeds this many GiB.
     #[arg(long, default_value_t = 4.0)]
     pub max_memory_gb: f64,
+    /// End every episode at a reset (as published Hallway numbers do)
+    /// instead of going on from b₀: the model's resets are sent to an
+    /// added absorbing zero-reward state (`episode-end`), for planning and
+    /// evaluation alike. With γ = 1 episodes end at a reset anyway.
+    #[arg(long)]
+    pub episodic: bool,
+    /// Write the plan (compressor, support, averager, values) to this file
+    /// for `beliefcomp evaluate`.
+    #[arg(long)]
+    pub save_plan: Option<PathBuf>,
+    /// The online controller evaluated.
+    #[arg(long, value_enum, default_value = "lookahead")]
+    pub controller: ControllerChoice,
+    /// Make controller failures, fallback steps and non-finite values an
+    /// error (exit status 1) instead of a notice on stderr.
+    #[arg(long)]
+    pub strict: bool,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -104,18 +173,33 @@ pub struct SolveArgs {
     pub perseus: crate::perseus::PerseusArgs,
 }
 
+/// Above this many states the default metric is between coordinates.
+const BELIEF_METRIC_MAX_STATES: usize = 300;
+
 /// Runs `beliefcomp solve`.
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
+    if let Some(n) = args.threads {
+        if n == 0 {
+            bail!("--threads must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("cannot set up the thread pool")?;
+    }
     if args.solver == crate::perseus::Solver::Perseus {
         return crate::perseus::run(args);
     }
     let model = pomdp_model::load(&args.file)
         .with_context(|| format!("cannot load {}", args.file.display()))?;
-    let l = match args.compressor {
-        CompressorKind::None => model.n_states() - 1,
-        _ => args.bases,
+    let model = if args.episodic && model.discount() < 1.0 {
+        pbvi::absorbing_form(&model, model.discount())?
+    } else {
+        model
     };
-    check_settings(args, &model, l)?;
+    if let Some(l) = args.bases {
+        check_bases(args, &model, l)?;
+    }
     let start = Instant::now();
     let (beliefs, collect_info) = collect(args, &model)?;
     let collect_seconds = start.elapsed().as_secs_f64();
@@ -136,22 +220,57 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
         seconds: collect_seconds,
     };
     let start = Instant::now();
+    let (l, selection) = match (args.compressor, args.bases) {
+        (CompressorKind::None, _) => (model.n_states() - 1, None),
+        (_, Some(l)) => (l, None),
+        (kind, None) => {
+            let family = match kind {
+                CompressorKind::Pca => bases::Family::Pca,
+                _ => bases::Family::Epca {
+                    normalised: kind == CompressorKind::Epca,
+                    ridge: args.ridge,
+                },
+            };
+            let choice = bases::choose_bases(&beliefs, family, args.seed)?;
+            (choice.bases, Some(choice))
+        }
+    };
+    check_settings(args, &model, l)?;
+    let selection_seconds = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let setup = Setup {
+        collected,
+        selection,
+        selection_seconds,
+    };
     match args.compressor {
         CompressorKind::None => {
             let c = IdentityCompressor::new(model.n_states())?;
-            pipeline(args, &model, &collected, &c, 0.0)
+            pipeline(args, &model, &setup, &c, 0.0)
         }
         CompressorKind::Pca => {
             let c = Pca::params(l).fit(data(&beliefs)?)?;
             let fit = start.elapsed().as_secs_f64();
-            pipeline(args, &model, &collected, &c, fit)
+            pipeline(args, &model, &setup, &c, fit)
         }
-        CompressorKind::Epca => {
-            let c = Epca::params(l).seed(args.seed).fit(data(&beliefs)?)?;
+        CompressorKind::Epca | CompressorKind::EpcaUnnormalised => {
+            let normalised = args.compressor == CompressorKind::Epca;
+            let c = Epca::params(l)
+                .normalized(normalised)
+                .ridge(args.ridge)
+                .seed(args.seed)
+                .fit(data(&beliefs)?)?;
             let fit = start.elapsed().as_secs_f64();
-            pipeline(args, &model, &collected, &c, fit)
+            pipeline(args, &model, &setup, &c, fit)
         }
     }
+}
+
+/// What happened before the compressor was fitted.
+struct Setup<'a> {
+    collected: Collected<'a>,
+    selection: Option<bases::BasesChoice>,
+    selection_seconds: f64,
 }
 
 /// The collected beliefs and how collection went.
@@ -176,7 +295,8 @@ fn collect(args: &SolveArgs, model: &Pomdp) -> anyhow::Result<(BeliefSet, Collec
 fn averager_name(averager: &SupportAverager) -> &'static str {
     match averager {
         SupportAverager::Grid(_) => "grid",
-        SupportAverager::Knn(_) => "knn",
+        SupportAverager::Knn(_) => "knn (coordinates)",
+        SupportAverager::Belief(_) => "knn (beliefs)",
     }
 }
 
@@ -187,6 +307,24 @@ fn data(beliefs: &BeliefSet) -> anyhow::Result<Distributions<'_>> {
     )?)
 }
 
+/// Checks the number of bases: at least 1, at most |S| − 1 (with the
+/// normalised link, |S| − 1 bases already represent every belief).
+fn check_bases(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> {
+    if l == 0 {
+        bail!(
+            "planning needs at least one coordinate: use --bases 1 or more (a model with one state needs no planning)"
+        );
+    }
+    if args.compressor != CompressorKind::None && l >= model.n_states() {
+        bail!(
+            "--bases {l} is not below the {} states of the model: use at most {} bases or --compressor none",
+            model.n_states(),
+            model.n_states() - 1
+        );
+    }
+    Ok(())
+}
+
 /// Checks what can be checked before anything large is allocated.
 fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> {
     if args.samples == 0 || args.trials == 0 || args.points == 0 {
@@ -195,17 +333,7 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
     if args.horizon == Some(0) {
         bail!("--horizon must be at least 1");
     }
-    if l == 0 {
-        bail!(
-            "planning needs at least one coordinate: use --bases 1 or more (a model with one state needs no planning)"
-        );
-    }
-    if args.compressor != CompressorKind::None && l > model.n_states() {
-        bail!(
-            "--bases {l} exceeds the {} states of the model: use fewer bases or --compressor none",
-            model.n_states()
-        );
-    }
+    check_bases(args, model, l)?;
     let weights = match args.support {
         SupportChoice::Grid => {
             support::grid_points_per_axis(args.points, l)?;
@@ -247,17 +375,16 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
     Ok(())
 }
 
-fn pipeline<C: Compressor>(
+fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     args: &SolveArgs,
     model: &Pomdp,
-    collected: &Collected<'_>,
+    setup: &Setup<'_>,
     compressor: &C,
     fit_seconds: f64,
 ) -> anyhow::Result<()> {
+    let collected = &setup.collected;
     let beliefs = collected.beliefs;
-    let collect_seconds = collected.seconds;
-    let info = &collected.info;
-    let mdp = BeliefMdp::new(model, compressor)?;
+    let mdp = BeliefMdp::new(model, compressor)?.with_absorbing(absorbing_states(model))?;
     let training = support::compress_beliefs(compressor, beliefs)?;
     let mut settings = PlanParams::new(
         match args.support {
@@ -270,7 +397,31 @@ fn pipeline<C: Compressor>(
     settings.grid_mode = GridMode::Multilinear;
     settings.neighbours = args.neighbours;
     let settings = settings.check()?;
-    let averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
+    let metric = args
+        .metric
+        .unwrap_or(if model.n_states() <= BELIEF_METRIC_MAX_STATES {
+            Metric::Belief
+        } else {
+            Metric::Coordinates
+        });
+    let mut averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
+    if let (SupportAverager::Knn(knn), Metric::Belief) = (&averager, metric) {
+        let points = averager.points();
+        let k = knn.k();
+        averager = SupportAverager::Belief(BeliefKnn::new(compressor, points, k)?);
+    }
+    if let SupportAverager::Grid(grid) = &averager
+        && grid.n_points() < args.points
+    {
+        eprintln!(
+            "notice: the grid uses {} nodes ({:?} per axis) of the --points {} budget: \
+             a regular grid in {} dimensions cannot use more without exceeding it",
+            grid.n_points(),
+            grid.counts(),
+            args.points,
+            compressor.n_bases()
+        );
+    }
     let mut plan = solve(&mdp, averager, &settings)?;
     let horizon = args
         .horizon
@@ -292,28 +443,69 @@ fn pipeline<C: Compressor>(
     let value_initial = plan.value_at(mdp.initial_coordinates())?;
     let values = plan.values();
     let start = Instant::now();
-    let prototype = CompressedController::new(&mdp, &plan.averager, values)?;
-    let eval = evaluate(
-        model,
-        || prototype.clone(),
-        &EvaluationParams {
-            trials: args.trials,
-            horizon,
-            seed: args.seed,
+    let eval_params = EvaluationParams {
+        trials: args.trials,
+        horizon,
+        seed: args.seed,
+    }
+    .check()?;
+    if let Some(path) = &args.save_plan {
+        SavedPlan {
+            format: saved_plan::FORMAT.into(),
+            version: saved_plan::VERSION,
+            compressor: format!("{:?}", args.compressor).to_lowercase(),
+            compressor_bytes: compressor.to_bytes()?,
+            states: model.n_states(),
+            episodic: args.episodic,
+            averager: SavedAverager::of(&plan.averager),
+            values: values.to_vec(),
+            value_initial,
         }
-        .check()?,
+        .save(path)?;
+    }
+    let (eval, failures) = evaluate_plan(
+        model,
+        &mdp,
+        &plan.averager,
+        values,
+        args.controller,
+        &eval_params,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
+    let steps: usize = eval.trials.iter().map(|t| t.steps).sum();
+    let health = Health::new(
+        failures.failures,
+        failures.fallbacks,
+        steps,
+        &[
+            ("planned V(b0)", value_initial),
+            ("mean return", eval.mean),
+            ("return standard deviation", eval.std_dev),
+        ],
+        values,
+    );
+    let bounds = Bounds::of(model);
+    let check = bounds
+        .as_ref()
+        .map(|b| ValueCheck::new(value_initial, eval.ci95, b));
     let vi = &plan.solution.info;
+    let info = &collected.info;
+    let collect_seconds = collected.seconds;
     if args.json {
+        let bound = |f: fn(&Bounds) -> f64| bounds.as_ref().map(f);
         let out = serde_json::json!({
             "file": args.file.display().to_string(),
             "states": model.n_states(),
             "actions": model.n_actions(),
             "observations": model.n_observations(),
             "discount": model.discount(),
+            "episodic": args.episodic,
             "compressor": format!("{:?}", args.compressor).to_lowercase(),
             "bases": compressor.n_bases(),
+            "bases_selection": setup.selection.as_ref().map(|c| c.held_out_kl.iter()
+                .map(|&(l, kl)| serde_json::json!({"bases": l, "held_out_kl": kl}))
+                .collect::<Vec<_>>()),
+            "selection_seconds": setup.selection_seconds,
             "support": format!("{:?}", args.support).to_lowercase(),
             "averager": averager_name(&plan.averager),
             "support_points": plan.averager.n_points(),
@@ -340,14 +532,24 @@ fn pipeline<C: Compressor>(
                 "value_initial": r.value_initial,
             })).collect::<Vec<_>>(),
             "evaluate_seconds": evaluate_seconds,
-            "value_initial": value_initial,
-            "mean_reward": eval.mean,
-            "std_reward": eval.std_dev,
-            "ci95_low": eval.ci95.0,
-            "ci95_high": eval.ci95.1,
+            "value_initial": finite_or_null(value_initial),
+            "mdp_bound": bound(|b| b.mdp),
+            "qmdp_bound": bound(|b| b.qmdp),
+            "fib_bound": bound(|b| b.fib),
+            "planned_above_bound": check.as_ref().map(|c| c.planned_above),
+            "achieved_above_bound": check.as_ref().map(|c| c.achieved_above),
+            "mean_reward": finite_or_null(eval.mean),
+            "std_reward": finite_or_null(eval.std_dev),
+            "ci95_low": finite_or_null(eval.ci95.0),
+            "ci95_high": finite_or_null(eval.ci95.1),
+            "controller": format!("{:?}", args.controller).to_lowercase(),
             "trials": eval.trials.len(),
             "horizon": horizon,
             "mean_steps": eval.mean_steps,
+            "controller_failures": health.failures,
+            "fallback_steps": health.fallbacks,
+            "fallback_share": health.fallback_share(),
+            "non_finite": health.non_finite,
             "seed": args.seed,
         });
         println!("{out}");
@@ -369,6 +571,19 @@ fn pipeline<C: Compressor>(
             info.absorbing_restarts,
             info.horizon_restarts
         );
+        if let Some(choice) = &setup.selection {
+            let table: Vec<String> = choice
+                .held_out_kl
+                .iter()
+                .map(|(l, kl)| format!("{l}: {kl:.4}"))
+                .collect();
+            println!(
+                "bases        {} chosen by held-out KL ({}), {:.3} s",
+                choice.bases,
+                table.join(", "),
+                setup.selection_seconds
+            );
+        }
         println!(
             "compressor   {:?} with {} coordinates (fit {fit_seconds:.3} s)",
             args.compressor,
@@ -397,6 +612,13 @@ fn pipeline<C: Compressor>(
             );
         }
         println!("value        V(b0) = {value_initial:.4}");
+        match &bounds {
+            Some(b) => println!(
+                "bounds       upper bounds at b0: MDP {:.4}, QMDP {:.4}, FIB {:.4}",
+                b.mdp, b.qmdp, b.fib
+            ),
+            None => println!("bounds       not available (the bound iterations did not converge)"),
+        }
         println!(
             "evaluation   mean reward {:.4} ± {:.4} (95% CI [{:.4}, {:.4}]) over {} trials of at most {horizon} steps ({evaluate_seconds:.2} s)",
             eval.mean,
@@ -405,6 +627,156 @@ fn pipeline<C: Compressor>(
             eval.ci95.1,
             eval.trials.len()
         );
+        println!(
+            "controller   {:?}: {} failures, {} fallback steps of {steps} ({:.2}%)",
+            args.controller,
+            health.failures,
+            health.fallbacks,
+            100.0 * health.fallback_share()
+        );
     }
-    Ok(())
+    if let Some(check) = &check {
+        for line in check.explanations() {
+            eprintln!("{line}");
+        }
+    }
+    health.enforce(args.strict)
+}
+
+/// Runs `controller` on the plan (`values` at the support points of
+/// `averager`) over the seeded trials; returns the evaluation and the
+/// controller's failure counts.
+pub fn evaluate_plan<C: Compressor>(
+    model: &Pomdp,
+    mdp: &BeliefMdp<'_, Pomdp, C>,
+    averager: &SupportAverager,
+    values: &[f64],
+    controller: ControllerChoice,
+    params: &Checked<EvaluationParams>,
+) -> anyhow::Result<(Evaluation, ControllerFailures)> {
+    Ok(match (controller, averager) {
+        (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
+            let prototype = BeliefLookahead::new(mdp, knn, values)?;
+            let eval = evaluate(model, || prototype.clone(), params)?;
+            (eval, prototype.failures())
+        }
+        (ControllerChoice::Lookahead, _) => {
+            let prototype = CompressedController::new(mdp, averager, values)?;
+            let eval = evaluate(model, || prototype.clone(), params)?;
+            (eval, prototype.failures())
+        }
+        (ControllerChoice::Table2, _) => {
+            let prototype = CompressedModelController::new(mdp, averager, values)?;
+            let eval = evaluate(model, || prototype.clone(), params)?;
+            (eval, prototype.failures())
+        }
+    })
+}
+
+/// `x`, or JSON null when it is not finite.
+pub fn finite_or_null(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[derive(Debug)]
+    struct Broken;
+
+    impl std::fmt::Display for Broken {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("the compressor broke")
+        }
+    }
+
+    impl std::error::Error for Broken {}
+
+    impl SaveCompressor for Flaky {
+        fn to_bytes(&self) -> anyhow::Result<Vec<u8>> {
+            Ok(Vec::new())
+        }
+    }
+
+    /// The identity compressor, which fails every projection after the
+    /// first `limit` (planning needs fewer; evaluation needs many more).
+    #[derive(Clone)]
+    struct Flaky {
+        inner: IdentityCompressor,
+        calls: Arc<AtomicUsize>,
+        limit: usize,
+    }
+
+    impl Compressor for Flaky {
+        type Error = Broken;
+        fn n_bases(&self) -> usize {
+            self.inner.n_bases()
+        }
+        fn dim(&self) -> usize {
+            self.inner.dim()
+        }
+        fn project(&self, b: &[f64], warm: Option<&[f64]>) -> Result<Vec<f64>, Broken> {
+            if self.calls.fetch_add(1, Ordering::Relaxed) >= self.limit {
+                return Err(Broken);
+            }
+            self.inner.project(b, warm).map_err(|_| Broken)
+        }
+        fn reconstruct(&self, x: &[f64]) -> Result<Vec<f64>, Broken> {
+            self.inner.reconstruct(x).map_err(|_| Broken)
+        }
+    }
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        solve: SolveArgs,
+    }
+
+    fn run_with(strict: bool) -> anyhow::Result<()> {
+        let tiger = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/tiger.pomdp");
+        // Coordinates: the lookahead then compresses every posterior.
+        let mut argv = vec![
+            "solve",
+            tiger,
+            "--compressor",
+            "none",
+            "--metric",
+            "coordinates",
+            "--trials",
+            "50",
+        ];
+        if strict {
+            argv.push("--strict");
+        }
+        let args = Cli::parse_from(argv).solve;
+        let model = pomdp_model::load(&args.file)?;
+        let (beliefs, info) = collect(&args, &model)?;
+        let setup = Setup {
+            collected: Collected {
+                distinct: beliefs.distinct(),
+                beliefs: &beliefs,
+                info,
+                seconds: 0.0,
+            },
+            selection: None,
+            selection_seconds: 0.0,
+        };
+        let flaky = Flaky {
+            inner: IdentityCompressor::new(2)?,
+            calls: Arc::new(AtomicUsize::new(0)),
+            limit: 2000,
+        };
+        pipeline(&args, &model, &setup, &flaky, 0.0)
+    }
+
+    #[test]
+    fn a_failing_compressor_is_an_error_with_strict_and_a_notice_without() {
+        let err = run_with(true).expect_err("--strict must fail");
+        assert!(err.to_string().contains("--strict"), "{err}");
+        assert!(run_with(false).is_ok());
+    }
 }

@@ -10,7 +10,7 @@ use faer::{Accum, MatMut, MatRef, Par, Side};
 use serde::{Deserialize, Serialize};
 
 use crate::data::{validate_coordinates, validate_distribution};
-use crate::family::Family;
+use crate::family::{Family, Kernels};
 use crate::fitted::FittedModel;
 use crate::linalg::{newton_direction, packed_kron_columns, packed_len, unpack_into};
 use crate::params::FitInfo;
@@ -221,10 +221,10 @@ impl<F: Family> EpcaModel<F> {
     /// rayon pool, and its rounding would then depend on the thread count),
     /// so the result is the same bits whatever the caller's pool.
     pub fn orthonormalized(&self) -> Result<Self, EpcaError> {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .map_err(|_| EpcaError::Decomposition("a one-thread pool for orthonormalisation"))?
+        single_thread_pool()
+            .ok_or(EpcaError::Decomposition(
+                "a one-thread pool for orthonormalisation",
+            ))?
             .install(|| self.orthonormalized_here())
     }
 
@@ -307,6 +307,20 @@ impl<F: Family> EpcaModel<F> {
     pub fn load_file(path: impl AsRef<Path>) -> Result<Self, EpcaError> {
         Self::load(std::io::BufReader::new(std::fs::File::open(path)?))
     }
+}
+
+/// The one-thread rayon pool the dense decompositions run in, built on
+/// first use and kept (`None` if the operating system refused the thread).
+fn single_thread_pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .thread_name(|_| "epca-decomposition".into())
+            .build()
+            .ok()
+    })
+    .as_ref()
 }
 
 fn kind<F: Family>() -> String {
@@ -499,6 +513,17 @@ impl<F: Family> FittedModel for EpcaModel<F> {
         }
         F::log_reconstruction_in_place(&mut theta);
         Ok(theta)
+    }
+
+    /// For the Gaussian family without the normalisation constraint, U b̃
+    /// (its mean is its natural parameter, and it minimises the squared L2
+    /// error as PCA does); `None` otherwise (eq. 28 is not linear).
+    fn linear_reconstruction(&self, coordinates: &[f64]) -> Result<Option<Vec<f64>>, EpcaError> {
+        if F::NAME != <crate::Gaussian as Kernels>::NAME || self.data.normalized {
+            return Ok(None);
+        }
+        validate_coordinates(coordinates, self.data.n_bases)?;
+        Ok(Some(self.natural(coordinates)))
     }
 
     fn training_coordinates(&self) -> &[f64] {
