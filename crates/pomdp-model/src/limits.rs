@@ -79,7 +79,7 @@ impl ReadLimits {
         }
         Err(format!(
             "{} would need about {} of memory, above the reader's limit of {} \
-             (raise it with ReadLimits / --max-memory-gb if this is intended)",
+             (the caller can raise it: pomdp_model::ReadLimits)",
             what(),
             human_bytes(needed),
             human_bytes(u128::from(self.max_bytes))
