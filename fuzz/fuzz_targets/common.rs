@@ -4,10 +4,11 @@
 
 use pomdp_model::{ReadLimits, format, saved};
 
-/// The cap the targets read with: 256 MiB, well under libFuzzer's 2 GiB
-/// RSS limit, so a file that would need more is refused, not an OOM.
+/// The caps the targets read with: 256 MiB, well under libFuzzer's 2 GiB
+/// RSS limit, so a file that would need more is refused, not an OOM; and
+/// 10⁷ reward terms (a fraction of a second), under the 10 s timeout.
 pub fn limits() -> ReadLimits {
-    ReadLimits::with_max_bytes(256 << 20)
+    ReadLimits::with_max_bytes(256 << 20).reward_terms(10_000_000)
 }
 
 /// Reads `data` as a `.pomdp` file (plain or gzip) and checks the round trips.

@@ -17,7 +17,8 @@ mod sparse;
 
 pub use error::ModelError;
 pub use limits::{
-    DEFAULT_MAX_BYTES, NONZERO_BYTES, OBSERVATION_NONZERO_BYTES, ReadLimits, declared_bytes,
+    DEFAULT_MAX_BYTES, DEFAULT_MAX_REWARD_TERMS, NONZERO_BYTES, OBSERVATION_NONZERO_BYTES,
+    ReadLimits, declared_bytes,
 };
 pub use model::{DEFAULT_TOLERANCE, Pomdp, PomdpBuilder, Space, Step};
 pub use sparse::CsrMatrix;

@@ -37,20 +37,45 @@ pub const OBSERVATION_NONZERO_BYTES: u64 = 2 * NONZERO_BYTES;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ReadLimits {
     max_bytes: u64,
+    max_reward_terms: u64,
 }
+
+/// The default cap on the terms T(s'|s,a)·O(o|s',a)·r of the reduction of
+/// `R:` statements to R(s,a) (eq. 31-32): 2.5·10⁸, a few seconds. The
+/// shared benchmarks need at most a few million.
+pub const DEFAULT_MAX_REWARD_TERMS: u64 = 250_000_000;
 
 impl Default for ReadLimits {
     fn default() -> Self {
         Self {
             max_bytes: DEFAULT_MAX_BYTES,
+            max_reward_terms: DEFAULT_MAX_REWARD_TERMS,
         }
     }
 }
 
 impl ReadLimits {
-    /// At most `max_bytes` bytes for one model (any value is valid; 0 refuses everything).
+    /// At most `max_bytes` bytes for one model (any value is valid; 0
+    /// refuses everything), and the default reward-term cap.
     pub fn with_max_bytes(max_bytes: u64) -> Self {
-        Self { max_bytes }
+        Self {
+            max_bytes,
+            ..Self::default()
+        }
+    }
+
+    /// The same limits with at most `terms` terms in the reduction of the
+    /// `R:` statements (the reader's time, where the byte cap bounds its memory).
+    pub fn reward_terms(self, terms: u64) -> Self {
+        Self {
+            max_reward_terms: terms,
+            ..self
+        }
+    }
+
+    /// The cap on the reward terms.
+    pub fn max_reward_terms(&self) -> u64 {
+        self.max_reward_terms
     }
 
     /// At most `gib` GiB for one model, as given to `--max-memory-gb`: a

@@ -331,3 +331,30 @@ fn a_saved_model_longer_than_the_cap_is_refused_unread() {
         other => panic!("expected a too-large error, got {other:?}"),
     }
 }
+
+#[test]
+fn a_reward_reduction_of_1e9_terms_is_refused_not_run() {
+    // 120 bytes that took 20 s: 1000 states x 1000 observations, T and O
+    // uniform, and a reward that depends on the observation, so R(s,a)
+    // sums 1000 x 1000 terms for each of 1000 states.
+    let text = "discount: 0.9\nvalues: reward\nstates: 1000\nactions: 1\nobservations: 1000\n\
+                T: * uniform\nO: * uniform\nR: * : * : * : 0 1\n";
+    match format::read_pomdp(text.as_bytes(), "slow.pomdp") {
+        Err(ModelError::Parse { line, message, .. }) => {
+            assert_eq!(line, 9, "reported at the end of the file");
+            assert!(message.contains("would take 1000000000 terms"), "{message}");
+            assert!(message.contains("limit of 250000000"), "{message}");
+        }
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+    // The same reduction at 10 x 10 x 10 runs, and is exact.
+    let small = text.replace("1000", "10");
+    let model = format::read_pomdp_str(&small).unwrap();
+    assert!((model.reward(3, 0) - 0.1).abs() < 1e-12);
+    // A raised cap lets it run (here at 100 states: 10^6 terms).
+    let medium = text.replace("1000", "100");
+    let low = ReadLimits::default().reward_terms(999_999);
+    assert!(format::read_pomdp_with(medium.as_bytes(), "m.pomdp", &low).is_err());
+    let enough = ReadLimits::default().reward_terms(1_000_000);
+    assert!(format::read_pomdp_with(medium.as_bytes(), "m.pomdp", &enough).is_ok());
+}

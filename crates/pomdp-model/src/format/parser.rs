@@ -962,7 +962,22 @@ impl<'l, R: BufRead> Body<'l, R> {
                 }
             }
         }
-        let rewards = self.rewards.expected(&transitions, &observation_model);
+        let max_terms = self.limits.max_reward_terms();
+        let rewards = self
+            .rewards
+            .expected(&transitions, &observation_model, max_terms)
+            .map_err(|terms| {
+                self.lex.error_at(
+                    end.line,
+                    end.column,
+                    format!(
+                        "reducing the R: statements to R(s,a) would take {terms} terms \
+                         (one per reachable state, action, next state and observation), \
+                         above the reader's limit of {max_terms} (the caller can raise it: \
+                         pomdp_model::ReadLimits::reward_terms)"
+                    ),
+                )
+            })?;
         let data = PomdpData {
             states: self.states.space,
             actions: self.actions.space,

@@ -136,17 +136,52 @@ impl RewardStatements {
     /// When the latest statement matching (a, s) decides r for every (s', o)
     /// with one value, R(s,a) is that value exactly (Σ T·O = 1 for a valid
     /// model); otherwise it is the sum Σ T·O·r over the reachable (s', o).
+    ///
+    /// `Err(terms)` when the sums would take more than `max_terms` terms
+    /// (one per reachable (s, a, s', o)): counted first, in O(nnz T).
     pub(crate) fn expected(
         &self,
         transitions: &[CsrMatrix],
         observations: &[CsrMatrix],
-    ) -> Vec<f64> {
+        max_terms: u64,
+    ) -> Result<Vec<f64>, u64> {
         let na = transitions.len();
         let ns = transitions.first().map_or(0, CsrMatrix::n_rows);
         let mut rewards = vec![0.0; ns * na];
         if self.statements.is_empty() {
-            return rewards;
+            return Ok(rewards);
         }
+        let mut terms = 0u64;
+        self.each_pair(ns, na, |s, a, _, latest| {
+            if !latest.covers_all_outcomes() {
+                let (next_states, _) = transitions[a].row(s);
+                terms += next_states
+                    .iter()
+                    .map(|&n| observations[a].row(n as usize).0.len() as u64)
+                    .sum::<u64>();
+            }
+        });
+        if terms > max_terms {
+            return Err(terms);
+        }
+        self.each_pair(ns, na, |s, a, groups, latest| {
+            rewards[s * na + a] = if latest.covers_all_outcomes() {
+                latest.value(s, 0, 0)
+            } else {
+                self.reduce(s, groups, &transitions[a], &observations[a])
+            };
+        });
+        Ok(rewards)
+    }
+
+    /// Calls `f(s, a, groups, latest)` for every (s, a) some statement
+    /// matches: the groups of statements that can match it and the latest of them.
+    fn each_pair(
+        &self,
+        ns: usize,
+        na: usize,
+        mut f: impl FnMut(usize, usize, &[&Group], &RewardStatement),
+    ) {
         let mut groups: Vec<&Group> = Vec::with_capacity(4);
         for s in 0..ns {
             for a in 0..na {
@@ -164,15 +199,9 @@ impl RewardStatements {
                 let Some(latest) = groups.iter().map(|g| g.latest).max() else {
                     continue;
                 };
-                let latest = &self.statements[latest as usize];
-                rewards[s * na + a] = if latest.covers_all_outcomes() {
-                    latest.value(s, 0, 0)
-                } else {
-                    self.reduce(s, &groups, &transitions[a], &observations[a])
-                };
+                f(s, a, &groups, &self.statements[latest as usize]);
             }
         }
-        rewards
     }
 
     /// The latest statement among `groups` matching next state `next` and observation `z`.
