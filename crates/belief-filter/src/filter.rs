@@ -4,6 +4,10 @@
 use crate::{FilterError, FilterModel};
 
 /// Eq. 34: the belief after `action`, before the observation.
+///
+/// # Errors
+/// [`FilterError::BeliefLength`] or [`FilterError::OutOfRange`] for a belief or action that
+/// does not fit the model.
 pub fn predict<M: FilterModel>(
     model: &M,
     visible: &M::Visible,
@@ -18,6 +22,9 @@ pub fn predict<M: FilterModel>(
 
 /// Eq. 36: `p(z|b_a)` for every observation z at once, given the predicted
 /// belief and the visible part reached.
+///
+/// # Errors
+/// As [`predict`].
 pub fn observation_likelihoods<M: FilterModel>(
     model: &M,
     next_visible: &M::Visible,
@@ -34,6 +41,10 @@ pub fn observation_likelihoods<M: FilterModel>(
 ///
 /// An observation of probability zero is [`FilterError::ImpossibleObservation`],
 /// never a NaN belief.
+///
+/// # Errors
+/// As [`predict`], [`FilterError::OutOfRange`] for an observation the model does not have, and
+/// [`FilterError::ImpossibleObservation`] when p(z|b_a) = 0.
 pub fn update<M: FilterModel>(
     model: &M,
     next_visible: &M::Visible,
@@ -66,6 +77,9 @@ pub fn update<M: FilterModel>(
 
 /// One full filter step: predict under `action`, then update on `observation`.
 /// Returns the visible part reached and the posterior belief.
+///
+/// # Errors
+/// As [`predict`] and [`update`].
 pub fn step<M: FilterModel>(
     model: &M,
     visible: &M::Visible,

@@ -147,6 +147,10 @@ where
 {
     /// A controller acting greedily on `values` (one per support point of
     /// `averager`, whose points are coordinates of `mdp`'s compressor).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::SizeMismatch`] when the averager's dimension is not the compressor's
+    /// number of bases or `values` is not one per support point.
     pub fn new(
         mdp: &'a BeliefMdp<'m, M, C>,
         averager: &'a A,

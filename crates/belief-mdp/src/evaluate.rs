@@ -84,6 +84,9 @@ pub fn trial_rng(master: u64, trial: usize) -> ChaCha8Rng {
 ///
 /// An observation the filter gives probability zero is
 /// [`BeliefMdpError::ImpossibleObservation`], never a panic.
+///
+/// # Errors
+/// As [`run_trial`], for the first failing trial in trial order.
 pub fn evaluate<M, K, F>(
     model: &M,
     factory: F,
@@ -105,6 +108,11 @@ where
 }
 
 /// One trial of [`evaluate`].
+///
+/// # Errors
+/// [`BeliefMdpError::ActionOutOfRange`] for an action the model does not have,
+/// [`BeliefMdpError::ImpossibleObservation`] when the filter cannot follow the simulation,
+/// other filter errors as [`BeliefMdpError::Filter`].
 pub fn run_trial<M, K>(
     model: &M,
     controller: &mut K,

@@ -31,6 +31,11 @@ pub struct MdpGreedyExplorer {
 
 impl MdpGreedyExplorer {
     /// Solves the underlying MDP of `model` and explores with `epsilon` ∈ [0, 1].
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::InvalidParameter`] for `epsilon` outside [0, 1];
+    /// [`BeliefMdpError::MdpNotSolved`] when value iteration on the underlying MDP does not
+    /// converge.
     pub fn new(model: &Pomdp, epsilon: f64) -> Result<Self, BeliefMdpError> {
         if !(0.0..=1.0).contains(&epsilon) {
             return Err(BeliefMdpError::InvalidParameter {
@@ -106,6 +111,9 @@ pub fn absorbing_states(model: &Pomdp) -> Vec<bool> {
 /// exactly, restarted from b₀ at every reset, on entering an
 /// [`absorbing_states`] state and after [`default_collect_horizon`] steps.
 /// See [`collect_covering`].
+///
+/// # Errors
+/// As [`MdpGreedyExplorer::new`], and the collection's own errors ([`BeliefMdpError::Filter`]).
 pub fn collect_default(
     model: &Pomdp,
     samples: usize,
@@ -122,6 +130,9 @@ pub fn collect_default(
 /// probability `epsilon` under `params`, driven by ChaCha8 seeded with
 /// `seed` on stream `u64::MAX` (so it never shares a stream with the
 /// evaluation trials of [`crate::trial_rng`]).
+///
+/// # Errors
+/// As [`collect_default`].
 pub fn collect_covering(
     model: &Pomdp,
     params: &CollectParams,

@@ -74,6 +74,10 @@ pub struct BeliefMdp<'a, M: GenerativeModel, C> {
 impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     /// The belief MDP of `model` as seen through `compressor`, which must be
     /// fitted to distributions over the model's hidden states.
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::SizeMismatch`] when the compressor's distributions are not over the
+    /// model's hidden states; the compressor's error on the initial belief.
     pub fn new(model: &'a M, compressor: &'a C) -> Result<Self, BeliefMdpError> {
         if compressor.dim() != model.n_hidden() {
             return Err(BeliefMdpError::SizeMismatch {
@@ -103,6 +107,9 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     /// compressed point mass on the absorbing state reconstructs to a belief
     /// that still holds reward, and the plan collects it again and again
     /// (RockSample's exit, Tag's tagged state).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::SizeMismatch`] unless `absorbing` has one entry per hidden state.
     pub fn with_absorbing(mut self, absorbing: Vec<bool>) -> Result<Self, BeliefMdpError> {
         if !absorbing.is_empty() && absorbing.len() != self.model.n_hidden() {
             return Err(BeliefMdpError::SizeMismatch {
@@ -136,6 +143,9 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     }
 
     /// Eq. 28: the belief that coordinates stand for.
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::Compression`] with the compressor's own error.
     pub fn reconstruct(&self, coordinates: &[f64]) -> Result<Vec<f64>, BeliefMdpError> {
         self.compressor
             .reconstruct(coordinates)
@@ -144,6 +154,10 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
 
     /// Compresses a belief, warm-started from `warm_start` when given.
     /// Non-finite coordinates are an error.
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::Compression`] with the compressor's own error,
+    /// [`BeliefMdpError::NonFiniteCoordinates`] for coordinates that are not finite.
     pub fn compress(
         &self,
         belief: &[f64],
@@ -168,6 +182,10 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     /// divided by; the kept likelihoods are renormalised so that the row is a
     /// distribution to rounding. Projections are warm-started from
     /// `warm_start` (the parent's coordinates).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::ActionOutOfRange`], [`BeliefMdpError::SizeMismatch`] for a belief of
+    /// the wrong length, and the filter's or the compressor's errors.
     pub fn transition(
         &self,
         visible: &M::Visible,
@@ -182,6 +200,9 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
     /// `coordinates` hold the exact posterior belief (eq. 35), and the reset
     /// successor holds b₀. For controllers whose averager measures distances
     /// between beliefs ([`crate::BeliefKnn`]).
+    ///
+    /// # Errors
+    /// As [`BeliefMdp::transition`].
     pub fn exact_transition(
         &self,
         visible: &M::Visible,

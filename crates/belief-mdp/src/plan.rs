@@ -111,6 +111,9 @@ impl Plan {
     }
 
     /// V at any point, through the averager.
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::Fvi`] for a point of the wrong dimension or not finite.
     pub fn value_at(&self, x: &[f64]) -> Result<f64, BeliefMdpError> {
         Ok(self.averager.try_interpolate(x, &self.solution.values)?)
     }

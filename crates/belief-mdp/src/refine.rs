@@ -75,6 +75,10 @@ struct CellStats {
 /// the final plan and one report per round. A grid support is first turned
 /// into a k-NN support over the same nodes (k = `plan_params.neighbours`),
 /// since splitting cells needs a point set.
+///
+/// # Errors
+/// The errors of [`solve`] when rebuilding, and of the simulated episodes (as
+/// [`crate::run_trial`]).
 pub fn refine<M, C>(
     mdp: &BeliefMdp<'_, M, C>,
     plan: Plan,

@@ -30,6 +30,11 @@ pub struct BoundingBox {
 
 impl BoundingBox {
     /// The smallest box holding every point (at least one point, all of one dimension).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::NoPoints`] for no points, [`BeliefMdpError::SizeMismatch`] for points
+    /// of different lengths, [`BeliefMdpError::NonFiniteCoordinates`] for a point that is not
+    /// finite.
     pub fn of_points(points: &[Vec<f64>]) -> Result<Self, BeliefMdpError> {
         let first = points.first().ok_or(BeliefMdpError::NoPoints)?;
         let mut lower = first.clone();
@@ -60,6 +65,10 @@ impl BoundingBox {
 }
 
 /// Compresses every belief of `beliefs` (in parallel, in order).
+///
+/// # Errors
+/// [`BeliefMdpError::SizeMismatch`] when the beliefs are not over the compressor's states;
+/// [`BeliefMdpError::Compression`] for the first belief (in order) that fails.
 pub fn compress_beliefs<C: Compressor>(
     compressor: &C,
     beliefs: &BeliefSet,
@@ -96,6 +105,10 @@ pub fn deduplicate(mut points: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
 
 /// Points per axis of the largest regular grid with at most `n_points`
 /// points in `dim` dimensions (`⌊n^(1/dim)⌋`), at least 2.
+///
+/// # Errors
+/// [`BeliefMdpError::InvalidParameter`] for `dim = 0` (`dim`) or fewer than 2^dim points
+/// (`n_points`).
 pub fn grid_points_per_axis(n_points: usize, dim: usize) -> Result<usize, BeliefMdpError> {
     if dim == 0 {
         return Err(BeliefMdpError::InvalidParameter {
@@ -129,6 +142,9 @@ pub fn grid_points_per_axis(n_points: usize, dim: usize) -> Result<usize, Belief
 /// Nodes per axis of a regular grid over `bounds` with at most `n_points`
 /// nodes: one node on each axis of zero width, and
 /// [`grid_points_per_axis`] over the others.
+///
+/// # Errors
+/// As [`grid_points_per_axis`].
 pub fn grid_counts(bounds: &BoundingBox, n_points: usize) -> Result<Vec<usize>, BeliefMdpError> {
     let wide = (0..bounds.dim())
         .filter(|&k| bounds.upper[k] > bounds.lower[k])

@@ -18,6 +18,11 @@ pub struct Distributions<'a> {
 impl<'a> Distributions<'a> {
     /// Wraps `values` (column-major, `n_rows` entries per column) after
     /// validating it.
+    ///
+    /// # Errors
+    /// [`EpcaError::Empty`], [`EpcaError::SizeMismatch`] when `values` is not whole columns,
+    /// [`EpcaError::NonFinite`], [`EpcaError::Negative`] and [`EpcaError::ZeroColumn`] naming
+    /// the entry or column.
     pub fn new(values: &'a [f64], n_rows: usize) -> Result<Self, EpcaError> {
         if n_rows == 0 || values.is_empty() {
             return Err(EpcaError::Empty);

@@ -21,11 +21,18 @@ enum Path {
 
 impl<F: Family> EpcaValidParams<F> {
     /// Fits E-PCA to `data` (Table 1) with the batched, parallel sweep.
+    ///
+    /// # Errors
+    /// [`EpcaError::TooManyBases`] when l exceeds what the data allows;
+    /// [`EpcaError::Decomposition`] if a dense solve fails.
     pub fn fit(&self, data: Distributions<'_>) -> Result<EpcaModel<F>, EpcaError> {
         self.fit_with_observer(data, |_| {})
     }
 
     /// Like [`EpcaValidParams::fit`], calling `observer` after every sweep.
+    ///
+    /// # Errors
+    /// As [`EpcaValidParams::fit`].
     pub fn fit_with_observer(
         &self,
         data: Distributions<'_>,
@@ -37,6 +44,9 @@ impl<F: Family> EpcaValidParams<F> {
     /// The straightforward implementation: one column of B̃ or row of U at a
     /// time, sequential, scalar `exp`. Same steps as [`EpcaValidParams::fit`]
     /// (up to rounding); it exists as a reference and a benchmark baseline.
+    ///
+    /// # Errors
+    /// As [`EpcaValidParams::fit`].
     pub fn fit_unbatched(
         &self,
         data: Distributions<'_>,

@@ -11,6 +11,10 @@ pub trait FittedModel: Compressor<Error = EpcaError> {
     /// for PCA and the Gaussian family the footnote-4 shift (not rescaled)
     /// floored at [`crate::RECONSTRUCTION_FLOOR`]. Subtracting the log-sum-exp
     /// gives the log of [`Compressor::reconstruct`].
+    ///
+    /// # Errors
+    /// Coordinates of the wrong length or not finite ([`EpcaError::SizeMismatch`],
+    /// [`EpcaError::NonFiniteCoordinate`]).
     fn log_reconstruction(&self, coordinates: &[f64], mass: f64) -> Result<Vec<f64>, EpcaError>;
 
     /// The fitted coordinates of the training data, l × n, column-major.
@@ -22,6 +26,9 @@ pub trait FittedModel: Compressor<Error = EpcaError> {
     /// eq. 28). [`crate::reconstruction_errors`] measures the squared L2
     /// error on this when it is given, and on [`Compressor::reconstruct`]
     /// otherwise.
+    ///
+    /// # Errors
+    /// As [`FittedModel::log_reconstruction`].
     fn linear_reconstruction(&self, coordinates: &[f64]) -> Result<Option<Vec<f64>>, EpcaError> {
         let _ = coordinates;
         Ok(None)

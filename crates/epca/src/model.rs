@@ -220,6 +220,10 @@ impl<F: Family> EpcaModel<F> {
     /// The decompositions run on one thread (faer splits work by the current
     /// rayon pool, and its rounding would then depend on the thread count),
     /// so the result is the same bits whatever the caller's pool.
+    ///
+    /// # Errors
+    /// [`EpcaError::Decomposition`] if the QR or eigendecomposition fails (or the one-thread
+    /// pool cannot be started).
     pub fn orthonormalized(&self) -> Result<Self, EpcaError> {
         single_thread_pool()
             .ok_or(EpcaError::Decomposition(
@@ -273,11 +277,18 @@ impl<F: Family> EpcaModel<F> {
     }
 
     /// Writes the model (magic header, format version, family, bincode body).
+    ///
+    /// # Errors
+    /// [`EpcaError::Io`] from the writer, [`EpcaError::Format`] if encoding fails.
     pub fn save(&self, writer: impl Write) -> Result<(), EpcaError> {
         io::write_model(writer, &kind::<F>(), &self.data)
     }
 
     /// Reads a model written by [`EpcaModel::save`] for the same family.
+    ///
+    /// # Errors
+    /// [`EpcaError::Io`] from the reader; [`EpcaError::Format`] for a truncated or foreign
+    /// file, another format version or another model kind.
     pub fn load(reader: impl Read) -> Result<Self, EpcaError> {
         let data: EpcaData = io::read_model(reader, &kind::<F>())?;
         let (d, l) = (data.dim, data.n_bases);
@@ -299,11 +310,17 @@ impl<F: Family> EpcaModel<F> {
     }
 
     /// Saves to a file (see [`EpcaModel::save`]).
+    ///
+    /// # Errors
+    /// As [`EpcaModel::save`], and creating the file.
     pub fn save_file(&self, path: impl AsRef<Path>) -> Result<(), EpcaError> {
         io::save_file(path.as_ref(), |w| self.save(w))
     }
 
     /// Loads from a file (see [`EpcaModel::load`]).
+    ///
+    /// # Errors
+    /// As [`EpcaModel::load`], and opening the file.
     pub fn load_file(path: impl AsRef<Path>) -> Result<Self, EpcaError> {
         Self::load(std::io::BufReader::new(std::fs::File::open(path)?))
     }

@@ -129,6 +129,9 @@ impl<F: Family> EpcaParams<F> {
     }
 
     /// Checks every rule once and returns the valid parameters.
+    ///
+    /// # Errors
+    /// [`EpcaError::InvalidParameter`] naming the first parameter that breaks its rule.
     pub fn check(self) -> Result<EpcaValidParams<F>, EpcaError> {
         let bad = |name, reason: &str| {
             Err(EpcaError::InvalidParameter {
@@ -161,6 +164,9 @@ impl<F: Family> EpcaParams<F> {
     }
 
     /// Checks the parameters and fits (see [`EpcaValidParams::fit`]).
+    ///
+    /// # Errors
+    /// As [`EpcaParams::check`] and [`EpcaValidParams::fit`].
     pub fn fit(self, data: Distributions<'_>) -> Result<EpcaModel<F>, EpcaError> {
         self.check()?.fit(data)
     }

@@ -43,6 +43,10 @@ impl Pca {
 
     /// Thin SVD of B (or of B − μ1ᵀ): U = the first l left singular vectors,
     /// B̃ = Uᵀ(B − μ1ᵀ) = Σ_l V_lᵀ.
+    ///
+    /// # Errors
+    /// [`EpcaError::TooManyBases`] when l exceeds min(|S|, n); [`EpcaError::Decomposition`] if
+    /// the SVD fails.
     pub fn fit(&self, data: Distributions<'_>) -> Result<PcaModel, EpcaError> {
         let (d, n, l) = (data.n_rows(), data.n_cols(), self.n_bases);
         if l == 0 {
@@ -163,6 +167,9 @@ impl PcaModel {
     }
 
     /// μ + U b̃ (the raw PCA reconstruction, possibly negative).
+    ///
+    /// # Errors
+    /// Coordinates of the wrong length or not finite.
     pub fn reconstruct_raw(&self, coordinates: &[f64]) -> Result<Vec<f64>, EpcaError> {
         validate_coordinates(coordinates, self.n_bases)?;
         let d = self.dim;
@@ -176,11 +183,18 @@ impl PcaModel {
     }
 
     /// Writes the model (magic header, format version, kind, bincode body).
+    ///
+    /// # Errors
+    /// [`EpcaError::Io`] from the writer, [`EpcaError::Format`] if encoding fails.
     pub fn save(&self, writer: impl Write) -> Result<(), EpcaError> {
         io::write_model(writer, "pca", self)
     }
 
     /// Reads a model written by [`PcaModel::save`].
+    ///
+    /// # Errors
+    /// [`EpcaError::Io`] from the reader; [`EpcaError::Format`] for a truncated or foreign file
+    /// or another format version.
     pub fn load(reader: impl Read) -> Result<Self, EpcaError> {
         let m: Self = io::read_model(reader, "pca")?;
         let n = m.coordinates.len() / m.n_bases.max(1);
@@ -199,11 +213,17 @@ impl PcaModel {
     }
 
     /// Saves to a file (see [`PcaModel::save`]).
+    ///
+    /// # Errors
+    /// As [`PcaModel::save`], and creating the file.
     pub fn save_file(&self, path: impl AsRef<Path>) -> Result<(), EpcaError> {
         io::save_file(path.as_ref(), |w| self.save(w))
     }
 
     /// Loads from a file (see [`PcaModel::load`]).
+    ///
+    /// # Errors
+    /// As [`PcaModel::load`], and opening the file.
     pub fn load_file(path: impl AsRef<Path>) -> Result<Self, EpcaError> {
         Self::load(std::io::BufReader::new(std::fs::File::open(path)?))
     }

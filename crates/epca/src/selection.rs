@@ -80,6 +80,10 @@ fn errors_of(b: &[f64], log_x: &[f64], linear: Option<&[f64]>) -> (f64, f64, f64
 /// Errors of `model` on `data`. With `coordinates` (l × n, column-major),
 /// those are reconstructed (e.g. the training coordinates); without, every
 /// column is first projected.
+///
+/// # Errors
+/// [`EpcaError::SizeMismatch`] when the data's rows are not the model's dimension or
+/// `coordinates` is not l × n; the model's projection errors.
 pub fn reconstruction_errors<M: FittedModel + ?Sized>(
     model: &M,
     data: Distributions<'_>,
@@ -136,6 +140,9 @@ pub struct SelectionEntry {
 
 /// Fits one model per l = 1..=`max_bases` with `fit` and reports the
 /// reconstruction errors on the training data and, if given, on held-out data.
+///
+/// # Errors
+/// The first error of `fit` or of [`reconstruction_errors`].
 pub fn error_table<M: FittedModel>(
     training: Distributions<'_>,
     held_out: Option<Distributions<'_>>,

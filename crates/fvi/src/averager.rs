@@ -37,6 +37,10 @@ pub trait Averager: Sync {
 
     /// [`weights`](Averager::weights) after checking that `x` has `dim()`
     /// finite coordinates.
+    ///
+    /// # Errors
+    /// [`FviError::DimensionMismatch`] or [`FviError::NonFiniteCoordinate`] for a bad query
+    /// point.
     fn try_weights(&self, x: &[f64], out: &mut Vec<(usize, f64)>) -> Result<(), FviError> {
         check_query(x, self.dim())?;
         self.weights(x, out);
@@ -45,6 +49,10 @@ pub trait Averager: Sync {
 
     /// [`interpolate`](Averager::interpolate) after checking `x` and that
     /// `values` has one entry per support point.
+    ///
+    /// # Errors
+    /// As [`Averager::try_weights`], and [`FviError::SizeMismatch`] or
+    /// [`FviError::NonFiniteValue`] for `values` not one finite number per support point.
     fn try_interpolate(&self, x: &[f64], values: &[f64]) -> Result<f64, FviError> {
         check_values(values, self.n_points())?;
         check_query(x, self.dim())?;

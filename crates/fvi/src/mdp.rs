@@ -34,6 +34,10 @@ pub trait ContinuousMdp: Sync {
     fn n_actions(&self) -> usize;
 
     /// Reward and successor distribution of `action` taken at `x`.
+    ///
+    /// # Errors
+    /// The model's own error, which the builder and the lookahead wrap with the point and
+    /// action.
     fn action_model(&self, x: &[f64], action: usize) -> Result<ActionModel, Self::Error>;
 }
 
