@@ -35,6 +35,9 @@ impl BeliefSet {
     }
 
     /// Appends one belief.
+    ///
+    /// # Panics
+    /// If `belief` is not of length [`BeliefSet::n_states`].
     pub fn push(&mut self, belief: &[f64]) {
         assert_eq!(belief.len(), self.n_states, "belief of the wrong length");
         self.data.extend_from_slice(belief);

@@ -32,12 +32,18 @@ use std::path::Path;
 /// Loads a model from a `.pomdp` file, a `.pomdp.gz` file or a saved model,
 /// recognised by their first bytes (the saved-model header, the gzip magic,
 /// or else text), within the default [`ReadLimits`].
+///
+/// # Errors
+/// As [`format::read_pomdp_file`] or [`saved::load`], whichever the file's first bytes select.
 pub fn load(path: impl AsRef<Path>) -> Result<Pomdp, ModelError> {
     load_with(path, &ReadLimits::default())
 }
 
 /// [`load`] with the caller's memory cap: a file whose model would need more
 /// is refused before the memory is allocated.
+///
+/// # Errors
+/// As [`load`], and a model larger than `limits` allow.
 pub fn load_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<Pomdp, ModelError> {
     let path = path.as_ref();
     let mut head = [0u8; saved::MAGIC.len()];

@@ -55,6 +55,10 @@ impl ReadLimits {
 
     /// At most `gib` GiB for one model, as given to `--max-memory-gb`: a
     /// finite number above zero, else [`ModelError::InvalidParameter`].
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] (`max_memory_gb`) unless `gib` is finite and above
+    /// zero.
     pub fn from_gib(gib: f64) -> Result<Self, ModelError> {
         if !(gib.is_finite() && gib > 0.0) {
             return Err(ModelError::InvalidParameter {

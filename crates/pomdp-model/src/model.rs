@@ -297,6 +297,11 @@ impl PomdpBuilder {
     /// Validates and returns the model: sizes agree, every number is finite,
     /// probabilities are non-negative, every T(·|s,a) and O(·|s',a) row sums to
     /// 1 within the tolerance, γ ∈ [0, 1] and b₀ is a distribution.
+    ///
+    /// # Errors
+    /// [`ModelError::MissingObservations`] and every rule of validation: [`ModelError::Empty`],
+    /// [`ModelError::SizeMismatch`], [`ModelError::TooLarge`], [`ModelError::Discount`],
+    /// [`ModelError::InvalidValue`], [`ModelError::RowSum`], [`ModelError::InitialBelief`].
     pub fn build(self) -> Result<Pomdp, ModelError> {
         let Self {
             mut data,

@@ -40,6 +40,10 @@ pub fn is_saved_model(bytes: &[u8]) -> bool {
 }
 
 /// The saved-model bytes of `model`.
+///
+/// # Panics
+/// Never in practice: encoding fails only for types a model does not hold (it holds numbers,
+/// strings and vectors).
 pub fn to_bytes(model: &Pomdp) -> Vec<u8> {
     let payload = bincode::serde::encode_to_vec(&model.data, bincode::config::standard())
         .expect("a model always encodes: it holds only numbers, strings and vectors");
@@ -53,11 +57,22 @@ pub fn to_bytes(model: &Pomdp) -> Vec<u8> {
 
 /// Reads a model from saved-model bytes; `file` names them in errors.
 /// Memory is capped by the default [`ReadLimits`].
+///
+/// # Errors
+/// [`ModelError::SavedModel`] for bytes without the header, of another format version,
+/// truncated or damaged; the validation errors of [`crate::PomdpBuilder::build`].
 pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Pomdp, ModelError> {
     from_bytes_with(bytes, file, &ReadLimits::default())
 }
 
 /// [`from_bytes`] with the caller's memory cap.
+///
+/// # Errors
+/// As [`from_bytes`], and a model larger than `limits` allow.
+///
+/// # Panics
+/// Never: the header's fixed-width fields are read only after its length is
+/// checked.
 pub fn from_bytes_with(bytes: &[u8], file: &str, limits: &ReadLimits) -> Result<Pomdp, ModelError> {
     let fail = |message: String| ModelError::SavedModel {
         file: file.to_owned(),
@@ -168,6 +183,9 @@ fn check_sizes(data: &PomdpData, limits: &ReadLimits) -> Result<(), String> {
 }
 
 /// Saves `model` to `path` atomically (temporary file, then rename).
+///
+/// # Errors
+/// Creating, writing or renaming the file ([`ModelError::Io`] with the path).
 pub fn save(model: &Pomdp, path: impl AsRef<Path>) -> Result<(), ModelError> {
     let path = path.as_ref();
     let bytes = to_bytes(model);
@@ -177,12 +195,18 @@ pub fn save(model: &Pomdp, path: impl AsRef<Path>) -> Result<(), ModelError> {
 }
 
 /// Loads a saved model from `path`, within the default [`ReadLimits`].
+///
+/// # Errors
+/// As [`from_bytes`], and reading the file ([`ModelError::Io`] with the path).
 pub fn load(path: impl AsRef<Path>) -> Result<Pomdp, ModelError> {
     load_with(path, &ReadLimits::default())
 }
 
 /// [`load`] with the caller's memory cap; a file longer than the cap is
 /// refused without reading it whole.
+///
+/// # Errors
+/// As [`from_bytes_with`], and reading the file.
 pub fn load_with(path: impl AsRef<Path>, limits: &ReadLimits) -> Result<Pomdp, ModelError> {
     let path = path.as_ref();
     let name = path.display().to_string();

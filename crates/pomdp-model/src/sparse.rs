@@ -22,6 +22,10 @@ impl CsrMatrix {
     ///
     /// A later triplet for the same cell overrides an earlier one (the `.pomdp`
     /// format's rule); zeros are dropped after overriding.
+    ///
+    /// # Errors
+    /// [`ModelError::TooLarge`] for more columns than a `u32` indexes,
+    /// [`ModelError::EntryOutOfRange`] for a triplet outside the matrix.
     pub fn from_triplets(
         n_rows: usize,
         n_cols: usize,
@@ -79,6 +83,9 @@ impl CsrMatrix {
     }
 
     /// Builds a matrix from its rows, each a list of `(column, value)` pairs.
+    ///
+    /// # Errors
+    /// As [`CsrMatrix::from_triplets`].
     pub fn from_rows(
         n_cols: usize,
         rows: impl IntoIterator<Item = Vec<(usize, f64)>>,
@@ -167,6 +174,9 @@ impl CsrMatrix {
     /// `out = xᵀ M`, i.e. `out[j] = Σ_i x[i] M[i, j]` (a row vector times the matrix).
     ///
     /// This is the belief prediction of eq. 34 when `M` is a transition matrix.
+    ///
+    /// # Panics
+    /// If `x` is not of length `n_rows` or `out` not of length `n_cols`.
     pub fn left_mul_into(&self, x: &[f64], out: &mut [f64]) {
         assert_eq!(
             x.len(),

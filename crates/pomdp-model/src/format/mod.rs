@@ -48,6 +48,10 @@ const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
 /// Reads a `.pomdp` model (plain or gzip-compressed) from `reader`; `file`
 /// names the input in error messages. Memory is capped by the default
 /// [`ReadLimits`].
+///
+/// # Errors
+/// [`ModelError::Parse`] with the line, column and what was expected; the validation errors of
+/// [`crate::PomdpBuilder::build`]; [`ModelError::Io`] from the reader.
 pub fn read_pomdp<R: Read>(reader: R, file: &str) -> Result<Pomdp, ModelError> {
     read_pomdp_with(reader, file, &ReadLimits::default())
 }
@@ -55,6 +59,9 @@ pub fn read_pomdp<R: Read>(reader: R, file: &str) -> Result<Pomdp, ModelError> {
 /// [`read_pomdp`] with the caller's memory cap: a file whose model would
 /// need more is refused at the statement responsible, before the memory is
 /// allocated, with a message saying how much it would need.
+///
+/// # Errors
+/// As [`read_pomdp`], and a model larger than `limits` allow.
 pub fn read_pomdp_with<R: Read>(
     reader: R,
     file: &str,
@@ -74,16 +81,25 @@ pub fn read_pomdp_with<R: Read>(
 }
 
 /// Reads a `.pomdp` model from text (errors name the input `<input>`).
+///
+/// # Errors
+/// As [`read_pomdp`].
 pub fn read_pomdp_str(text: &str) -> Result<Pomdp, ModelError> {
     parser::parse(text.as_bytes(), "<input>", &ReadLimits::default())
 }
 
 /// Reads a `.pomdp` or `.pomdp.gz` file.
+///
+/// # Errors
+/// As [`read_pomdp`], and opening the file ([`ModelError::Io`] with the path).
 pub fn read_pomdp_file(path: impl AsRef<Path>) -> Result<Pomdp, ModelError> {
     read_pomdp_file_with(path, &ReadLimits::default())
 }
 
 /// [`read_pomdp_file`] with the caller's memory cap (see [`read_pomdp_with`]).
+///
+/// # Errors
+/// As [`read_pomdp_with`], and opening the file.
 pub fn read_pomdp_file_with(
     path: impl AsRef<Path>,
     limits: &ReadLimits,
@@ -97,12 +113,23 @@ pub fn read_pomdp_file_with(
 ///
 /// Fails when a name cannot be written in the format (it must start with a
 /// letter, use only letters, digits, `-` and `_`, and not be a reserved word).
+///
+/// # Errors
+/// [`ModelError::Write`] for a model the grammar cannot express (a name it cannot spell),
+/// [`ModelError::Io`] from the writer.
 pub fn write_pomdp<W: Write>(model: &Pomdp, out: W) -> Result<(), ModelError> {
     let mut out = std::io::BufWriter::new(out);
     writer::write(model, &mut out, "<output>")
 }
 
 /// The `.pomdp` text of `model`.
+///
+/// # Panics
+/// Never in practice: the writer writes only ASCII and the model's names,
+/// which are valid UTF-8.
+///
+/// # Errors
+/// [`ModelError::Write`] for a model the grammar cannot express.
 pub fn to_pomdp_string(model: &Pomdp) -> Result<String, ModelError> {
     let mut bytes = Vec::new();
     writer::write(model, &mut bytes, "<output>")?;
@@ -111,6 +138,10 @@ pub fn to_pomdp_string(model: &Pomdp) -> Result<String, ModelError> {
 
 /// Writes `model` to `path` atomically (a temporary file, then a rename),
 /// gzip-compressed when the path ends in `.gz`.
+///
+/// # Errors
+/// As [`write_pomdp`], and creating, writing or renaming the file ([`ModelError::Io`] with the
+/// path).
 pub fn write_pomdp_file(model: &Pomdp, path: impl AsRef<Path>) -> Result<(), ModelError> {
     let path = path.as_ref();
     let name = path.display().to_string();
