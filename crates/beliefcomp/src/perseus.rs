@@ -41,6 +41,12 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     let p = &args.perseus;
     let model = pomdp_model::load(&args.file)
         .with_context(|| format!("cannot load {}", args.file.display()))?;
+    // --episodic: the same absorbing form the compression solver plans on.
+    let model = if args.episodic && model.discount() < 1.0 {
+        pbvi::absorbing_form(&model, model.discount())?
+    } else {
+        model
+    };
     if args.trials == 0 || args.horizon == Some(0) {
         bail!("--trials and --horizon must be at least 1");
     }
