@@ -1,3 +1,7 @@
+#![doc = include_str!("../README.md")]
+//!
+//! ## In this crate
+//!
 //! A near-optimal baseline on the tabular model: upper bounds from
 //! state-action values ([`bounds`]: the fully observed MDP, QMDP and the fast
 //! informed bound) and, on top of them, Perseus point-based value iteration
@@ -29,8 +33,3 @@ pub use perseus::{
     solve_with_progress,
 };
 pub use sawtooth::SawtoothBound;
-
-/// The README's example, compiled and run as a doc test.
-#[cfg(doctest)]
-#[doc = include_str!("../README.md")]
-pub struct ReadmeDoctests;
