@@ -5,8 +5,8 @@
 use belief_filter::BeliefSet;
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
-    BeliefKnn, BeliefMdp, IdentityCompressor, PlanSettings, SupportAverager, collect_default,
-    solve, support_averager,
+    BeliefKnn, BeliefMdp, IdentityCompressor, PlanParams, SupportAverager, collect_default, solve,
+    support_averager,
 };
 use epca::{Compressor, Distributions, Epca};
 use pomdp_model::Pomdp;
@@ -15,7 +15,7 @@ use pomdp_model::Pomdp;
 fn planned<C: Compressor + Clone + 'static>(model: &Pomdp, c: &C, beliefs: &BeliefSet) -> f64 {
     let mdp = BeliefMdp::new(model, c).unwrap();
     let training = support::compress_beliefs(c, beliefs).unwrap();
-    let settings = PlanSettings::new(SupportKind::Training, 500);
+    let settings = PlanParams::new(SupportKind::Training, 500).check().unwrap();
     let points = support_averager(&training, mdp.initial_coordinates(), &settings)
         .unwrap()
         .points();

@@ -17,7 +17,15 @@ fn run(file: &str) {
     let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
         .arg("solve")
         .arg(&path)
-        .args(["--samples", "100", "--trials", "2", "--horizon", "20", "--json"])
+        .args([
+            "--samples",
+            "100",
+            "--trials",
+            "2",
+            "--horizon",
+            "20",
+            "--json",
+        ])
         .output()
         .expect("the beliefcomp binary runs");
     assert!(
@@ -28,11 +36,28 @@ fn run(file: &str) {
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     let states = json["states"].as_u64().unwrap();
     let bases = json["bases"].as_u64().unwrap();
-    assert!(bases >= 1 && bases < states, "{file}: {bases} bases for {states} states");
-    for key in ["value_initial", "mean_reward", "fib_bound", "qmdp_bound", "mdp_bound"] {
-        assert!(json[key].as_f64().is_some_and(f64::is_finite), "{file}: {key} = {}", json[key]);
+    assert!(
+        bases >= 1 && bases < states,
+        "{file}: {bases} bases for {states} states"
+    );
+    for key in [
+        "value_initial",
+        "mean_reward",
+        "fib_bound",
+        "qmdp_bound",
+        "mdp_bound",
+    ] {
+        assert!(
+            json[key].as_f64().is_some_and(f64::is_finite),
+            "{file}: {key} = {}",
+            json[key]
+        );
     }
-    assert_eq!(json["non_finite"].as_array().map(Vec::len), Some(0), "{file}");
+    assert_eq!(
+        json["non_finite"].as_array().map(Vec::len),
+        Some(0),
+        "{file}"
+    );
 }
 
 macro_rules! files {
