@@ -9,6 +9,7 @@ mod checks;
 mod compress;
 mod convert;
 mod evaluate;
+mod perseus;
 mod saved_plan;
 mod solve;
 

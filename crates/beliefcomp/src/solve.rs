@@ -165,6 +165,12 @@ pub struct SolveArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// The planner.
+    #[arg(long, value_enum, default_value = "compression")]
+    pub solver: crate::perseus::Solver,
+    /// Options of `--solver perseus`.
+    #[command(flatten)]
+    pub perseus: crate::perseus::PerseusArgs,
 }
 
 /// Above this many states the default metric is between coordinates.
@@ -180,6 +186,9 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
             .num_threads(n)
             .build_global()
             .context("cannot set up the thread pool")?;
+    }
+    if args.solver == crate::perseus::Solver::Perseus {
+        return crate::perseus::run(args);
     }
     let model = pomdp_model::load(&args.file)
         .with_context(|| format!("cannot load {}", args.file.display()))?;

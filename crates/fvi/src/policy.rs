@@ -39,12 +39,7 @@ where
     M: ContinuousMdp + ?Sized,
     A: Averager + ?Sized,
 {
-    if mdp.dim() != averager.dim() {
-        return Err(FviError::MdpDimension {
-            mdp: mdp.dim(),
-            averager: averager.dim(),
-        });
-    }
+    crate::mdp::check_dimensions(mdp, averager)?;
     if mdp.n_actions() == 0 {
         return Err(FviError::NoActions);
     }
@@ -91,11 +86,11 @@ pub fn nearest_action<A: Averager + ?Sized>(
     x: &[f64],
 ) -> Result<usize, FviError> {
     if actions.len() != averager.n_points() {
-        return Err(FviError::Size(format!(
-            "{} actions given for {} support points",
-            actions.len(),
-            averager.n_points()
-        )));
+        return Err(FviError::SizeMismatch {
+            what: "actions vs support points",
+            expected: averager.n_points(),
+            found: actions.len(),
+        });
     }
     check_query(x, averager.dim())?;
     Ok(actions[averager.nearest_point(x)])
