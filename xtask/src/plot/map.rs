@@ -251,3 +251,36 @@ fn blend(base: RGBColor, toward: RGBColor, t: f64) -> RGBColor {
         mix(base.2, toward.2),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn room() -> OccupancyMap {
+        OccupancyMap::new(3, 2, 1.0, vec![0.0, 1.0, -1.0, 0.0, 0.0, 0.0]).unwrap()
+    }
+
+    #[test]
+    fn a_heat_layer_of_the_wrong_size_or_sign_is_an_error() {
+        let stem = std::env::temp_dir().join(format!("xtask-map-{}", std::process::id()));
+        let short = MapFigure::new("t", 1, 200).panel(MapPanel::new("p", &room()).heat(vec![1.0]));
+        assert!(short.save(&stem).is_err());
+        let negative = MapFigure::new("t", 1, 200)
+            .panel(MapPanel::new("p", &room()).heat(vec![0.0, -1.0, 0.0, 0.0, 0.0, 0.0]));
+        assert!(negative.save(&stem).is_err());
+        assert!(MapFigure::new("t", 1, 200).save(&stem).is_err(), "no panel");
+    }
+
+    #[test]
+    fn the_figure_is_as_wide_as_its_columns_and_as_tall_as_its_rows() {
+        let fig = MapFigure::new("t", 2, 300)
+            .panel(MapPanel::new("a", &room()))
+            .panel(MapPanel::new("b", &room()))
+            .panel(MapPanel::new("c", &room()));
+        let (w, h) = fig.size();
+        assert_eq!(w, 600);
+        assert_eq!(h, TITLE_HEIGHT + 2 * fig.panel_height());
+        assert_eq!(blend(FREE, HEAT, 1.0), HEAT);
+        assert_eq!(blend(FREE, HEAT, 0.0), FREE);
+    }
+}

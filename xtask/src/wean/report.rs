@@ -82,17 +82,10 @@ fn figure12(w: &mut String, m: &Measured) {
     let epca5 = kl_at(m, "epca", 5);
     let pca9 = kl_at(m, "pca", 9.min(c.max_bases));
     let pca5 = kl_at(m, "pca", 5);
-    let outside: f64 = (0..m.beliefs.len())
-        .map(|j| {
-            let r = &m.example.epca;
-            let _ = j;
-            (0..r.len())
-                .filter(|&s| !m.grid.is_free_state(s))
-                .map(|s| r[s])
-                .sum::<f64>()
-        })
-        .next()
-        .unwrap_or(0.0);
+    let outside: f64 = (0..m.example.epca.len())
+        .filter(|&s| !m.grid.is_free_state(s))
+        .map(|s| m.example.epca[s])
+        .sum();
     let _ = writeln!(w, "| the paper says | measured |\n|---|---|");
     let _ = writeln!(
         w,
