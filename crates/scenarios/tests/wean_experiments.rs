@@ -32,7 +32,7 @@ fn epca_with_5_bases_reconstructs_799_state_beliefs_within_kl_0_1_and_beats_pca(
             .sum();
         assert_eq!(outside, 0.0);
     }
-    let epca = fit_epca(&beliefs, 5, &settings.compression.epca, 8).unwrap();
+    let epca = fit_epca(&beliefs, 5, &settings.compression.epca, 8, None).unwrap();
     let epca_kl = error_row("epca", &epca, &beliefs).unwrap().mean_kl;
     let pca_kl = error_row("pca", &fit_pca(&beliefs, 5).unwrap(), &beliefs)
         .unwrap()

@@ -47,6 +47,7 @@ struct Seeds {
     policy_beliefs: u64,
     policy_epca: u64,
     trials: u64,
+    selection: u64,
 }
 
 impl Seeds {
@@ -57,6 +58,7 @@ impl Seeds {
             policy_beliefs: seed.wrapping_add(2),
             policy_epca: seed.wrapping_add(3),
             trials: seed.wrapping_add(4),
+            selection: seed.wrapping_add(5),
         }
     }
 }
@@ -163,10 +165,14 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         )?);
         bar.inc(1);
     }
+    let mut previous_fp = String::new();
     for l in 1..=c.max_bases {
         bar.set_message(format!("epca, {l} bases"));
-        let fp = stages.fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca))?;
-        epca.push(cached_model(
+        // A warm-started fit depends on the previous one, so on its stamp.
+        let fp =
+            stages.fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca, &previous_fp))?;
+        let warm = epca.last().filter(|_| c.epca.warm_start && l > 1);
+        let model = cached_model(
             &stages,
             &out.join(format!("models/epca-{l:02}.bin")),
             &format!("epca-{l:02}"),
@@ -174,8 +180,12 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &mut resumed,
             |p| Ok(p.map(EpcaModel::<Exponential>::load_file).transpose()?),
             |m, p| Ok(m.save_file(p)?),
-            || Ok(fit_epca(&beliefs, l, &c.epca, seeds.epca)?),
-        )?);
+            || Ok(fit_epca(&beliefs, l, &c.epca, seeds.epca, warm)?),
+        )?;
+        epca.push(model);
+        if c.epca.warm_start {
+            previous_fp = fp;
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -230,8 +240,10 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         &p.support,
         p.grid_points,
         p.trials,
+        p.selection_trials,
         p.horizon,
         seeds.trials,
+        seeds.selection,
     );
     for (method, bases, support) in p
         .bases
@@ -251,13 +263,13 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &(&eval_inputs, &p.epca, seeds.policy_epca, support, bases),
         )?;
         let results = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
-            let (small, training, seed) = (&small, &training, seeds.trials);
+            let (small, training) = (&small, &training);
             if method == "epca" {
-                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca)?;
-                score_compressed(small, method, &model, training, support, p, seed)
+                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
+                score_compressed(small, method, &model, training, support, p, seeds)
             } else {
                 let model = fit_pca(training, bases)?;
-                score_compressed(small, method, &model, training, support, p, seed)
+                score_compressed(small, method, &model, training, support, p, seeds)
             }
         })?;
         if grid {
@@ -417,11 +429,20 @@ fn score_compressed<C: FittedModel>(
     training: &BeliefSet,
     support: Support,
     p: &PolicySettings,
-    seed: u64,
+    seeds: Seeds,
 ) -> Result<Vec<PolicyResult>> {
     let t = Instant::now();
     let kl = error_row(method, compressor, training)?.mean_kl;
-    let c = evaluate_compressed(small, method, compressor, training, support, p, seed)?;
+    let c = evaluate_compressed(
+        small,
+        method,
+        compressor,
+        training,
+        support,
+        p,
+        seeds.trials,
+        seeds.selection,
+    )?;
     let seconds = t.elapsed().as_secs_f64();
     Ok([c.paper, c.lookahead]
         .into_iter()

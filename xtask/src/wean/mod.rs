@@ -227,7 +227,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             }
             bar.inc(1);
             bar.set_message(format!("epca, {l} bases"));
-            let model = fit_epca(&beliefs, l, &c.epca, seeds.epca)?;
+            let model = fit_epca(&beliefs, l, &c.epca, seeds.epca, None)?;
             epca_rows.push(error_row("epca", &model, &beliefs)?);
             if l == example_bases {
                 example.epca = model.reconstruct(column(&model, index))?;
@@ -291,7 +291,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let mut all_resumed = true;
     let both = [OnlineController::Lookahead, OnlineController::Table2];
     bar.set_message("epca");
-    let epca_model = fit_epca(&training, p.bases, &p.epca, seeds.policy_epca)?;
+    let epca_model = fit_epca(&training, p.bases, &p.epca, seeds.policy_epca, None)?;
     let epca_kl = error_row("epca", &epca_model, &training)?.mean_kl;
     let fp = stages.fingerprint("epca", &(&eval_inputs, &p.epca, seeds.policy_epca, p.bases))?;
     policy.extend(cached_policy(
