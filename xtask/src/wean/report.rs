@@ -201,16 +201,22 @@ fn figures16_17(w: &mut String, m: &Measured) {
         );
     }
     if let Some(epca) = find("epca") {
-        let best = m
+        let top = m
             .policy
             .iter()
-            .max_by(|a, b| a.mean_reward.total_cmp(&b.mean_reward));
+            .map(|e| e.mean_reward)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let best: Vec<&str> = m
+            .policy
+            .iter()
+            .filter(|e| e.mean_reward == top)
+            .map(|e| e.controller.as_str())
+            .collect();
         let _ = writeln!(
             w,
-            "| E-PCA is best | E-PCA {:.1}; the best controller is {} ({:.1}) |",
+            "| E-PCA is best | E-PCA {:.1}; the highest mean, {top:.1}, is {} |",
             epca.mean_reward,
-            best.map_or("-", |b| b.controller.as_str()),
-            best.map_or(f64::NAN, |b| b.mean_reward)
+            best.join(", ")
         );
         let margin = 5;
         let end = nav.n_positions() - 1;
