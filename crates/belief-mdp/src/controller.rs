@@ -96,6 +96,75 @@ pub(crate) fn check_plan<M: GenerativeModel, C: Compressor, A: Averager>(
     Ok(())
 }
 
+/// What both compressed controllers hold: the plan they act on, the
+/// coordinates of the last belief acted on, and the failure counts shared
+/// with every clone.
+pub(crate) struct PlanCore<'a, 'm, M: GenerativeModel, C, A> {
+    pub(crate) mdp: &'a BeliefMdp<'m, M, C>,
+    pub(crate) averager: &'a A,
+    pub(crate) values: &'a [f64],
+    coordinates: Option<Vec<f64>>,
+    pub(crate) failures: Arc<SharedFailures>,
+}
+
+impl<M: GenerativeModel, C, A> Clone for PlanCore<'_, '_, M, C, A> {
+    fn clone(&self) -> Self {
+        Self {
+            mdp: self.mdp,
+            averager: self.averager,
+            values: self.values,
+            coordinates: self.coordinates.clone(),
+            failures: Arc::clone(&self.failures),
+        }
+    }
+}
+
+impl<'a, 'm, M, C, A> PlanCore<'a, 'm, M, C, A>
+where
+    M: GenerativeModel<Visible = ()>,
+    C: Compressor,
+    A: Averager,
+{
+    /// Checks the plan's sizes ([`check_plan`]); no coordinates yet.
+    pub(crate) fn new(
+        mdp: &'a BeliefMdp<'m, M, C>,
+        averager: &'a A,
+        values: &'a [f64],
+    ) -> Result<Self, BeliefMdpError> {
+        check_plan(mdp, averager, values)?;
+        Ok(Self {
+            mdp,
+            averager,
+            values,
+            coordinates: None,
+            failures: Arc::default(),
+        })
+    }
+
+    /// The coordinates of the last belief acted on.
+    pub(crate) fn coordinates(&self) -> Option<&[f64]> {
+        self.coordinates.as_deref()
+    }
+
+    /// Compresses `belief` (eq. 26, warm-started from the last coordinates)
+    /// and returns its coordinates; if that fails (counted), the last
+    /// coordinates are kept, or b̃₀ at the start of an episode.
+    pub(crate) fn track(&mut self, belief: &[f64]) -> Vec<f64> {
+        match self.mdp.compress(belief, self.coordinates.as_deref()) {
+            Ok(x) => self.coordinates = Some(x),
+            Err(_) => self.failures.failed(),
+        }
+        self.coordinates
+            .clone()
+            .unwrap_or_else(|| self.mdp.initial_coordinates().to_vec())
+    }
+
+    /// Forgets the coordinates at the end of an episode.
+    pub(crate) fn reset(&mut self) {
+        self.coordinates = None;
+    }
+}
+
 /// Acts on the exact belief (which the caller keeps with the Bayes filter)
 /// by one-step lookahead on the fitted value function V:
 ///
@@ -120,21 +189,13 @@ pub(crate) fn check_plan<M: GenerativeModel, C: Compressor, A: Averager>(
 /// ([`CompressedController::failures`], shared with every clone) so a caller
 /// can report it.
 pub struct CompressedController<'a, 'm, M: GenerativeModel, C, A> {
-    mdp: &'a BeliefMdp<'m, M, C>,
-    averager: &'a A,
-    values: &'a [f64],
-    coordinates: Option<Vec<f64>>,
-    failures: Arc<SharedFailures>,
+    core: PlanCore<'a, 'm, M, C, A>,
 }
 
 impl<M: GenerativeModel, C, A> Clone for CompressedController<'_, '_, M, C, A> {
     fn clone(&self) -> Self {
         Self {
-            mdp: self.mdp,
-            averager: self.averager,
-            values: self.values,
-            coordinates: self.coordinates.clone(),
-            failures: Arc::clone(&self.failures),
+            core: self.core.clone(),
         }
     }
 }
@@ -156,25 +217,20 @@ where
         averager: &'a A,
         values: &'a [f64],
     ) -> Result<Self, BeliefMdpError> {
-        check_plan(mdp, averager, values)?;
         Ok(Self {
-            mdp,
-            averager,
-            values,
-            coordinates: None,
-            failures: Arc::default(),
+            core: PlanCore::new(mdp, averager, values)?,
         })
     }
 
     /// The coordinates of the last belief acted on.
     pub fn coordinates(&self) -> Option<&[f64]> {
-        self.coordinates.as_deref()
+        self.core.coordinates()
     }
 
     /// How many compressions or lookaheads failed, and how many steps fell
     /// back to action 0, so far, over this controller and all its clones.
     pub fn failures(&self) -> ControllerFailures {
-        self.failures.snapshot()
+        self.core.failures.snapshot()
     }
 
     /// The lookahead value of every action at `belief`, given the belief's
@@ -184,14 +240,20 @@ where
         belief: &[f64],
         coordinates: &[f64],
     ) -> Vec<Result<f64, BeliefMdpError>> {
-        let gamma = self.mdp.model().discount();
-        (0..self.mdp.model().n_actions())
+        let PlanCore {
+            mdp,
+            averager,
+            values,
+            ..
+        } = self.core;
+        let gamma = mdp.model().discount();
+        (0..mdp.model().n_actions())
             .map(|a| {
-                let t = self.mdp.transition(&(), belief, Some(coordinates), a)?;
+                let t = mdp.transition(&(), belief, Some(coordinates), a)?;
                 let future: f64 = t
                     .successors
                     .iter()
-                    .map(|s| s.probability * self.averager.interpolate(&s.coordinates, self.values))
+                    .map(|s| s.probability * averager.interpolate(&s.coordinates, values))
                     .sum();
                 Ok(t.reward + gamma * future)
             })
@@ -206,19 +268,13 @@ where
     A: Averager,
 {
     fn act(&mut self, _visible: &(), belief: &[f64], _rng: &mut dyn RngCore) -> usize {
-        match self.mdp.compress(belief, self.coordinates.as_deref()) {
-            Ok(x) => self.coordinates = Some(x),
-            Err(_) => self.failures.failed(),
-        }
-        let coordinates = self
-            .coordinates
-            .clone()
-            .unwrap_or_else(|| self.mdp.initial_coordinates().to_vec());
-        self.failures
+        let coordinates = self.core.track(belief);
+        self.core
+            .failures
             .best_action(self.action_values(belief, &coordinates))
     }
 
     fn reset(&mut self) {
-        self.coordinates = None;
+        self.core.reset();
     }
 }

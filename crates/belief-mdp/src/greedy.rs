@@ -1,14 +1,11 @@
 //! The paper's policy: compress the belief, then act greedily on the
 //! low-dimensional belief MDP that value iteration solved (Table 2).
-
-use std::sync::Arc;
-
 use belief_filter::{Controller, GenerativeModel};
 use epca::Compressor;
 use fvi::{Averager, ContinuousMdp};
 use rand::RngCore;
 
-use crate::controller::{SharedFailures, check_plan};
+use crate::controller::PlanCore;
 use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 
 /// Acts as the policy of Table 2 does: the exact belief b (kept by the
@@ -32,21 +29,13 @@ use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 /// 0 is taken. Each is counted ([`CompressedModelController::failures`],
 /// shared with every clone).
 pub struct CompressedModelController<'a, 'm, M: GenerativeModel, C, A> {
-    mdp: &'a BeliefMdp<'m, M, C>,
-    averager: &'a A,
-    values: &'a [f64],
-    coordinates: Option<Vec<f64>>,
-    failures: Arc<SharedFailures>,
+    core: PlanCore<'a, 'm, M, C, A>,
 }
 
 impl<M: GenerativeModel, C, A> Clone for CompressedModelController<'_, '_, M, C, A> {
     fn clone(&self) -> Self {
         Self {
-            mdp: self.mdp,
-            averager: self.averager,
-            values: self.values,
-            coordinates: self.coordinates.clone(),
-            failures: Arc::clone(&self.failures),
+            core: self.core.clone(),
         }
     }
 }
@@ -59,42 +48,47 @@ where
 {
     /// A controller greedy on `values` (one per support point of `averager`,
     /// whose points are coordinates of `mdp`'s compressor).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::SizeMismatch`] when the averager's dimension is not the compressor's
+    /// number of bases or `values` is not one per support point.
     pub fn new(
         mdp: &'a BeliefMdp<'m, M, C>,
         averager: &'a A,
         values: &'a [f64],
     ) -> Result<Self, BeliefMdpError> {
-        check_plan(mdp, averager, values)?;
         Ok(Self {
-            mdp,
-            averager,
-            values,
-            coordinates: None,
-            failures: Arc::default(),
+            core: PlanCore::new(mdp, averager, values)?,
         })
     }
 
     /// The coordinates b̃ of the last belief acted on.
     pub fn coordinates(&self) -> Option<&[f64]> {
-        self.coordinates.as_deref()
+        self.core.coordinates()
     }
 
     /// How many compressions or action models failed, and how many steps
     /// fell back to action 0, so far, over this controller and all its clones.
     pub fn failures(&self) -> ControllerFailures {
-        self.failures.snapshot()
+        self.core.failures.snapshot()
     }
 
     /// `R̃(b̃,a) + γ Σ_j T̃(b̃,a,b̃*_j) V(b̃*_j)` for every action a (eq. 30
     /// at the point b̃, which need not be a support point).
     pub fn action_values(&self, coordinates: &[f64]) -> Vec<Result<f64, BeliefMdpError>> {
-        let gamma = self.mdp.model().discount();
-        (0..self.mdp.model().n_actions())
+        let PlanCore {
+            mdp,
+            averager,
+            values,
+            ..
+        } = self.core;
+        let gamma = mdp.model().discount();
+        (0..mdp.model().n_actions())
             .map(|a| {
-                let model = self.mdp.action_model(coordinates, a)?;
+                let model = mdp.action_model(coordinates, a)?;
                 let mut future = 0.0;
                 for (p, next) in &model.successors {
-                    future += p * self.averager.interpolate(next, self.values);
+                    future += p * averager.interpolate(next, values);
                 }
                 Ok(model.reward + gamma * future)
             })
@@ -109,18 +103,13 @@ where
     A: Averager,
 {
     fn act(&mut self, _visible: &(), belief: &[f64], _rng: &mut dyn RngCore) -> usize {
-        match self.mdp.compress(belief, self.coordinates.as_deref()) {
-            Ok(x) => self.coordinates = Some(x),
-            Err(_) => self.failures.failed(),
-        }
-        let coordinates = self
-            .coordinates
-            .clone()
-            .unwrap_or_else(|| self.mdp.initial_coordinates().to_vec());
-        self.failures.best_action(self.action_values(&coordinates))
+        let coordinates = self.core.track(belief);
+        self.core
+            .failures
+            .best_action(self.action_values(&coordinates))
     }
 
     fn reset(&mut self) {
-        self.coordinates = None;
+        self.core.reset();
     }
 }
