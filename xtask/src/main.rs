@@ -1,13 +1,16 @@
-//! `cargo xtask reproduce toy [--quick] [--out DIR] [--seed S] [--config FILE]`:
+//! `cargo xtask reproduce toy|wean [--quick] [--fresh] [--out DIR] [--seed S] [--config FILE]
+//! [--map PATH]` (`--map`: wean only):
 //! regenerates the paper's experiments, figures and report;
 //! `cargo xtask fuzz [TARGET] [--time S]` runs the fuzz targets.
 
+mod benchmarks;
 mod files;
 mod fuzz;
 mod plot;
 mod progress;
 mod stage;
 mod toy;
+mod wean;
 
 use std::path::PathBuf;
 
@@ -31,6 +34,12 @@ enum Command {
     Reproduce(ReproduceArgs),
     /// Runs the cargo-fuzz targets of fuzz/ (nightly toolchain; see docs/reliability.md).
     Fuzz(fuzz::FuzzArgs),
+    /// Runs `beliefcomp solve` on the standard files and writes docs/benchmarks.md.
+    Benchmarks {
+        /// Folder of the .pomdp files.
+        #[arg(long, default_value = "../shared/data/pomdp")]
+        data: PathBuf,
+    },
 }
 
 /// The scenarios of the paper.
@@ -54,15 +63,23 @@ struct ReproduceArgs {
     /// Run the same code path at CI size (fewer beliefs, bases and trials).
     #[arg(long)]
     quick: bool,
-    /// Output folder (default: results/<scenario> in the workspace).
+    /// Output folder (default: results/SCENARIO in the workspace).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Master seed; every random stage derives its seed from it.
     #[arg(long, default_value_t = 2005)]
     seed: u64,
-    /// Settings file (default: fixtures/<scenario>.toml in the workspace).
+    /// Settings file (default: fixtures/SCENARIO.toml in the workspace).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Map file, CARMEN or the project's text format (wean only; default:
+    /// ../shared/data/maps/thickwean.map when present, else fixtures/wean-like.map).
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// Recompute every stage. Without it, a stage is reused only when its
+    /// settings, seed and the code (a hash of this binary) are unchanged.
+    #[arg(long)]
+    fresh: bool,
 }
 
 /// The workspace root (the parent of this crate's folder).
@@ -75,12 +92,17 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Fuzz(args) => fuzz::run(&workspace_root(), &args),
+        Command::Benchmarks { data } => {
+            let root = workspace_root();
+            benchmarks::run(&root, &root.join(data), &benchmarks::default_out(&root))
+        }
         Command::Reproduce(args) => {
             let root = workspace_root();
             let name = match args.scenario {
                 Scenario::Toy => "toy",
+                Scenario::Wean => "wean",
                 other => bail!(
-                    "`reproduce {}` is not implemented yet; only `toy` is",
+                    "`reproduce {}` is not implemented yet; only `toy` and `wean` are",
                     format!("{other:?}").to_lowercase()
                 ),
             };
@@ -88,11 +110,26 @@ fn main() -> Result<()> {
             let config = args
                 .config
                 .unwrap_or_else(|| root.join("fixtures").join(format!("{name}.toml")));
+            if args.scenario == Scenario::Wean {
+                return wean::reproduce(&wean::Options {
+                    out,
+                    config,
+                    map: args.map,
+                    root,
+                    seed: args.seed,
+                    quick: args.quick,
+                    fresh: args.fresh,
+                });
+            }
+            if args.map.is_some() {
+                bail!("--map applies to `reproduce wean` only");
+            }
             toy::reproduce(&toy::Options {
                 out,
                 config,
                 seed: args.seed,
                 quick: args.quick,
+                fresh: args.fresh,
             })
         }
     }

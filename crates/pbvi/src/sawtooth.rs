@@ -18,6 +18,9 @@ struct Point {
     support: Vec<u32>,
     /// 1 / b_i(s) over the support.
     inverse: Vec<f64>,
+    /// The state of largest b_i(s) and 1 / b_i there: φ_i(b) ≤ b(s)/b_i(s)
+    /// bounds a point's term cheaply.
+    peak: (u32, f64),
     value: f64,
     excess: f64,
 }
@@ -55,14 +58,18 @@ impl SawtoothBound {
     /// Stores point `i` (`i == n_points()` appends) with upper value `value`.
     pub fn set(&mut self, i: usize, belief: &Belief, value: f64) {
         let support = belief.support().to_vec();
-        let inverse: Vec<f64> = support
+        let inverse: Vec<f64> = belief.values().iter().map(|p| 1.0 / p).collect();
+        let peak = support
             .iter()
-            .map(|&s| 1.0 / belief.dense()[s as usize])
-            .collect();
+            .zip(&inverse)
+            .fold((0, f64::INFINITY), |best, (&s, &inv)| {
+                if inv < best.1 { (s, inv) } else { best }
+            });
         let excess = value - belief.dot(&self.corners);
         let point = Point {
             support,
             inverse,
+            peak,
             value,
             excess,
         };
@@ -75,18 +82,38 @@ impl SawtoothBound {
 
     /// UB at a (possibly unnormalised) belief.
     pub fn value(&self, belief: &Belief) -> f64 {
+        let dense = belief.to_dense();
         let mut best_excess = 0.0_f64;
         for p in self.points.iter().filter(|p| p.excess < 0.0) {
-            let mut ratio = f64::INFINITY;
-            for (&s, &inv) in p.support.iter().zip(&p.inverse) {
-                ratio = ratio.min(belief.dense()[s as usize] * inv);
-                if ratio == 0.0 {
-                    break;
-                }
+            // φ ≤ b(peak)/b_i(peak) and the excess is negative, so the term is
+            // at least this: skip the point when that cannot beat the best.
+            if dense[p.peak.0 as usize] * p.peak.1 * p.excess >= best_excess {
+                continue;
             }
-            best_excess = best_excess.min(ratio * p.excess);
+            best_excess = best_excess.min(ratio(p, &dense) * p.excess);
         }
         let sawtooth = belief.dot(&self.corners) + best_excess;
-        sawtooth.min(self.fib.value(belief.dense()))
+        let fib = (0..self.fib.n_actions())
+            .map(|a| {
+                belief
+                    .iter()
+                    .map(|(s, q)| q * self.fib.q(s, a))
+                    .sum::<f64>()
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        sawtooth.min(fib)
     }
+}
+
+/// `φ(b) = min_{s ∈ supp p} b(s) / p(s)` with b dense (0 as soon as b
+/// misses a state of p's support).
+fn ratio(point: &Point, dense: &[f64]) -> f64 {
+    let mut ratio = f64::INFINITY;
+    for (&s, &inv) in point.support.iter().zip(&point.inverse) {
+        ratio = ratio.min(dense[s as usize] * inv);
+        if ratio == 0.0 {
+            break;
+        }
+    }
+    ratio
 }

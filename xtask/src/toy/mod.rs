@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::files::{read_beliefs, save_atomic, write_atomic, write_beliefs, write_csv};
 use crate::progress;
-use crate::stage::Stages;
+use crate::stage::{CodeFingerprint, Stages};
 
 /// What the command line asked for.
 #[derive(Debug, Clone)]
@@ -35,6 +35,8 @@ pub struct Options {
     pub seed: u64,
     /// CI size.
     pub quick: bool,
+    /// Recompute every stage, ignoring saved results.
+    pub fresh: bool,
 }
 
 /// The seeds of the random stages, all derived from the master seed.
@@ -45,6 +47,7 @@ struct Seeds {
     policy_beliefs: u64,
     policy_epca: u64,
     trials: u64,
+    selection: u64,
 }
 
 impl Seeds {
@@ -55,6 +58,7 @@ impl Seeds {
             policy_beliefs: seed.wrapping_add(2),
             policy_epca: seed.wrapping_add(3),
             trials: seed.wrapping_add(4),
+            selection: seed.wrapping_add(5),
         }
     }
 }
@@ -112,7 +116,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let settings = if opts.quick { full.quick() } else { full };
     let out = &opts.out;
     fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let stages = Stages::new(out);
+    let stages = Stages::new(out, CodeFingerprint::of_running_binary()?, opts.fresh);
     let seeds = Seeds::from_master(opts.seed);
     let mut timings = Vec::new();
 
@@ -129,7 +133,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
 
     // Stage 1: the 200-state sample beliefs (Figure 8).
     let c = &settings.compression;
-    let beliefs_fp = Stages::fingerprint("beliefs", &(&c.model, &c.collection, seeds.beliefs))?;
+    let beliefs_fp = stages.fingerprint("beliefs", &(&c.model, &c.collection, seeds.beliefs))?;
     let beliefs = cached_beliefs(
         &stages,
         "beliefs",
@@ -148,7 +152,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let mut epca = Vec::new();
     for l in 1..=c.max_bases {
         bar.set_message(format!("pca, {l} bases"));
-        let fp = Stages::fingerprint("pca", &(&beliefs_fp, l))?;
+        let fp = stages.fingerprint("pca", &(&beliefs_fp, l))?;
         pca.push(cached_model(
             &stages,
             &out.join(format!("models/pca-{l:02}.bin")),
@@ -161,10 +165,14 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         )?);
         bar.inc(1);
     }
+    let mut previous_fp = String::new();
     for l in 1..=c.max_bases {
         bar.set_message(format!("epca, {l} bases"));
-        let fp = Stages::fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca))?;
-        epca.push(cached_model(
+        // A warm-started fit depends on the previous one, so on its stamp.
+        let fp =
+            stages.fingerprint("epca", &(&beliefs_fp, l, &c.epca, seeds.epca, &previous_fp))?;
+        let warm = epca.last().filter(|_| c.epca.warm_start && l > 1);
+        let model = cached_model(
             &stages,
             &out.join(format!("models/epca-{l:02}.bin")),
             &format!("epca-{l:02}"),
@@ -172,8 +180,12 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &mut resumed,
             |p| Ok(p.map(EpcaModel::<Exponential>::load_file).transpose()?),
             |m, p| Ok(m.save_file(p)?),
-            || Ok(fit_epca(&beliefs, l, &c.epca, seeds.epca)?),
-        )?);
+            || Ok(fit_epca(&beliefs, l, &c.epca, seeds.epca, warm)?),
+        )?;
+        epca.push(model);
+        if c.epca.warm_start {
+            previous_fp = fp;
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -198,7 +210,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
 
     // Stage 3: the policy experiment (Figure 15).
     let p = &settings.policy;
-    let pbeliefs_fp = Stages::fingerprint(
+    let pbeliefs_fp = stages.fingerprint(
         "policy-beliefs",
         &(&p.model, &p.collection, seeds.policy_beliefs),
     )?;
@@ -219,7 +231,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     )?;
     let t = Instant::now();
     let mut resumed = true;
-    let n_controllers = 2 * p.bases.len() + 3 + p.grid_comparison_bases.len();
+    let n_controllers = 2 * p.bases.len() + 4 + p.grid_comparison_bases.len();
     let bar = progress::bar("policies", n_controllers as u64);
     let mut policy = Vec::new();
     let mut policy_grid = Vec::new();
@@ -228,8 +240,10 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         &p.support,
         p.grid_points,
         p.trials,
+        p.selection_trials,
         p.horizon,
         seeds.trials,
+        seeds.selection,
     );
     for (method, bases, support) in p
         .bases
@@ -244,18 +258,18 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         let grid = support != p.support;
         let name = format!("{method}-{bases:02}{}", if grid { "-grid" } else { "" });
         bar.set_message(name.clone());
-        let fp = Stages::fingerprint(
+        let fp = stages.fingerprint(
             &name,
             &(&eval_inputs, &p.epca, seeds.policy_epca, support, bases),
         )?;
         let results = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
-            let (small, training, seed) = (&small, &training, seeds.trials);
+            let (small, training) = (&small, &training);
             if method == "epca" {
-                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca)?;
-                score_compressed(small, method, &model, training, support, p, seed)
+                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
+                score_compressed(small, method, &model, training, support, p, seeds)
             } else {
                 let model = fit_pca(training, bases)?;
-                score_compressed(small, method, &model, training, support, p, seed)
+                score_compressed(small, method, &model, training, support, p, seeds)
             }
         })?;
         if grid {
@@ -265,10 +279,21 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         }
         bar.inc(1);
     }
-    for heuristic in [Heuristic::Ml, Heuristic::Amdp, Heuristic::Qmdp] {
+    for heuristic in [
+        Heuristic::Ml,
+        Heuristic::Amdp,
+        Heuristic::Entropy,
+        Heuristic::Qmdp,
+    ] {
         let name = heuristic.name();
         bar.set_message(name);
-        let fp = Stages::fingerprint(name, &(&eval_inputs, p.amdp_entropy_bins, p.amdp_samples))?;
+        let heuristic_inputs = (
+            p.amdp_entropy_bins,
+            p.amdp_samples,
+            p.amdp_entropy_weight,
+            p.entropy_threshold,
+        );
+        let fp = stages.fingerprint(name, &(&eval_inputs, heuristic_inputs))?;
         policy.extend(cached_policy(
             &stages,
             out,
@@ -404,11 +429,20 @@ fn score_compressed<C: FittedModel>(
     training: &BeliefSet,
     support: Support,
     p: &PolicySettings,
-    seed: u64,
+    seeds: Seeds,
 ) -> Result<Vec<PolicyResult>> {
     let t = Instant::now();
     let kl = error_row(method, compressor, training)?.mean_kl;
-    let c = evaluate_compressed(small, method, compressor, training, support, p, seed)?;
+    let c = evaluate_compressed(
+        small,
+        method,
+        compressor,
+        training,
+        support,
+        p,
+        seeds.trials,
+        seeds.selection,
+    )?;
     let seconds = t.elapsed().as_secs_f64();
     Ok([c.paper, c.lookahead]
         .into_iter()
