@@ -282,10 +282,13 @@ impl<F: Family> EpcaModel<F> {
         let data: EpcaData = io::read_model(reader, &kind::<F>())?;
         let (d, l) = (data.dim, data.n_bases);
         let n = data.offsets.len();
+        // Products checked: the sizes come from the file (a fuzzed file
+        // overflowed `d * l`); no more bases than the dimension, as in fitting.
         let consistent = d > 0
             && l > 0
-            && data.basis.len() == d * l
-            && data.coordinates.len() == l * n
+            && l <= d
+            && d.checked_mul(l) == Some(data.basis.len())
+            && l.checked_mul(n) == Some(data.coordinates.len())
             && data.mean_coordinates.len() == l
             && data.ridge.is_finite()
             && data.ridge > 0.0
@@ -295,6 +298,8 @@ impl<F: Family> EpcaModel<F> {
                 "the stored sizes or values are inconsistent".into(),
             ));
         }
+        // The projection table from_data builds: d x (l(l+1)/2 + l + 1).
+        io::check_derived(d, packed_len(l) + l + 1, "its projection table")?;
         Ok(Self::from_data(data))
     }
 

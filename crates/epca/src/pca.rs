@@ -186,9 +186,9 @@ impl PcaModel {
         let n = m.coordinates.len() / m.n_bases.max(1);
         let consistent = m.dim > 0
             && m.n_bases > 0
-            && m.basis.len() == m.dim * m.n_bases
+            && m.dim.checked_mul(m.n_bases) == Some(m.basis.len())
             && m.mean.len() == m.dim
-            && m.coordinates.len() == n * m.n_bases
+            && n.checked_mul(m.n_bases) == Some(m.coordinates.len())
             && m.singular_values.len() == m.n_bases;
         if !consistent {
             return Err(EpcaError::Format(

@@ -130,3 +130,54 @@ fn damaged_lengths_anywhere_are_format_errors_not_aborts() {
     }
     assert!(refused > 0);
 }
+
+#[test]
+fn fuzz_regression_pca_size_product_overflow() {
+    // Found by the epca_model fuzz target (fuzz/artifacts crash-0a545155…):
+    // a PCA model file whose dim x n_bases overflows usize. It panicked
+    // ("attempt to multiply with overflow") in builds with overflow checks
+    // (debug, fuzz); in release the product wrapped. Now a format error.
+    let bytes = b"\x45\x50\x43\x41\x4d\x4f\x44\x4c\x01\x00\x00\x00\x03\x70\x63\x61\xfa\xfd\xff\x00\xff\xff\xc8\x1d\x00\x2c\x00\x00\x00\x00\x00\x00\x00\x00\x00";
+    assert!(matches!(
+        PcaModel::load(&bytes[..]),
+        Err(EpcaError::Format(_))
+    ));
+    assert!(matches!(
+        EpcaModel::<Exponential>::load(&bytes[..]),
+        Err(EpcaError::Format(_))
+    ));
+}
+
+#[test]
+fn a_dimension_whose_product_wraps_to_the_stored_basis_is_refused() {
+    // dim = 2^63 with 2 bases: dim x n_bases wraps to 0, which matched an
+    // emptied basis, so the model was accepted and building its projection
+    // table panicked (an out-of-range slice, in release too). The sizes are
+    // now multiplied with overflow checks, and n_bases <= dim.
+    let (v, d) = data();
+    let dist = Distributions::new(&v, d).unwrap();
+    let m = Epca::params(2).max_iterations(3).fit(dist).unwrap();
+    let mut bytes = Vec::new();
+    m.save(&mut bytes).unwrap();
+    let header = 8 + 4 + 1 + bytes[12] as usize;
+    let body = &bytes[header..];
+    // dim, n_bases, normalized, ridge (8 bytes), then the basis length.
+    assert_eq!(
+        (body[0], body[1], body[11]),
+        (25, 2, 50),
+        "layout as written"
+    );
+    let mut damaged = bytes[..header].to_vec();
+    damaged.push(0xFD);
+    damaged.extend_from_slice(&(1u64 << 63).to_le_bytes());
+    damaged.extend_from_slice(&body[1..11]);
+    damaged.push(0);
+    damaged.extend_from_slice(&body[12 + 50 * 8..]);
+    match EpcaModel::<Exponential>::load(damaged.as_slice()) {
+        Err(EpcaError::Format(msg)) => assert!(msg.contains("inconsistent"), "{msg}"),
+        other => panic!(
+            "expected a format error, got {:?}",
+            other.map(|_| "a model")
+        ),
+    }
+}
