@@ -292,7 +292,14 @@ impl<F: Family> EpcaModel<F> {
             && data.mean_coordinates.len() == l
             && data.ridge.is_finite()
             && data.ridge > 0.0
-            && data.basis.iter().all(|v| v.is_finite());
+            && [
+                &data.basis,
+                &data.coordinates,
+                &data.offsets,
+                &data.mean_coordinates,
+            ]
+            .iter()
+            .all(|v| v.iter().all(|x| x.is_finite()));
         if !consistent {
             return Err(EpcaError::Format(
                 "the stored sizes or values are inconsistent".into(),

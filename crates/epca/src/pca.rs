@@ -195,6 +195,14 @@ impl PcaModel {
                 "the stored sizes are inconsistent".into(),
             ));
         }
+        // A NaN or infinity in a loaded model would spread into every
+        // projection (found by the epca_model fuzz target).
+        let stored = [&m.basis, &m.mean, &m.coordinates, &m.singular_values];
+        if stored.iter().any(|v| v.iter().any(|x| !x.is_finite())) {
+            return Err(EpcaError::Format(
+                "the model holds a value that is not a finite number".into(),
+            ));
+        }
         Ok(m)
     }
 
