@@ -58,15 +58,20 @@ pub fn run(root: &Path, args: &FuzzArgs) -> Result<()> {
         let n = make_seeds(root, target, &seeds)?;
         println!("== fuzz {target}: {n} seeds, {} s", args.time);
         let stats = run_target(&fuzz, target, &seeds, args.time)?;
-        println!(
-            "   {} executions in {} s ({} per s), corpus {} inputs, peak RSS {} MB, {}",
-            stats.executions,
-            stats.seconds,
-            stats.executions / stats.seconds.max(1),
-            stats.corpus,
-            stats.peak_rss_mb,
-            if stats.ok { "no failure" } else { "FAILED" }
-        );
+        match stats.seconds {
+            Some(s) => println!(
+                "   {} executions in {s} s ({} per s), corpus {} inputs, peak RSS {} MB, {}",
+                stats.executions,
+                stats.executions / s.max(1),
+                stats.corpus,
+                stats.peak_rss_mb,
+                if stats.ok { "no failure" } else { "FAILED" }
+            ),
+            None => println!(
+                "   FAILED after {} executions (libFuzzer stopped at the failure), corpus {} inputs",
+                stats.executions, stats.corpus
+            ),
+        }
         if !stats.ok {
             failed.push(target);
         }
@@ -82,7 +87,9 @@ pub fn run(root: &Path, args: &FuzzArgs) -> Result<()> {
 /// What one libFuzzer run reported.
 struct Stats {
     executions: u64,
-    seconds: u64,
+    /// From libFuzzer's closing "Done N runs in S second(s)"; `None` when it
+    /// stopped at a failure before the time was up.
+    seconds: Option<u64>,
     corpus: u64,
     peak_rss_mb: u64,
     ok: bool,
@@ -155,8 +162,7 @@ fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<S
             .filter_map(|l| l.strip_prefix("Done "))
             .filter_map(|l| l.split(" in ").nth(1))
             .filter_map(|l| l.split_whitespace().next()?.parse().ok())
-            .next_back()
-            .unwrap_or(seconds),
+            .next_back(),
         corpus: fs::read_dir(&corpus)?.count() as u64,
         peak_rss_mb: stat("peak_rss_mb"),
         ok: status.success() && failures == 0,
@@ -166,9 +172,11 @@ fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<S
     if !csv.exists() {
         line.push_str("target,seconds,executions,corpus,peak_rss_mb,failures\n");
     }
+    // An empty seconds field: stopped at a failure.
+    let secs = stats.seconds.map(|s| s.to_string()).unwrap_or_default();
     line.push_str(&format!(
-        "{target},{},{},{},{},{failures}\n",
-        stats.seconds, stats.executions, stats.corpus, stats.peak_rss_mb
+        "{target},{secs},{},{},{},{failures}\n",
+        stats.executions, stats.corpus, stats.peak_rss_mb
     ));
     use std::io::Write;
     fs::OpenOptions::new()
