@@ -200,13 +200,21 @@ impl PcaModel {
         let n = m.coordinates.len() / m.n_bases.max(1);
         let consistent = m.dim > 0
             && m.n_bases > 0
-            && m.basis.len() == m.dim * m.n_bases
+            && m.dim.checked_mul(m.n_bases) == Some(m.basis.len())
             && m.mean.len() == m.dim
-            && m.coordinates.len() == n * m.n_bases
+            && n.checked_mul(m.n_bases) == Some(m.coordinates.len())
             && m.singular_values.len() == m.n_bases;
         if !consistent {
             return Err(EpcaError::Format(
                 "the stored sizes are inconsistent".into(),
+            ));
+        }
+        // A NaN or infinity in a loaded model would spread into every
+        // projection (found by the epca_model fuzz target).
+        let stored = [&m.basis, &m.mean, &m.coordinates, &m.singular_values];
+        if stored.iter().any(|v| v.iter().any(|x| !x.is_finite())) {
+            return Err(EpcaError::Format(
+                "the model holds a value that is not a finite number".into(),
             ));
         }
         Ok(m)

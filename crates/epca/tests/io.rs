@@ -130,3 +130,69 @@ fn damaged_lengths_anywhere_are_format_errors_not_aborts() {
     }
     assert!(refused > 0);
 }
+
+#[test]
+fn fuzz_regression_pca_size_product_overflow() {
+    // Found by the epca_model fuzz target (fuzz/artifacts crash-0a545155…):
+    // a PCA model file whose dim x n_bases overflows usize. It panicked
+    // ("attempt to multiply with overflow") in builds with overflow checks
+    // (debug, fuzz); in release the product wrapped. Now a format error.
+    let bytes = b"\x45\x50\x43\x41\x4d\x4f\x44\x4c\x01\x00\x00\x00\x03\x70\x63\x61\xfa\xfd\xff\x00\xff\xff\xc8\x1d\x00\x2c\x00\x00\x00\x00\x00\x00\x00\x00\x00";
+    assert!(matches!(
+        PcaModel::load(&bytes[..]),
+        Err(EpcaError::Format(_))
+    ));
+    assert!(matches!(
+        EpcaModel::<Exponential>::load(&bytes[..]),
+        Err(EpcaError::Format(_))
+    ));
+}
+
+#[test]
+fn a_dimension_whose_product_wraps_to_the_stored_basis_is_refused() {
+    // dim = 2^63 with 2 bases: dim x n_bases wraps to 0, which matched an
+    // emptied basis, so the model was accepted and building its projection
+    // table panicked (an out-of-range slice, in release too). The sizes are
+    // now multiplied with overflow checks, and n_bases <= dim.
+    let (v, d) = data();
+    let dist = Distributions::new(&v, d).unwrap();
+    let m = Epca::params(2).max_iterations(3).fit(dist).unwrap();
+    let mut bytes = Vec::new();
+    m.save(&mut bytes).unwrap();
+    let header = 8 + 4 + 1 + bytes[12] as usize;
+    let body = &bytes[header..];
+    // dim, n_bases, normalized, ridge (8 bytes), then the basis length.
+    assert_eq!(
+        (body[0], body[1], body[11]),
+        (25, 2, 50),
+        "layout as written"
+    );
+    let mut damaged = bytes[..header].to_vec();
+    damaged.push(0xFD);
+    damaged.extend_from_slice(&(1u64 << 63).to_le_bytes());
+    damaged.extend_from_slice(&body[1..11]);
+    damaged.push(0);
+    damaged.extend_from_slice(&body[12 + 50 * 8..]);
+    match EpcaModel::<Exponential>::load(damaged.as_slice()) {
+        Err(EpcaError::Format(msg)) => assert!(msg.contains("inconsistent"), "{msg}"),
+        other => panic!(
+            "expected a format error, got {:?}",
+            other.map(|_| "a model")
+        ),
+    }
+}
+
+#[test]
+fn fuzz_regression_pca_model_with_a_nan_is_refused() {
+    // Found by the epca_model fuzz target (crash-537d2c8d…): a PCA model
+    // file with a NaN in its basis loaded, and would have spread NaN into
+    // every projection. Now a format error.
+    let bytes = b"\x45\x50\x43\x41\x4d\x4f\x44\x4c\x01\x00\x00\x00\x03\x70\x63\x61\x06\x02\x00\x06\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x0c\xa4\x7b\x96\xfe\xff\xff\xff\xff\xff\xff\xff\x66\xdf\xf4\xdc\x3f\xd9\x50\x77\x88\x1a\x36\xd9\x3f\x71\xb7\x53\x63\xfc\xd2\xd5\x3f\xa7\x99\xaa\x5f\x85\x2e\xd3\x3f\x97\xb5\xb5\x94\x32\xc9\xda\x3f\x0b\xd7\xf2\xe5\x00\x72\xcf\xbf\xf6\x33\x36\xfe\x17\xac\xda\x3f\x4d\xd1\x26\x47\x43\x78\xe2\x3f\xc1\x45\x79\x47\x90\x41\xbd\x3f\xb4\xf1\xfa\xc5\xdd\xd3\xdc\xbf\xd2\xc5\x1d\x22\x0f\xce\xdd\xbf\x12\x91\xab\x9d\x7f\xed\x0a\xd8\x3f\x7c\x44\xa6\x83\xc1\xe6\xbf\xbf\x93\x7c\x84\x11\x10\x61\xda\x3f\x23\xc3\x0f\xd9\x87\xb3\xc6\xbf\xdb\xc2\xdd\x83\x0a\x7b\xda\x3f\x66\x1a\x9a\x6e\x7c\x32\xca\xbf\xc5\xde\x22\x88\xb2\x4f\xdb\x3f\xa9\x24\x09\xb3\x6d\x73\xa8\xbf\x56\x6f\x4f\xd4\xab\x8e\xdb\x3f\xab\xda\x43\x49\xef\x96\xab\xbf\x09\x16\x6a\x91\xbf\x1e\xdb\x3f\xc2\xe7\x7f\x24\x73\x57\xbf\x3f\xa9\xc5\x8c\xa8\x93\x54\xdb\x3f\x27\x82\x66\x49\xef\x41\xc2\x3f\x1d\x25\x24\x58\xdf\xfa\xd9\x3f\x36\x9c\x7d\x77\x29\xc3\xc3\x3f\x01\x79\x1b\xe6\x92\x03\xda\x3f\x02\x0d\xa6\x9f\xee\xe5\xc6\x3f\x02\x0e\x4d\x34\xdd\xb7\xdd\xf3\x3f\xa0\x26\x16\xbf\x63\x8b\xdb\x3f";
+    match PcaModel::load(&bytes[..]) {
+        Err(EpcaError::Format(msg)) => assert!(msg.contains("not a finite number"), "{msg}"),
+        other => panic!(
+            "expected a format error, got {:?}",
+            other.map(|_| "a model")
+        ),
+    }
+}
