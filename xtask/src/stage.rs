@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use serde::Serialize;
+use serde::de::DeserializeOwned;
 
 use crate::files::write_atomic;
 
@@ -96,6 +97,32 @@ impl Stages {
     /// outputs were written).
     pub fn mark_done(&self, stage: &str, fingerprint: &str) -> Result<()> {
         write_atomic(&self.path(stage), fingerprint.as_bytes())
+    }
+
+    /// The result of the stage `policy-<name>`, saved as JSON in
+    /// `out/policy/<name>.json`: read back when the stage is done with this
+    /// fingerprint, otherwise computed by `run`, written atomically and
+    /// stamped (and `resumed` set to false).
+    pub fn cached_policy<T: Serialize + DeserializeOwned>(
+        &self,
+        out: &Path,
+        name: &str,
+        fingerprint: &str,
+        resumed: &mut bool,
+        run: impl FnOnce() -> Result<T>,
+    ) -> Result<T> {
+        let path = out.join("policy").join(format!("{name}.json"));
+        let stage = format!("policy-{name}");
+        if self.is_done(&stage, fingerprint, std::slice::from_ref(&path)) {
+            let text = fs::read_to_string(&path)?;
+            return serde_json::from_str(&text)
+                .with_context(|| format!("cannot parse {}", path.display()));
+        }
+        *resumed = false;
+        let result = run()?;
+        write_atomic(&path, serde_json::to_string(&result)?.as_bytes())?;
+        self.mark_done(&stage, fingerprint)?;
+        Ok(result)
     }
 }
 

@@ -262,7 +262,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &name,
             &(&eval_inputs, &p.epca, seeds.policy_epca, support, bases),
         )?;
-        let results = cached_policy(&stages, out, &name, &fp, &mut resumed, || {
+        let results = stages.cached_policy(out, &name, &fp, &mut resumed, || {
             let (small, training) = (&small, &training);
             if method == "epca" {
                 let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
@@ -294,24 +294,17 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             p.entropy_threshold,
         );
         let fp = stages.fingerprint(name, &(&eval_inputs, heuristic_inputs))?;
-        policy.extend(cached_policy(
-            &stages,
-            out,
-            name,
-            &fp,
-            &mut resumed,
-            || {
-                let t = Instant::now();
-                let row = evaluate_heuristic(&small, heuristic, p, seeds.trials)?;
-                Ok(vec![PolicyResult {
-                    row,
-                    support_points: None,
-                    initial_value: None,
-                    training_kl: None,
-                    seconds: t.elapsed().as_secs_f64(),
-                }])
-            },
-        )?);
+        policy.extend(stages.cached_policy(out, name, &fp, &mut resumed, || {
+            let t = Instant::now();
+            let row = evaluate_heuristic(&small, heuristic, p, seeds.trials)?;
+            Ok(vec![PolicyResult {
+                row,
+                support_points: None,
+                initial_value: None,
+                training_kl: None,
+                seconds: t.elapsed().as_secs_f64(),
+            }])
+        })?);
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -454,28 +447,4 @@ fn score_compressed<C: FittedModel>(
             seconds,
         })
         .collect())
-}
-
-/// The policy evaluations of one stage (both controllers of a compressed
-/// policy, or one heuristic), saved as `policy/<name>.json`.
-fn cached_policy(
-    stages: &Stages,
-    out: &Path,
-    name: &str,
-    fingerprint: &str,
-    resumed: &mut bool,
-    run: impl FnOnce() -> Result<Vec<PolicyResult>>,
-) -> Result<Vec<PolicyResult>> {
-    let path = out.join("policy").join(format!("{name}.json"));
-    let stage = format!("policy-{name}");
-    if stages.is_done(&stage, fingerprint, std::slice::from_ref(&path)) {
-        let text = fs::read_to_string(&path)?;
-        return serde_json::from_str(&text)
-            .with_context(|| format!("cannot parse {}", path.display()));
-    }
-    *resumed = false;
-    let result = run()?;
-    write_atomic(&path, serde_json::to_string_pretty(&result)?.as_bytes())?;
-    stages.mark_done(&stage, fingerprint)?;
-    Ok(result)
 }

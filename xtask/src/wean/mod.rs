@@ -294,13 +294,8 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let epca_model = fit_epca(&training, p.bases, &p.epca, seeds.policy_epca, None)?;
     let epca_kl = error_row("epca", &epca_model, &training)?.mean_kl;
     let fp = stages.fingerprint("epca", &(&eval_inputs, &p.epca, seeds.policy_epca, p.bases))?;
-    policy.extend(cached_policy(
-        &stages,
-        out,
-        "epca",
-        &fp,
-        &mut all_resumed,
-        || {
+    policy.extend(
+        stages.cached_policy(out, "epca", &fp, &mut all_resumed, || {
             Ok(evaluate_corridor_compressed(
                 &corridor,
                 "epca",
@@ -310,47 +305,35 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 p,
                 seeds.trials,
             )?)
-        },
-    )?);
+        })?,
+    );
     bar.inc(1);
     bar.set_message("pca");
     let pca_model = fit_pca(&training, p.bases)?;
     let pca_kl = error_row("pca", &pca_model, &training)?.mean_kl;
     let fp = stages.fingerprint("pca", &(&eval_inputs, p.bases))?;
-    policy.extend(cached_policy(
-        &stages,
-        out,
-        "pca",
-        &fp,
-        &mut all_resumed,
-        || {
-            Ok(evaluate_corridor_compressed(
-                &corridor,
-                "pca",
-                &pca_model,
-                &training,
-                &both,
-                p,
-                seeds.trials,
-            )?)
-        },
-    )?);
+    policy.extend(stages.cached_policy(out, "pca", &fp, &mut all_resumed, || {
+        Ok(evaluate_corridor_compressed(
+            &corridor,
+            "pca",
+            &pca_model,
+            &training,
+            &both,
+            p,
+            seeds.trials,
+        )?)
+    })?);
     bar.inc(1);
     bar.set_message("ml, qmdp");
     let fp = stages.fingerprint("heuristics", &eval_inputs)?;
-    policy.extend(cached_policy(
-        &stages,
-        out,
-        "heuristics",
-        &fp,
-        &mut all_resumed,
-        || {
+    policy.extend(
+        stages.cached_policy(out, "heuristics", &fp, &mut all_resumed, || {
             Ok(vec![
                 evaluate_corridor_heuristic(&corridor, "ml", p, seeds.trials)?,
                 evaluate_corridor_heuristic(&corridor, "qmdp", p, seeds.trials)?,
             ])
-        },
-    )?);
+        })?,
+    );
     bar.finish_and_clear();
     timings.push((
         "policy planning and evaluation".into(),
@@ -458,27 +441,4 @@ fn cached_beliefs(
     stages.mark_done(stage, fingerprint)?;
     timings.push((stage.to_string(), t.elapsed().as_secs_f64(), false));
     Ok(set)
-}
-
-/// Evaluations saved as `policy/<name>.json` (with every trial's path).
-fn cached_policy(
-    stages: &Stages,
-    out: &Path,
-    name: &str,
-    fingerprint: &str,
-    resumed: &mut bool,
-    run: impl FnOnce() -> Result<Vec<CorridorEvaluation>>,
-) -> Result<Vec<CorridorEvaluation>> {
-    let path = out.join("policy").join(format!("{name}.json"));
-    let stage = format!("policy-{name}");
-    if stages.is_done(&stage, fingerprint, std::slice::from_ref(&path)) {
-        let text = fs::read_to_string(&path)?;
-        return serde_json::from_str(&text)
-            .with_context(|| format!("cannot parse {}", path.display()));
-    }
-    *resumed = false;
-    let result = run()?;
-    write_atomic(&path, serde_json::to_string(&result)?.as_bytes())?;
-    stages.mark_done(&stage, fingerprint)?;
-    Ok(result)
 }
