@@ -2,6 +2,7 @@
 //! policy's value at b₀, and the controller's failures.
 
 use anyhow::bail;
+use belief_mdp::Evaluation;
 use pbvi::BoundsParams;
 use pomdp_model::Pomdp;
 
@@ -173,6 +174,33 @@ impl Health {
         eprintln!("warning: {message}; the evaluation includes these steps (use --strict to fail)");
         Ok(())
     }
+}
+
+/// Prints the `evaluation` and `controller` lines that `solve` and
+/// `evaluate` share: the achieved return with its 95% interval, then the
+/// controller's failures and fallback share.
+pub fn print_evaluation(
+    eval: &Evaluation,
+    horizon: usize,
+    seconds: f64,
+    controller: impl std::fmt::Debug,
+    health: &Health,
+) {
+    println!(
+        "evaluation   mean reward {:.4} ± {:.4} (95% CI [{:.4}, {:.4}]) over {} trials of at most {horizon} steps ({seconds:.2} s)",
+        eval.mean,
+        (eval.ci95.1 - eval.ci95.0) / 2.0,
+        eval.ci95.0,
+        eval.ci95.1,
+        eval.trials.len()
+    );
+    println!(
+        "controller   {controller:?}: {} failures, {} fallback steps of {} ({:.2}%)",
+        health.failures,
+        health.fallbacks,
+        health.steps,
+        100.0 * health.fallback_share()
+    );
 }
 
 #[cfg(test)]

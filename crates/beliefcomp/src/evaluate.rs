@@ -141,21 +141,7 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
             averager.n_points(),
             plan.value_initial
         );
-        println!(
-            "evaluation   mean reward {:.4} ± {:.4} (95% CI [{:.4}, {:.4}]) over {} trials of at most {horizon} steps ({seconds:.2} s)",
-            eval.mean,
-            (eval.ci95.1 - eval.ci95.0) / 2.0,
-            eval.ci95.0,
-            eval.ci95.1,
-            eval.trials.len()
-        );
-        println!(
-            "controller   {:?}: {} failures, {} fallback steps of {steps} ({:.2}%)",
-            args.controller,
-            health.failures,
-            health.fallbacks,
-            100.0 * health.fallback_share()
-        );
+        crate::checks::print_evaluation(&eval, horizon, seconds, args.controller, &health);
     }
     health.enforce(args.strict)
 }

@@ -619,21 +619,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             ),
             None => println!("bounds       not available (the bound iterations did not converge)"),
         }
-        println!(
-            "evaluation   mean reward {:.4} ± {:.4} (95% CI [{:.4}, {:.4}]) over {} trials of at most {horizon} steps ({evaluate_seconds:.2} s)",
-            eval.mean,
-            (eval.ci95.1 - eval.ci95.0) / 2.0,
-            eval.ci95.0,
-            eval.ci95.1,
-            eval.trials.len()
-        );
-        println!(
-            "controller   {:?}: {} failures, {} fallback steps of {steps} ({:.2}%)",
-            args.controller,
-            health.failures,
-            health.fallbacks,
-            100.0 * health.fallback_share()
-        );
+        crate::checks::print_evaluation(&eval, horizon, evaluate_seconds, args.controller, &health);
     }
     if let Some(check) = &check {
         for line in check.explanations() {
