@@ -35,13 +35,15 @@ pub mod refine;
 pub mod support;
 
 pub use belief_knn::{BeliefKnn, BeliefLookahead};
-pub use controller::{CompressedController, ControllerFailures};
+pub use controller::{
+    ActionRule, CompressedController, ControllerFailures, Lookahead, PlanController, PlanRef,
+};
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, Trial, evaluate, run_trial, trial_rng};
 pub use explore::{
     MdpGreedyExplorer, absorbing_states, collect_covering, collect_default, default_collect_horizon,
 };
-pub use greedy::CompressedModelController;
+pub use greedy::{CompressedModel, CompressedModelController};
 pub use identity::{IdentityCompressor, IdentityError};
 pub use model::{BeliefMdp, BeliefTransition, Successor};
 pub use params::{Checked, EvaluationParams, PlanParams, RefineParams};
