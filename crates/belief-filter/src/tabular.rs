@@ -38,6 +38,15 @@ impl FilterModel for Pomdp {
     }
 }
 
+/// A tabular model *ends* an episode at a reset (T(·|s,a) = b₀) only when
+/// γ = 1, the paper's episodic setting. With γ < 1 the problem goes on as
+/// the file says: the reset row sends the state to b₀ and the observation
+/// that follows is drawn from O(·|s',a) and filtered like any other, so
+/// [`Outcome::reset`] is false and [`GenerativeModel::reset_probability`]
+/// is 0. Forgetting that observation (restarting from b₀ itself) loses
+/// information the file gives: on cheese and 4x3 the near-optimal Perseus
+/// policy scored 3.21 and 1.55 that way, against its own lower bounds 3.47
+/// and 1.86 on the file's POMDP.
 impl GenerativeModel for Pomdp {
     fn discount(&self) -> f64 {
         Pomdp::discount(self)
@@ -58,7 +67,7 @@ impl GenerativeModel for Pomdp {
             hidden: step.next_state,
             observation: step.observation,
             reward: step.reward,
-            reset: self.resets(hidden, action),
+            reset: ends_episodes(self) && self.resets(hidden, action),
         }
     }
 
@@ -72,6 +81,9 @@ impl GenerativeModel for Pomdp {
     }
 
     fn reset_probability(&self, _: &(), belief: &[f64], action: usize) -> f64 {
+        if !ends_episodes(self) {
+            return 0.0;
+        }
         belief
             .iter()
             .enumerate()
@@ -79,4 +91,9 @@ impl GenerativeModel for Pomdp {
             .map(|(_, &p)| p)
             .sum()
     }
+}
+
+/// Whether a reset ends the episode (γ = 1; see the `GenerativeModel` impl).
+fn ends_episodes(model: &Pomdp) -> bool {
+    model.discount() >= 1.0
 }

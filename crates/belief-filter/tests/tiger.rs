@@ -150,8 +150,16 @@ impl Controller<()> for ListenThenOpen {
     }
 }
 
+/// Tiger with γ = 1, where opening a door ends the episode.
+fn episodic_tiger() -> Pomdp {
+    let text = std::fs::read_to_string(TIGER).expect("the fixture reads");
+    assert!(text.contains("discount: 0.95"));
+    format::read_pomdp_str(&text.replace("discount: 0.95", "discount: 1.0"))
+        .expect("the fixture parses")
+}
+
 fn collect(seed: u64) -> BeliefSet {
-    let m = tiger();
+    let m = episodic_tiger();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut controller = ListenThenOpen { n: 2, count: 0 };
     collect_beliefs(&m, &mut controller, 12, &mut rng).unwrap()
@@ -175,4 +183,26 @@ fn collection_restarts_after_every_reset_and_is_reproducible() {
         );
     }
     assert_eq!(collect(3), set);
+}
+
+#[test]
+fn with_discount_below_one_a_reset_is_filtered_like_any_step() {
+    // γ = 0.95: the episode goes on through the door, so the controller is
+    // never told to restart and keeps opening after its two listens.
+    let m = tiger();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut controller = ListenThenOpen { n: 2, count: 0 };
+    let (set, info) = belief_filter::collect_episodes(
+        &m,
+        &mut controller,
+        &belief_filter::CollectParams::new(6),
+        &mut rng,
+    )
+    .unwrap();
+    assert_eq!((info.resets, info.episodes), (0, 1));
+    assert_eq!(controller.count, 6);
+    // After a door the belief is b₀ filtered by the uninformative observation.
+    for j in 3..6 {
+        assert_close(set.belief(j), &[0.5, 0.5]);
+    }
 }

@@ -13,7 +13,7 @@ use rand::RngCore;
 
 use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 
-type Reconstruct = dyn Fn(&[f64]) -> Option<Vec<f64>> + Send + Sync;
+type Reconstruct = dyn Fn(&[f64]) -> Result<Vec<f64>, BeliefMdpError> + Send + Sync;
 
 /// k-nearest-neighbour averager over support points B̃* whose distance is
 /// the Euclidean distance between the *reconstructed beliefs* (eq. 28),
@@ -68,6 +68,27 @@ impl BeliefKnn {
         points: Vec<Vec<f64>>,
         k: usize,
     ) -> Result<Self, BeliefMdpError> {
+        let owned = compressor.clone();
+        let reconstruct: Arc<Reconstruct> =
+            Arc::new(move |x| owned.reconstruct(x).map_err(BeliefMdpError::compression));
+        Self::over(compressor.n_bases(), points, k, reconstruct)
+    }
+
+    /// The same metric (the same compressor's reconstructions) over other
+    /// support points, with `k` neighbours: what refinement rebuilds on.
+    ///
+    /// # Errors
+    /// As [`BeliefKnn::new`].
+    pub fn with_points(&self, points: Vec<Vec<f64>>, k: usize) -> Result<Self, BeliefMdpError> {
+        Self::over(self.dim, points, k, Arc::clone(&self.reconstruct))
+    }
+
+    fn over(
+        dim: usize,
+        points: Vec<Vec<f64>>,
+        k: usize,
+        reconstruct: Arc<Reconstruct>,
+    ) -> Result<Self, BeliefMdpError> {
         if points.is_empty() {
             return Err(BeliefMdpError::NoPoints);
         }
@@ -77,7 +98,6 @@ impl BeliefKnn {
                 reason: format!("k = {k} neighbours for {} support points", points.len()),
             });
         }
-        let dim = compressor.n_bases();
         let mut beliefs = Vec::with_capacity(points.len());
         for p in &points {
             if p.len() != dim {
@@ -87,21 +107,16 @@ impl BeliefKnn {
                     found: p.len(),
                 });
             }
-            beliefs.push(
-                compressor
-                    .reconstruct(p)
-                    .map_err(BeliefMdpError::compression)?,
-            );
+            beliefs.push(reconstruct(p)?);
         }
         let norms = beliefs.iter().map(|b| dot(b, b)).collect();
-        let owned = compressor.clone();
         Ok(Self {
             dim,
             points,
             beliefs,
             norms,
             k,
-            reconstruct: Arc::new(move |x| owned.reconstruct(x).ok()),
+            reconstruct,
         })
     }
 

@@ -52,9 +52,12 @@ pub struct BeliefTransition<V> {
 /// declare-goal). With γ = 1 (the paper's setting) a reset ends the episode:
 /// its probability becomes the [`ActionModel::terminal_probability`], worth
 /// zero afterwards. With γ < 1 the problem goes on from the initial belief, so
-/// the reset mass leads to the compressed initial belief b̃₀, whatever is
-/// observed; this is exactly what the simulator and the evaluation do after a
-/// reset. The non-resetting part of the belief is filtered as usual.
+/// the reset mass of a model that reports one leads to the compressed initial
+/// belief b̃₀, whatever is observed; this is exactly what the simulator and
+/// the evaluation do after such a reset. The non-resetting part of the belief
+/// is filtered as usual. A tabular [`pomdp_model::Pomdp`] reports resets only
+/// when γ = 1: with γ < 1 its reset rows are ordinary transitions to b₀
+/// whose observation is filtered (see belief-filter's `GenerativeModel` impl).
 ///
 /// **Visible part.** The filter's model may have a fully observed part
 /// (`Visible`). [`BeliefMdp::transition`] handles any `Visible`; the

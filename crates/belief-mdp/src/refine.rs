@@ -74,7 +74,9 @@ struct CellStats {
 /// Refines the support of `plan` (see the module documentation) and returns
 /// the final plan and one report per round. A grid support is first turned
 /// into a k-NN support over the same nodes (k = `plan_params.neighbours`),
-/// since splitting cells needs a point set.
+/// since splitting cells needs a point set; a k-NN support keeps its
+/// metric (between beliefs for [`crate::BeliefKnn`], between coordinates
+/// otherwise) when points are added.
 ///
 /// # Errors
 /// The errors of [`solve`] when rebuilding, and of the simulated episodes (as
@@ -105,7 +107,11 @@ where
         if added > 0 {
             let mut points = plan.averager.points();
             points.extend(new_points);
-            plan = solve(mdp, knn(&points, plan_params)?, plan_params)?;
+            plan = solve(
+                mdp,
+                rebuilt(&plan.averager, points, plan_params)?,
+                plan_params,
+            )?;
         }
         rounds.push(RefineRound {
             points_before,
@@ -119,6 +125,22 @@ where
         }
     }
     Ok((plan, rounds))
+}
+
+/// The averager of `averager`'s kind over `points`: the belief metric stays
+/// the belief metric; a coordinate k-NN (or a grid) becomes a coordinate k-NN.
+fn rebuilt(
+    averager: &SupportAverager,
+    points: Vec<Vec<f64>>,
+    params: &PlanParams,
+) -> Result<SupportAverager, BeliefMdpError> {
+    match averager {
+        SupportAverager::Belief(b) => {
+            let k = params.neighbours.clamp(1, points.len());
+            Ok(SupportAverager::Belief(b.with_points(points, k)?))
+        }
+        SupportAverager::Knn(_) | SupportAverager::Grid(_) => knn(&points, params),
+    }
 }
 
 fn knn(points: &[Vec<f64>], params: &PlanParams) -> Result<SupportAverager, BeliefMdpError> {

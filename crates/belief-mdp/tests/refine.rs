@@ -71,3 +71,38 @@ fn refinement_adds_points_where_transitions_disagree_and_helps() {
         after.ci95
     );
 }
+
+#[test]
+fn refinement_keeps_the_belief_metric() {
+    use belief_mdp::{BeliefKnn, SupportAverager};
+    let model = tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    // A coarse 1-NN support between beliefs: 4 points and b̃₀.
+    let settings = PlanParams::new(SupportKind::Training, 4).check().unwrap();
+    let knn = support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
+    let averager = SupportAverager::Belief(BeliefKnn::new(&c, knn.points(), 1).unwrap());
+    let coarse = solve(&mdp, averager, &settings).unwrap();
+    let (refined, rounds) = refine(
+        &mdp,
+        coarse,
+        &settings,
+        &RefineParams::new(2, 100, 9).check().unwrap(),
+    )
+    .unwrap();
+    assert!(rounds[0].added > 0, "{rounds:?}");
+    match &refined.averager {
+        SupportAverager::Belief(b) => {
+            assert_eq!(b.n_points(), refined.values().len());
+            // Every support point's belief is its reconstruction.
+            for i in 0..b.n_points() {
+                let x = b.point(i)[0];
+                assert!(
+                    (b.belief(i)[0] - x).abs() < 1e-12
+                        && (b.belief(i)[1] - (1.0 - x)).abs() < 1e-12
+                );
+            }
+        }
+        other => panic!("refinement changed the metric: {other:?}"),
+    }
+}

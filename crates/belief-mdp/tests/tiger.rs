@@ -46,7 +46,9 @@ fn opening_resets_to_the_initial_belief_or_ends_the_episode() {
     let m = mdp.action_model(&[0.9], 1).unwrap();
     assert!((m.reward - (0.9 * -100.0 + 0.1 * 10.0)).abs() < 1e-9);
     assert_eq!(m.terminal_probability, 0.0);
-    assert_eq!(m.successors, vec![(1.0, vec![0.5])]);
+    // γ < 1: the door's row leads to b₀ and its (uninformative) observation
+    // is filtered like any other, so both observations lead back to b₀.
+    assert_eq!(m.successors, vec![(0.5, vec![0.5]), (0.5, vec![0.5])]);
 
     let episodic = tiger(1.0);
     let mdp = BeliefMdp::new(&episodic, &c).unwrap();
