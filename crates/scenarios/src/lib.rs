@@ -6,6 +6,7 @@ pub mod heuristics;
 pub mod maps;
 pub mod mdp;
 pub mod nav;
+pub mod people;
 pub mod toy;
 pub mod von_mises;
 pub mod wean;

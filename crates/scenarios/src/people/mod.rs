@@ -1,0 +1,19 @@
+//! Finding a person who wanders (section 7, "Finding People", Figures
+//! 19-22): the robot's pose is known (the filter model's visible part), the
+//! person's cell is hidden, and the belief is kept over the person's cells
+//! only. `docs/people.md` gives every constant and its reason.
+//!
+//! Nothing is |S| × |S|: the person's motion is a stencil of at most
+//! `2 k² + 2 k + 1` entries per cell (k sub-steps), the sensor's view a
+//! sorted list of cells per robot pose, and travel distances are between
+//! robot poses only.
+
+mod config;
+mod heuristics;
+mod layout;
+mod model;
+
+pub use config::PeopleConfig;
+pub use heuristics::{Closest, Densest, MostLikely, fully_observed_trial};
+pub use layout::{Layout, RobotNode, line_of_sight};
+pub use model::{ACTION_NAMES, NOT_SEEN, PeopleFinding, SEEN};
