@@ -84,7 +84,7 @@ fn the_epca_policy_beats_the_ml_heuristic_beyond_the_trial_noise() {
         Support::Training,
         &s,
         23,
-        24,
+        Some(24),
     )
     .unwrap();
     let ml = evaluate_heuristic(&toy, Heuristic::Ml, &s, 23).unwrap();

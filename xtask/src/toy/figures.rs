@@ -293,6 +293,7 @@ fn fig15(m: &Measured, out: &Path) -> Result<()> {
         ("amdp", "AMDP heuristic", false),
         ("entropy", "entropy heuristic", false),
         ("qmdp", "QMDP", false),
+        ("perseus", "point-based baseline (Perseus)", false),
     ] {
         let results = of(name);
         if !results.is_empty() {

@@ -2,6 +2,7 @@
 //! beliefs) and 15 (policies on the 40-state problem), their CSVs, the
 //! models as `.pomdp` files, and `report.md`.
 
+mod baseline;
 mod figures;
 mod report;
 
@@ -17,6 +18,8 @@ use scenarios::toy::{
     Heuristic, PolicyRow, PolicySettings, Support, collect_toy_beliefs, error_row,
     evaluate_compressed, evaluate_heuristic, fit_epca, fit_pca,
 };
+
+pub use baseline::PerseusSummary;
 use scenarios::{Toy, ToyExperiment};
 use serde::{Deserialize, Serialize};
 
@@ -48,6 +51,9 @@ struct Seeds {
     policy_epca: u64,
     trials: u64,
     selection: u64,
+    sensitivity: u64,
+    large_trials: u64,
+    perseus: u64,
 }
 
 impl Seeds {
@@ -59,6 +65,9 @@ impl Seeds {
             policy_epca: seed.wrapping_add(3),
             trials: seed.wrapping_add(4),
             selection: seed.wrapping_add(5),
+            sensitivity: seed.wrapping_add(6),
+            large_trials: seed.wrapping_add(7),
+            perseus: seed.wrapping_add(8),
         }
     }
 }
@@ -77,6 +86,13 @@ pub struct PolicyResult {
     pub training_kl: Option<f64>,
     /// Wall-clock seconds of planning and evaluation.
     pub seconds: f64,
+    /// Wall-clock seconds of planning alone (compressed controllers and
+    /// Perseus).
+    #[serde(default)]
+    pub plan_seconds: Option<f64>,
+    /// The bounds Perseus reached (the `perseus` rows only).
+    #[serde(default)]
+    pub perseus: Option<PerseusSummary>,
 }
 
 /// Everything the figures and the report are drawn from.
@@ -101,6 +117,15 @@ pub struct Measured {
     pub policy: Vec<PolicyResult>,
     /// `policy-grid.csv`.
     pub policy_grid: Vec<PolicyResult>,
+    /// `policy-support.csv`: E-PCA's best bases with fewer support points,
+    /// on the selection trials.
+    pub support_sizes: Vec<PolicyResult>,
+    /// `policy-large.csv`: E-PCA and Perseus on the 200-state problem at
+    /// equal planning time.
+    pub large: Vec<PolicyResult>,
+    /// `policy-sensitivity.csv`: the main rows with the alternative
+    /// `sense_reward`.
+    pub sensitivity: Vec<PolicyResult>,
     /// (stage, seconds, resumed) in order.
     pub timings: Vec<(String, f64, bool)>,
 }
@@ -166,6 +191,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         bar.inc(1);
     }
     let mut previous_fp = String::new();
+    let mut epca_fps = Vec::new();
     for l in 1..=c.max_bases {
         bar.set_message(format!("epca, {l} bases"));
         // A warm-started fit depends on the previous one, so on its stamp.
@@ -183,6 +209,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             || Ok(fit_epca(&beliefs, l, &c.epca, seeds.epca, warm)?),
         )?;
         epca.push(model);
+        epca_fps.push(fp.clone());
         if c.epca.warm_start {
             previous_fp = fp;
         }
@@ -231,7 +258,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     )?;
     let t = Instant::now();
     let mut resumed = true;
-    let n_controllers = 2 * p.bases.len() + 4 + p.grid_comparison_bases.len();
+    let n_controllers = 2 * p.bases.len() + 5 + p.grid_comparison_bases.len();
     let bar = progress::bar("policies", n_controllers as u64);
     let mut policy = Vec::new();
     let mut policy_grid = Vec::new();
@@ -266,10 +293,10 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             let (small, training) = (&small, &training);
             if method == "epca" {
                 let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
-                score_compressed(small, method, &model, training, support, p, seeds)
+                score_compressed(small, method, &model, training, support, p, seeds, true)
             } else {
                 let model = fit_pca(training, bases)?;
-                score_compressed(small, method, &model, training, support, p, seeds)
+                score_compressed(small, method, &model, training, support, p, seeds, true)
             }
         })?;
         if grid {
@@ -303,10 +330,30 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 initial_value: None,
                 training_kl: None,
                 seconds: t.elapsed().as_secs_f64(),
+                plan_seconds: None,
+                perseus: None,
             }])
         })?);
         bar.inc(1);
     }
+    // The point-based baseline on the same model and trials.
+    bar.set_message("perseus");
+    let b = &settings.baseline;
+    let budget = (
+        b.max_iterations,
+        b.time_limit,
+        b.belief_steps,
+        seeds.perseus,
+    );
+    let fp = stages.fingerprint("perseus", &(&eval_inputs, budget))?;
+    policy.extend(stages.cached_policy(out, "perseus", &fp, &mut resumed, || {
+        let (iterations, limit, steps, seed) = budget;
+        let trials = (p.trials, p.horizon, seeds.trials);
+        Ok(vec![baseline::perseus(
+            &small, iterations, limit, steps, seed, trials,
+        )?])
+    })?);
+    bar.inc(1);
     bar.finish_and_clear();
     timings.push((
         "policy planning and evaluation".into(),
@@ -324,6 +371,183 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         policy_grid.iter().map(|r| r.row.to_csv_line()),
     )?;
 
+    // Stage 4: where E-PCA loses against the baseline, the 200-state
+    // comparison at equal planning time, and the sense_reward sensitivity.
+    let t = Instant::now();
+    let mut resumed = true;
+    let best_bases = |name: &str| {
+        let rows: Vec<&PolicyResult> = policy.iter().filter(|r| r.row.controller == name).collect();
+        report::best(&rows).and_then(|r| r.row.bases)
+    };
+    let (best_epca, best_pca) = (best_bases("epca"), best_bases("pca"));
+    let mut support_sizes = Vec::new();
+    if let Some(bases) = best_epca {
+        for &size in &b.support_sizes {
+            let name = format!("epca-{bases:02}-support-{size}");
+            let fp = stages.fingerprint(
+                &name,
+                &(&eval_inputs, &p.epca, seeds.policy_epca, bases, size),
+            )?;
+            support_sizes.extend(stages.cached_policy(out, &name, &fp, &mut resumed, || {
+                let mut ps = p.clone();
+                ps.grid_points = size;
+                ps.trials = p.selection_trials;
+                let model = fit_epca(&training, bases, &p.epca, seeds.policy_epca, None)?;
+                let seeds = Seeds {
+                    trials: seeds.selection,
+                    ..seeds
+                };
+                score_compressed(
+                    &small, "epca", &model, &training, p.support, &ps, seeds, false,
+                )
+            })?);
+        }
+    }
+    let mut large = Vec::new();
+    let lb = b.large_bases;
+    if epca.len() >= lb {
+        let mut ps = p.clone();
+        ps.model = c.model.clone();
+        ps.trials = b.large_trials;
+        let inputs = (
+            &epca_fps[lb - 1],
+            &ps,
+            Support::Training,
+            seeds.large_trials,
+        );
+        let fp = stages.fingerprint("large-epca", &inputs)?;
+        let rows = stages.cached_policy(out, "large-epca", &fp, &mut resumed, || {
+            // Refitted (the same seed and warm start, so the same model) to
+            // count the fit in E-PCA's planning time.
+            let t = Instant::now();
+            let warm = epca.get(lb.wrapping_sub(2)).filter(|_| c.epca.warm_start);
+            let refit = fit_epca(&beliefs, lb, &c.epca, seeds.epca, warm)?;
+            let fit_seconds = t.elapsed().as_secs_f64();
+            let seeds = Seeds {
+                trials: seeds.large_trials,
+                ..seeds
+            };
+            let mut rows = score_compressed(
+                &big,
+                "epca",
+                &refit,
+                &beliefs,
+                Support::Training,
+                &ps,
+                seeds,
+                false,
+            )?;
+            for r in &mut rows {
+                r.plan_seconds = r.plan_seconds.map(|p| p + fit_seconds);
+            }
+            Ok(rows)
+        })?;
+        let budget = rows[0].plan_seconds.unwrap_or(0.0);
+        let fp = stages.fingerprint(
+            "large-perseus",
+            &(&fp, budget, b.belief_steps, seeds.perseus),
+        )?;
+        let perseus = stages.cached_policy(out, "large-perseus", &fp, &mut resumed, || {
+            let trials = (ps.trials, ps.horizon, seeds.large_trials);
+            Ok(vec![baseline::perseus(
+                &big,
+                usize::MAX,
+                budget,
+                b.belief_steps,
+                seeds.perseus,
+                trials,
+            )?])
+        })?;
+        large.extend(rows);
+        large.extend(perseus);
+    }
+    let alternative = Toy::new(settings.sensitivity_model())?;
+    let mut ps = p.clone();
+    ps.model = settings.sensitivity_model();
+    ps.trials = settings.sensitivity.trials;
+    let sens_inputs = (&pbeliefs_fp, &ps, seeds.sensitivity);
+    let mut sensitivity = Vec::new();
+    let sens_seeds = Seeds {
+        trials: seeds.sensitivity,
+        ..seeds
+    };
+    for (method, bases) in [("epca", best_epca), ("pca", best_pca)] {
+        let Some(bases) = bases else { continue };
+        let name = format!("sensitivity-{method}-{bases:02}");
+        let fp = stages.fingerprint(&name, &(&sens_inputs, &p.epca, seeds.policy_epca, bases))?;
+        sensitivity.extend(stages.cached_policy(out, &name, &fp, &mut resumed, || {
+            let (alt, training) = (&alternative, &training);
+            if method == "epca" {
+                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
+                score_compressed(
+                    alt, method, &model, training, p.support, &ps, sens_seeds, false,
+                )
+            } else {
+                let model = fit_pca(training, bases)?;
+                score_compressed(
+                    alt, method, &model, training, p.support, &ps, sens_seeds, false,
+                )
+            }
+        })?);
+    }
+    for heuristic in [
+        Heuristic::Ml,
+        Heuristic::Amdp,
+        Heuristic::Entropy,
+        Heuristic::Qmdp,
+    ] {
+        let name = format!("sensitivity-{}", heuristic.name());
+        let fp = stages.fingerprint(&name, &sens_inputs)?;
+        sensitivity.extend(stages.cached_policy(out, &name, &fp, &mut resumed, || {
+            let t = Instant::now();
+            let row = evaluate_heuristic(&alternative, heuristic, &ps, seeds.sensitivity)?;
+            Ok(vec![PolicyResult {
+                row,
+                support_points: None,
+                initial_value: None,
+                training_kl: None,
+                seconds: t.elapsed().as_secs_f64(),
+                plan_seconds: None,
+                perseus: None,
+            }])
+        })?);
+    }
+    let fp = stages.fingerprint("sensitivity-perseus", &(&sens_inputs, budget))?;
+    sensitivity.extend(stages.cached_policy(
+        out,
+        "sensitivity-perseus",
+        &fp,
+        &mut resumed,
+        || {
+            let (iterations, limit, steps, seed) = budget;
+            let trials = (ps.trials, ps.horizon, seeds.sensitivity);
+            Ok(vec![baseline::perseus(
+                &alternative,
+                iterations,
+                limit,
+                steps,
+                seed,
+                trials,
+            )?])
+        },
+    )?);
+    timings.push((
+        "baseline comparisons and sense_reward sensitivity".into(),
+        t.elapsed().as_secs_f64(),
+        resumed,
+    ));
+    for (file, rows) in [
+        ("policy-support.csv", &support_sizes),
+        ("policy-large.csv", &large),
+        ("policy-sensitivity.csv", &sensitivity),
+    ] {
+        write_csv(
+            &out.join(file),
+            PolicyRow::CSV_HEADER,
+            rows.iter().map(|r| r.row.to_csv_line()),
+        )?;
+    }
+
     let mut measured = Measured {
         settings: settings.clone(),
         quick: opts.quick,
@@ -335,6 +559,9 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         compression,
         policy,
         policy_grid,
+        support_sizes,
+        large,
+        sensitivity,
         timings,
     };
     let t = Instant::now();
@@ -414,7 +641,9 @@ fn cached_model<M>(
 }
 
 /// Plans on the belief MDP seen through `compressor` and scores both of its
-/// controllers (the paper's, then the lookahead) on the seeded trials.
+/// controllers (the paper's, then the lookahead) on the trials of
+/// `seeds.trials`, and on the selection trials when `select`.
+#[allow(clippy::too_many_arguments)]
 fn score_compressed<C: FittedModel>(
     small: &Toy,
     method: &str,
@@ -423,6 +652,7 @@ fn score_compressed<C: FittedModel>(
     support: Support,
     p: &PolicySettings,
     seeds: Seeds,
+    select: bool,
 ) -> Result<Vec<PolicyResult>> {
     let t = Instant::now();
     let kl = error_row(method, compressor, training)?.mean_kl;
@@ -434,7 +664,7 @@ fn score_compressed<C: FittedModel>(
         support,
         p,
         seeds.trials,
-        seeds.selection,
+        select.then_some(seeds.selection),
     )?;
     let seconds = t.elapsed().as_secs_f64();
     Ok([c.paper, c.lookahead]
@@ -445,6 +675,8 @@ fn score_compressed<C: FittedModel>(
             initial_value: Some(c.initial_value),
             training_kl: Some(kl),
             seconds,
+            plan_seconds: Some(c.plan_seconds),
+            perseus: None,
         })
         .collect())
 }

@@ -33,7 +33,7 @@ fn policy<'a>(m: &'a Measured, name: &str) -> Vec<&'a PolicyResult> {
 /// The best number of bases, chosen on the selection trials (their own
 /// seed), never on the reported trials; `None` when none has selection
 /// scores.
-fn best<'a>(results: &[&'a PolicyResult]) -> Option<&'a PolicyResult> {
+pub(crate) fn best<'a>(results: &[&'a PolicyResult]) -> Option<&'a PolicyResult> {
     results
         .iter()
         .copied()
@@ -54,9 +54,21 @@ fn ci(r: &PolicyResult) -> String {
 }
 
 fn label(r: &PolicyResult) -> String {
+    if r.perseus.is_some() {
+        return "point-based baseline (Perseus)".into();
+    }
     match r.row.bases {
         Some(b) => format!("{} with {b} bases", r.row.controller),
         None => r.row.controller.clone(),
+    }
+}
+
+/// The planned value at b0: E-PCA's V(b̃0), Perseus's [LB, UB].
+fn planned(r: &PolicyResult) -> String {
+    match (&r.perseus, r.initial_value) {
+        (Some(b), _) => format!("[{}, {}]", num(b.lower), num(b.upper)),
+        (None, Some(v)) => num(v),
+        (None, None) => "-".into(),
     }
 }
 
@@ -217,7 +229,7 @@ pub fn render(m: &Measured) -> Result<String> {
             r.support_points
                 .map(|n| n.to_string())
                 .unwrap_or_else(|| "-".into()),
-            r.initial_value.map(num).unwrap_or_else(|| "-".into()),
+            planned(r),
             r.training_kl.map(num).unwrap_or_else(|| "-".into()),
             r.row.failures,
             r.row.fallbacks,
@@ -234,7 +246,17 @@ pub fn render(m: &Measured) -> Result<String> {
          of each method (the claims above) is chosen on the selection trials, which have their \
          own seed; the reported mean is over the other, reported trials.\n"
     );
+    let _ = writeln!(
+        s,
+        "Figure 15 (`fig15.png`, `fig15.svg`) plots the rows of `policy.csv`; its title names the \
+         support set (\"support: {}\") and its legend the controller of each line: solid with \
+         markers the paper's controller, dashed the lookahead, flat lines the heuristics and the \
+         Perseus baseline, which do not depend on the bases.\n",
+        figures::support_name(p.support, p.grid_points)
+    );
     controller_comparison(m, &mut s);
+    baseline_section(m, &mut s);
+    sensitivity_section(m, &mut s);
     let _ = writeln!(s, "\n## Run time\n");
     for (stage, seconds, resumed) in &m.timings {
         let _ = writeln!(
@@ -650,5 +672,389 @@ fn controller_comparison(m: &Measured, s: &mut String) {
             s,
             "\nNo compressed controller failed or fell back to action 0 in this run."
         );
+    }
+}
+
+/// `a` against `b` in words: "better than B beyond the trial noise",
+/// "worse than B ...", or "not distinguishable from B (the 95% CIs overlap)".
+fn versus(a: &PolicyResult, b: &PolicyResult) -> String {
+    let name = label(b);
+    if a.row.ci95_low > b.row.ci95_high {
+        format!("better than {name} beyond the trial noise")
+    } else if a.row.ci95_high < b.row.ci95_low {
+        format!("worse than {name} beyond the trial noise")
+    } else {
+        format!("not distinguishable from {name} (the 95% CIs overlap)")
+    }
+}
+
+/// What Perseus reached, in words, with the convergence verdict (a gap of
+/// at most 1% of |UB(b0)| counts as converged).
+fn perseus_reached(r: &PolicyResult) -> String {
+    let Some(b) = &r.perseus else {
+        return String::new();
+    };
+    let relative = b.gap() / b.upper.abs().max(f64::MIN_POSITIVE);
+    format!(
+        "Perseus stopped on the {} after {} iterations ({} alpha vectors) and {:.1} s of planning: \
+         {} <= V*(b0) <= {}, gap {} ({:.1}% of UB). {}",
+        b.stop,
+        b.iterations,
+        b.n_alpha,
+        r.plan_seconds.unwrap_or(0.0),
+        num(b.lower),
+        num(b.upper),
+        num(b.gap()),
+        100.0 * relative,
+        if relative <= 0.01 {
+            "It converged within its budget (gap at most 1% of UB), so it is a near-optimal reference."
+                .to_string()
+        } else {
+            format!(
+                "It did **not** converge within its budget (gap above 1% of UB): the optimal value \
+                 lies somewhere in [{}, {}], and its policy is only as good as the lower bound says.",
+                num(b.lower),
+                num(b.upper)
+            )
+        }
+    )
+}
+
+/// Perseus beside E-PCA on both problems, the 10% question and where the
+/// paper's controller loses.
+fn baseline_section(m: &Measured, s: &mut String) {
+    let Some(perseus) = m.policy.iter().find(|r| r.perseus.is_some()) else {
+        return;
+    };
+    let b = &m.settings.baseline;
+    let p = &m.settings.policy;
+    let _ = writeln!(s, "\n## Point-based baseline (Perseus)\n");
+    let _ = writeln!(
+        s,
+        "Perseus (crate `pbvi`: randomized point-based backups with a sawtooth upper bound) on \
+         the same 40-state model, budget `[baseline]` of the settings file: at most {} \
+         iterations or {} s, belief set from {} random steps. Its greedy policy (argmax α·b) is \
+         scored on the same {} seeded trials as every controller above; like the evaluation, it \
+         treats `declare_goal` (the reset) as the end of the episode (γ = 1, an absorbing \
+         zero-reward state), so its bounds and the achieved means measure the same quantity \
+         (the trials also stop after {} steps, which Perseus's bounds do not).\n",
+        b.max_iterations, b.time_limit, b.belief_steps, p.trials, p.horizon
+    );
+    let _ = writeln!(s, "- {}", perseus_reached(perseus));
+    let lb = perseus.perseus.as_ref().map_or(f64::NAN, |x| x.lower);
+    let _ = writeln!(
+        s,
+        "- Its policy achieved {} on the reported trials (success {:.3}, {:.1} steps); LB(b0) = {} \
+         lies {} that interval.",
+        ci(perseus),
+        perseus.row.success_rate,
+        perseus.row.mean_steps,
+        num(lb),
+        if lb < perseus.row.ci95_low {
+            "below"
+        } else if lb > perseus.row.ci95_high {
+            "above"
+        } else {
+            "inside"
+        }
+    );
+    let epca = policy(m, "epca");
+    let Some(best_epca) = best(&epca) else {
+        return;
+    };
+    let bases = best_epca.row.bases;
+    let look = m
+        .policy
+        .iter()
+        .find(|r| r.row.controller == "epca-lookahead" && r.row.bases == bases);
+    let target = perseus.row.mean_reward;
+    let share = |r: &PolicyResult| 100.0 * r.row.mean_reward / target;
+    let within = |r: &PolicyResult| {
+        if target > 0.0 && r.row.mean_reward >= 0.9 * target {
+            "**within 10%** of it"
+        } else {
+            "**not within 10%** of it"
+        }
+    };
+    let _ = writeln!(
+        s,
+        "- Is E-PCA within 10% of the baseline's achieved reward? The paper's controller ({}, \
+         bases chosen on the selection trials) achieves {} = {:.1}% of Perseus's {}: {}; it is {}.{}",
+        label(best_epca),
+        num(best_epca.row.mean_reward),
+        share(best_epca),
+        num(target),
+        within(best_epca),
+        versus(best_epca, perseus),
+        look.map_or(String::new(), |l| format!(
+            " The lookahead with the same bases achieves {} = {:.1}%: {}.",
+            num(l.row.mean_reward),
+            share(l),
+            within(l)
+        ))
+    );
+    if let (Some(v), Some(x)) = (best_epca.initial_value, &perseus.perseus) {
+        let _ = writeln!(
+            s,
+            "- E-PCA's planned value V(b̃0) = {} against its achieved {} and the bounds [{}, {}] on \
+             the optimal value: the plan is {}.",
+            num(v),
+            num(best_epca.row.mean_reward),
+            num(x.lower),
+            num(x.upper),
+            if v > x.upper {
+                "above the upper bound on the optimal value, so the compressed model is optimistic \
+                 (its value cannot be achieved by any policy)"
+            } else if v > best_epca.row.ci95_high {
+                "within the bounds but above what its controller achieves"
+            } else {
+                "not above what its controller achieves"
+            }
+        );
+    }
+
+    // Where the paper's controller loses: each measured alternative.
+    let _ = writeln!(
+        s,
+        "\nWhere the paper's controller loses against the baseline (shortfall = Perseus's mean \
+         minus the row's; success rate and steps beside Perseus's {:.3} and {:.1}):\n",
+        perseus.row.success_rate, perseus.row.mean_steps
+    );
+    let _ = writeln!(
+        s,
+        "| what varies | row | trials | mean reward | shortfall | success | steps | support points |"
+    );
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
+    let mut line = |what: &str, r: &PolicyResult, mean: f64, trials: &str| {
+        let _ = writeln!(
+            s,
+            "| {what} | {} | {trials} | {} | {} | {:.3} | {:.1} | {} |",
+            label(r),
+            num(mean),
+            num(target - mean),
+            r.row.success_rate,
+            r.row.mean_steps,
+            r.support_points.map_or("-".into(), |n| n.to_string())
+        );
+    };
+    for r in &epca {
+        line("bases", r, r.row.mean_reward, "reported");
+    }
+    for r in policy(m, "epca-lookahead") {
+        line("controller", r, r.row.mean_reward, "reported");
+    }
+    for r in &m.policy_grid {
+        line("support placement (grid)", r, r.row.mean_reward, "reported");
+    }
+    let mut gains: Vec<(String, f64)> = Vec::new();
+    for r in epca
+        .iter()
+        .chain(policy(m, "epca-lookahead").iter())
+        .chain(m.policy_grid.iter().collect::<Vec<_>>().iter())
+    {
+        if !std::ptr::eq(*r, best_epca) {
+            gains.push((
+                format!(
+                    "{} ({} support points, reported trials)",
+                    label(r),
+                    r.support_points.unwrap_or(0)
+                ),
+                r.row.mean_reward - best_epca.row.mean_reward,
+            ));
+        }
+    }
+    if let Some(full) = best_epca.row.selection_mean {
+        line("support size", best_epca, full, "selection");
+        for r in &m.support_sizes {
+            line("support size", r, r.row.mean_reward, "selection");
+            gains.push((
+                format!(
+                    "{} support points (selection trials)",
+                    r.support_points.unwrap_or(0)
+                ),
+                r.row.mean_reward - full,
+            ));
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\nSupport-size rows are the paper's controller with the best bases and at most the given \
+         number of training beliefs (evenly strided) plus b0, scored on the {} selection trials \
+         (the best-bases row's selection mean is the full-support reference; Perseus was not run \
+         on those trials, so their shortfall is against its reported mean and only indicative).",
+        p.selection_trials
+    );
+    if let Some((what, gain)) = gains.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+        let closes = best_epca.row.mean_reward + gain >= 0.9 * target && target > 0.0;
+        let _ = writeln!(
+            s,
+            "\nOf the variations measured, the largest change over the paper's controller with \
+             {} bases is {}: {}{}, which {} the 10% gap to the baseline.",
+            bases.unwrap_or(0),
+            what,
+            if *gain >= 0.0 { "+" } else { "" },
+            num(*gain),
+            if closes {
+                "would close"
+            } else {
+                "does not close"
+            }
+        );
+    }
+
+    // The 200-state problem at equal planning time.
+    let large_epca = m.large.iter().find(|r| r.row.controller == "epca");
+    let large_look = m
+        .large
+        .iter()
+        .find(|r| r.row.controller == "epca-lookahead");
+    let large_perseus = m.large.iter().find(|r| r.perseus.is_some());
+    if let (Some(e), Some(l), Some(x)) = (large_epca, large_look, large_perseus) {
+        let c = &m.settings.compression;
+        let _ = writeln!(
+            s,
+            "\n### 200 states at equal planning time (policy-large.csv)\n"
+        );
+        let _ = writeln!(
+            s,
+            "E-PCA with {} bases (the Figures 9-11 fit on the {} sample beliefs) planned on the \
+             {}-state problem with {} support points in {:.1} s (its fit included, timed by \
+             refitting it with the same seed; the fits with fewer bases that warm-start it are not \
+             counted); Perseus was given that time as its budget (an iteration that starts before the limit runs to its end). \
+             Both scored on {} trials of at most {} steps with their own seed.\n",
+            b.large_bases,
+            m.beliefs.len(),
+            2 * c.model.positions,
+            e.support_points.unwrap_or(0),
+            e.plan_seconds.unwrap_or(0.0),
+            b.large_trials,
+            p.horizon
+        );
+        let _ = writeln!(
+            s,
+            "| controller | planning s | planned V(b0) | mean reward | 95% CI | success | steps |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|");
+        for r in [e, l, x] {
+            let _ = writeln!(
+                s,
+                "| {} | {:.1} | {} | {} | {} to {} | {:.3} | {:.1} |",
+                label(r),
+                r.plan_seconds.unwrap_or(0.0),
+                planned(r),
+                num(r.row.mean_reward),
+                num(r.row.ci95_low),
+                num(r.row.ci95_high),
+                r.row.success_rate,
+                r.row.mean_steps
+            );
+        }
+        let _ = writeln!(s, "\n- {}", perseus_reached(x));
+        let _ = writeln!(
+            s,
+            "- At equal planning time, E-PCA's paper's controller is {}; the lookahead is {}.",
+            versus(e, x),
+            versus(l, x)
+        );
+    }
+}
+
+/// The main rows beside the same controllers with the alternative
+/// `sense_reward`, measured in this run.
+fn sensitivity_section(m: &Measured, s: &mut String) {
+    if m.sensitivity.is_empty() {
+        return;
+    }
+    let main = m.settings.policy.model.sense_reward;
+    let alt = m.settings.sensitivity.sense_reward;
+    let _ = writeln!(
+        s,
+        "\n## Sensitivity to sense_reward (policy-sensitivity.csv)\n"
+    );
+    let _ = writeln!(
+        s,
+        "`sense_reward = {main}` was chosen after a first run (docs/toy.md). The same controllers \
+         with `sense_reward = {alt}`, measured in this run on {} trials of their own seed: the \
+         compressed controllers with the bases chosen above on the selection trials, the same \
+         training beliefs and the same fits (only the reward differs), Perseus with the same \
+         budget.\n",
+        m.settings.sensitivity.trials
+    );
+    let _ = writeln!(
+        s,
+        "| controller | mean, sense {main} ({} trials) | success | mean, sense {alt} ({} trials) | 95% CI | success | steps |",
+        m.settings.policy.trials, m.settings.sensitivity.trials
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|");
+    let main_row = |r: &PolicyResult| {
+        m.policy
+            .iter()
+            .find(|x| x.row.controller == r.row.controller && x.row.bases == r.row.bases)
+    };
+    for r in &m.sensitivity {
+        let before = main_row(r);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} to {} | {:.3} | {:.1} |",
+            label(r),
+            before.map_or("-".into(), |b| num(b.row.mean_reward)),
+            before.map_or("-".into(), |b| format!("{:.3}", b.row.success_rate)),
+            num(r.row.mean_reward),
+            num(r.row.ci95_low),
+            num(r.row.ci95_high),
+            r.row.success_rate,
+            r.row.mean_steps
+        );
+    }
+    let ranking = |rows: Vec<&PolicyResult>| {
+        let mut rows = rows;
+        rows.sort_by(|a, b| b.row.mean_reward.total_cmp(&a.row.mean_reward));
+        rows.iter()
+            .map(|r| label(r))
+            .collect::<Vec<_>>()
+            .join(" > ")
+    };
+    let before: Vec<&PolicyResult> = m.sensitivity.iter().filter_map(main_row).collect();
+    let _ = writeln!(
+        s,
+        "\nOrder by mean reward with sense {main}: {}. With sense {alt}: {}.",
+        ranking(before),
+        ranking(m.sensitivity.iter().collect())
+    );
+    let find =
+        |rows: &[PolicyResult], name: &str| rows.iter().find(|r| r.row.controller == name).cloned();
+    let e = find(&m.sensitivity, "epca");
+    if let Some(e) = e {
+        let mut parts = Vec::new();
+        for other in ["ml", "qmdp", "entropy", "perseus"] {
+            if let Some(o) = find(&m.sensitivity, other) {
+                let main_verdict = main_row(&e)
+                    .zip(main_row(&o))
+                    .map_or("not measured".to_string(), |(a, b)| versus(a, b));
+                parts.push(format!(
+                    "with sense {main} {main_verdict}, with sense {alt} {}",
+                    versus(&e, &o)
+                ));
+            }
+        }
+        let _ = writeln!(
+            s,
+            "\nE-PCA, the paper's controller ({}), is: {}.",
+            label(&e),
+            parts.join("; ")
+        );
+        if let (Some(l), Some(ml_main), Some(e_main)) = (
+            find(&m.sensitivity, "ml"),
+            m.policy.iter().find(|r| r.row.controller == "ml"),
+            main_row(&e),
+        ) {
+            let _ = writeln!(
+                s,
+                "The ratio E-PCA / ML (the paper's \"about twice\") is {:.2} with sense {main} and \
+                 {:.2} with sense {alt}.",
+                e_main.row.mean_reward / ml_main.row.mean_reward,
+                e.row.mean_reward / l.row.mean_reward
+            );
+        }
     }
 }

@@ -14,6 +14,6 @@ pub use config::ToyConfig;
 pub use model::{DECLARE, LEFT, RIGHT, SENSE, Toy};
 pub use policy::{CompressedPolicy, Heuristic, PolicyRow, evaluate_compressed, evaluate_heuristic};
 pub use settings::{
-    CollectionSettings, CompressionSettings, EpcaSettings, PolicySettings, QuickSettings, Support,
-    ToyExperiment,
+    BaselineSettings, CollectionSettings, CompressionSettings, EpcaSettings, PolicySettings,
+    QuickSettings, SensitivitySettings, Support, ToyExperiment,
 };

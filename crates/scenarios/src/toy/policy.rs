@@ -68,7 +68,7 @@ impl PolicyRow {
     /// at declare_goal with a total of at least the goal reward plus the
     /// cheapest step cost for every other step (exact when, as in
     /// `fixtures/toy.toml`, moving and sensing cost the same).
-    fn from_evaluation(
+    pub fn from_evaluation(
         controller: &str,
         bases: Option<usize>,
         eval: &Evaluation,
@@ -237,6 +237,9 @@ pub struct CompressedPolicy {
     pub support_points: usize,
     /// Value at the compressed initial belief.
     pub initial_value: f64,
+    /// Wall-clock seconds of planning (compressing the support, building
+    /// the averager, value iteration), evaluation not included.
+    pub plan_seconds: f64,
 }
 
 /// Plans on the belief MDP seen through `compressor` (Table 2: support
@@ -247,9 +250,10 @@ pub struct CompressedPolicy {
 /// iteration with γ = the model's discount) and evaluates both controllers
 /// on it over the same seeded trials: the paper's (compress, then greedy on
 /// the low-dimensional model at b̃) and the online lookahead (exact belief,
-/// one-step lookahead on V). Each is also run on `settings.selection_trials`
-/// trials seeded by `selection_seed` ([`PolicyRow::selection_mean`]), on
-/// which a caller chooses the best number of bases.
+/// one-step lookahead on V). With a `selection_seed`, each is also run on
+/// `settings.selection_trials` trials seeded by it
+/// ([`PolicyRow::selection_mean`]), on which a caller chooses the best
+/// number of bases; with `None` no selection trials are run.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_compressed<C: Compressor>(
     toy: &Toy,
@@ -259,8 +263,9 @@ pub fn evaluate_compressed<C: Compressor>(
     support: Support,
     settings: &PolicySettings,
     seed: u64,
-    selection_seed: u64,
+    selection_seed: Option<u64>,
 ) -> Result<CompressedPolicy, ScenarioError> {
+    let start = std::time::Instant::now();
     let mdp = BeliefMdp::new(toy.pomdp(), compressor)?;
     let coordinates = compress_beliefs(compressor, training)?;
     let kind = match support {
@@ -279,26 +284,37 @@ pub fn evaluate_compressed<C: Compressor>(
         )));
     }
     let initial_value = plan.value_at(mdp.initial_coordinates())?;
+    let plan_seconds = start.elapsed().as_secs_f64();
     let bases = Some(compressor.n_bases());
-    let selection = trials_settings(settings, settings.selection_trials, selection_seed)?;
+    let selection = selection_seed
+        .map(|s| trials_settings(settings, settings.selection_trials, s))
+        .transpose()?;
+    let select =
+        |eval: &dyn Fn(&Checked<EvaluationParams>) -> Result<Evaluation, BeliefMdpError>| {
+            selection
+                .as_ref()
+                .map(|s| eval(s).map(|e| e.mean))
+                .transpose()
+        };
     // The selection trials first: the failure counts then cover both sets.
     let paper = CompressedModelController::new(&mdp, &plan.averager, plan.values())?;
-    let paper_selection = evaluate(toy.pomdp(), || paper.clone(), &selection)?.mean;
+    let paper_selection = select(&|s| evaluate(toy.pomdp(), || paper.clone(), s))?;
     let eval = evaluate_with(toy, || paper.clone(), settings, seed)?;
     let mut paper_row =
         PolicyRow::from_evaluation(method, bases, &eval, toy).with_failures(paper.failures());
-    paper_row.selection_mean = Some(paper_selection);
+    paper_row.selection_mean = paper_selection;
     let lookahead = CompressedController::new(&mdp, &plan.averager, plan.values())?;
-    let lookahead_selection = evaluate(toy.pomdp(), || lookahead.clone(), &selection)?.mean;
+    let lookahead_selection = select(&|s| evaluate(toy.pomdp(), || lookahead.clone(), s))?;
     let eval = evaluate_with(toy, || lookahead.clone(), settings, seed)?;
     let mut lookahead_row =
         PolicyRow::from_evaluation(&format!("{method}-lookahead"), bases, &eval, toy)
             .with_failures(lookahead.failures());
-    lookahead_row.selection_mean = Some(lookahead_selection);
+    lookahead_row.selection_mean = lookahead_selection;
     Ok(CompressedPolicy {
         paper: paper_row,
         lookahead: lookahead_row,
         support_points: plan.averager.n_points(),
         initial_value,
+        plan_seconds,
     })
 }

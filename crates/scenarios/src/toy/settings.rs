@@ -101,6 +101,41 @@ pub struct PolicySettings {
     pub amdp_samples: usize,
 }
 
+/// The point-based baseline (Perseus, crate `pbvi`) on both instances, and
+/// E-PCA planned on the large instance to compare with it at equal
+/// planning time (issue 15).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaselineSettings {
+    /// Perseus iteration budget on the policy instance.
+    pub max_iterations: usize,
+    /// Steps of random exploration that collect Perseus's belief set.
+    pub belief_steps: usize,
+    /// Wall-clock cap (seconds) of Perseus on the policy instance; reaching
+    /// it makes the result depend on the machine (the report says so).
+    pub time_limit: f64,
+    /// Bases of the E-PCA model (from the compression experiment) planned
+    /// on the large instance.
+    pub large_bases: usize,
+    /// Trials of the large-instance comparison (their own seed).
+    pub large_trials: usize,
+    /// Caps on the training support points at which E-PCA's paper's
+    /// controller (best bases) is also planned, scored on the selection
+    /// trials: where the loss against the baseline lies (empty: none).
+    pub support_sizes: Vec<usize>,
+}
+
+/// `sense_reward` was chosen after a first run (docs/toy.md): the main
+/// policy rows are also measured with this alternative value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensitivitySettings {
+    /// The alternative `[policy.model] sense_reward`.
+    pub sense_reward: f64,
+    /// Trials per controller (their own seed).
+    pub trials: usize,
+}
+
 /// What `--quick` changes: the same code path at CI size.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -123,6 +158,14 @@ pub struct QuickSettings {
     pub selection_trials: usize,
     /// Beliefs sampled for the AMDP model.
     pub amdp_samples: usize,
+    /// Perseus iterations on the policy instance.
+    pub baseline_iterations: usize,
+    /// Trials of the large-instance comparison.
+    pub large_trials: usize,
+    /// Support-size caps of the loss measurement.
+    pub support_sizes: Vec<usize>,
+    /// Trials per controller of the sensitivity table.
+    pub sensitivity_trials: usize,
 }
 
 /// Everything `cargo xtask reproduce toy` reads.
@@ -133,6 +176,10 @@ pub struct ToyExperiment {
     pub compression: CompressionSettings,
     /// Figure 15.
     pub policy: PolicySettings,
+    /// The Perseus baseline.
+    pub baseline: BaselineSettings,
+    /// The `sense_reward` sensitivity table.
+    pub sensitivity: SensitivitySettings,
     /// The `--quick` overrides.
     pub quick: QuickSettings,
 }
@@ -160,7 +207,19 @@ impl ToyExperiment {
         s.policy.trials = q.trials;
         s.policy.selection_trials = q.selection_trials;
         s.policy.amdp_samples = q.amdp_samples;
+        s.baseline.max_iterations = q.baseline_iterations;
+        s.baseline.large_trials = q.large_trials;
+        s.baseline.support_sizes = q.support_sizes.clone();
+        s.sensitivity.trials = q.sensitivity_trials;
         s
+    }
+
+    /// The policy instance with the alternative `sense_reward`.
+    pub fn sensitivity_model(&self) -> ToyConfig {
+        ToyConfig {
+            sense_reward: self.sensitivity.sense_reward,
+            ..self.policy.model.clone()
+        }
     }
 
     /// Checks every rule; the error names the value to change.
@@ -273,6 +332,58 @@ impl ToyExperiment {
         if self.quick.compression_beliefs < 2 || self.quick.epca_iterations == 0 {
             return bad("[quick] compression_beliefs must be >= 2 and epca_iterations >= 1".into());
         }
+        self.check_baseline()
+    }
+
+    fn check_baseline(&self) -> Result<(), ScenarioError> {
+        let bad = |msg: String| Err(ScenarioError::Config(msg));
+        let b = &self.baseline;
+        let q = &self.quick;
+        if b.max_iterations == 0 || q.baseline_iterations == 0 || b.belief_steps == 0 {
+            return bad(
+                "[baseline] max_iterations, belief_steps and [quick] baseline_iterations must be at least 1"
+                    .into(),
+            );
+        }
+        if !(b.time_limit.is_finite() && b.time_limit > 0.0) {
+            return bad(format!(
+                "[baseline] time_limit = {} must be a finite number of seconds > 0",
+                b.time_limit
+            ));
+        }
+        let max = self.compression.max_bases.min(q.max_bases);
+        if b.large_bases == 0 || b.large_bases > max {
+            return bad(format!(
+                "[baseline] large_bases = {} must lie in 1..={max} (bases fitted by the compression experiment, --quick included)",
+                b.large_bases
+            ));
+        }
+        if b.large_trials < 2
+            || q.large_trials < 2
+            || self.sensitivity.trials < 2
+            || q.sensitivity_trials < 2
+        {
+            return bad(
+                "[baseline] large_trials and [sensitivity] trials (and their [quick] values) must be at least 2"
+                    .into(),
+            );
+        }
+        if b.support_sizes
+            .iter()
+            .chain(&q.support_sizes)
+            .any(|&n| n == 0)
+        {
+            return bad("[baseline] support_sizes (and [quick]) must be at least 1 each".into());
+        }
+        if self.sensitivity.sense_reward == self.policy.model.sense_reward {
+            return bad(format!(
+                "[sensitivity] sense_reward = {} is the main value: give the alternative",
+                self.sensitivity.sense_reward
+            ));
+        }
+        self.sensitivity_model()
+            .check()
+            .map_err(|e| ScenarioError::Config(format!("[sensitivity] sense_reward: {e}")))?;
         Ok(())
     }
 }
