@@ -185,7 +185,10 @@ pub fn run(root: &Path, data: &Path, out: &Path) -> Result<()> {
             qmdp,
         });
     }
-    write_atomic(out, render(&rows, &skipped, data).as_bytes())?;
+    // The folder as given relative to the workspace (../shared/data/pomdp),
+    // never this checkout's absolute path.
+    let shown = data.strip_prefix(root).unwrap_or(data);
+    write_atomic(out, render(&rows, &skipped, shown).as_bytes())?;
     eprintln!("benchmarks: wrote {}", out.display());
     Ok(())
 }

@@ -140,15 +140,26 @@ impl BeliefKnn {
     /// The k nearest support points to `belief`, nearest first.
     fn nearest(&self, belief: &[f64]) -> Vec<usize> {
         let own = dot(belief, belief);
+        // Posteriors are sparse: the dot products run over their non-zeros only.
+        let support: Vec<(usize, f64)> = belief
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| **p != 0.0)
+            .map(|(s, &p)| (s, p))
+            .collect();
         let mut scored: Vec<(f64, usize)> = self
             .beliefs
             .iter()
             .zip(&self.norms)
             .enumerate()
-            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(belief, b), i))
+            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(&support, b), i))
             .collect();
-        scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        scored.truncate(self.k);
+        let order = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        if self.k < scored.len() {
+            scored.select_nth_unstable_by(self.k - 1, order);
+            scored.truncate(self.k);
+        }
+        scored.sort_by(order);
         scored.into_iter().map(|(_, i)| i).collect()
     }
 }
@@ -157,13 +168,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// `a · b`, skipping the zeros of `a`.
-fn sparse_dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .filter(|(x, _)| **x != 0.0)
-        .map(|(x, y)| x * y)
-        .sum()
+/// `a · b` for `a` given by its non-zero entries `(index, value)`.
+fn sparse_dot(a: &[(usize, f64)], b: &[f64]) -> f64 {
+    a.iter().map(|&(s, x)| x * b[s]).sum()
 }
 
 impl Averager for BeliefKnn {

@@ -139,10 +139,45 @@ pub fn collect_covering(
     epsilon: f64,
     seed: u64,
 ) -> Result<(BeliefSet, CollectInfo), BeliefMdpError> {
-    let mut explorer = MdpGreedyExplorer::new(model, epsilon)?;
+    collect_covering_observed(model, params, epsilon, seed, &mut || {})
+}
+
+/// [`collect_covering`], calling `on_sample` once per belief collected (a
+/// progress bar's tick); the beliefs are the same.
+///
+/// # Errors
+/// As [`collect_default`].
+pub fn collect_covering_observed(
+    model: &Pomdp,
+    params: &CollectParams,
+    epsilon: f64,
+    seed: u64,
+    on_sample: &mut dyn FnMut(),
+) -> Result<(BeliefSet, CollectInfo), BeliefMdpError> {
+    let mut explorer = Observed {
+        inner: MdpGreedyExplorer::new(model, epsilon)?,
+        on_act: on_sample,
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(u64::MAX);
     Ok(collect_episodes(model, &mut explorer, params, &mut rng)?)
+}
+
+/// A controller that reports each of its actions (one per collected belief).
+struct Observed<'f, K> {
+    inner: K,
+    on_act: &'f mut dyn FnMut(),
+}
+
+impl<K: Controller<()>> Controller<()> for Observed<'_, K> {
+    fn act(&mut self, visible: &(), belief: &[f64], rng: &mut dyn RngCore) -> usize {
+        (self.on_act)();
+        self.inner.act(visible, belief, rng)
+    }
+
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
 }
 
 impl Controller<()> for MdpGreedyExplorer {

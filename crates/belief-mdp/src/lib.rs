@@ -39,13 +39,14 @@ pub use controller::{CompressedController, ControllerFailures};
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, Trial, evaluate, run_trial, trial_rng};
 pub use explore::{
-    MdpGreedyExplorer, absorbing_states, collect_covering, collect_default, default_collect_horizon,
+    MdpGreedyExplorer, absorbing_states, collect_covering, collect_covering_observed,
+    collect_default, default_collect_horizon,
 };
 pub use greedy::CompressedModelController;
 pub use identity::{IdentityCompressor, IdentityError};
 pub use model::{BeliefMdp, BeliefTransition, Successor};
 pub use params::{Checked, EvaluationParams, PlanParams, RefineParams};
-pub use plan::{Plan, SupportAverager, estimated_bytes, solve, support_averager};
+pub use plan::{Plan, SupportAverager, estimated_bytes, solve, solve_observed, support_averager};
 
 // The types of the leaf crates that this crate's API shows, so a user needs
 // no direct dependency on them to name them.

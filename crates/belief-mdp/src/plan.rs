@@ -6,8 +6,8 @@ use std::time::Instant;
 use belief_filter::GenerativeModel;
 use epca::Compressor;
 use fvi::{
-    Averager, BuildParams, GridAverager, GridMode, KnnAverager, KnnWeighting, StopReason,
-    TabularMdp, ViParams, ViSolution, build_tabular, value_iteration,
+    ActionModel, Averager, BuildParams, ContinuousMdp, GridAverager, GridMode, KnnAverager,
+    KnnWeighting, StopReason, TabularMdp, ViParams, ViSolution, build_tabular, value_iteration,
 };
 
 use crate::params::{Checked, PlanParams};
@@ -216,8 +216,28 @@ where
     M: GenerativeModel<Visible = ()>,
     C: Compressor,
 {
+    solve_observed(mdp, averager, params, &|| {})
+}
+
+/// [`solve`], calling `on_row` once per (support point, action) row built
+/// (`n_points · |A|` calls, from the builder's threads: a progress bar's
+/// tick); the plan is the same.
+///
+/// # Errors
+/// As [`solve`].
+pub fn solve_observed<M, C>(
+    mdp: &BeliefMdp<'_, M, C>,
+    averager: SupportAverager,
+    params: &Checked<PlanParams>,
+    on_row: &(dyn Fn() + Sync),
+) -> Result<Plan, BeliefMdpError>
+where
+    M: GenerativeModel<Visible = ()>,
+    C: Compressor,
+{
     let start = Instant::now();
-    let tabular = build_tabular(mdp, &averager, &BuildParams::default())?;
+    let observed = ObservedRows { mdp, on_row };
+    let tabular = build_tabular(&observed, &averager, &BuildParams::default())?;
     let build_seconds = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let params = ViParams::new(mdp.model().discount())
@@ -232,4 +252,32 @@ where
         build_seconds,
         solve_seconds,
     })
+}
+
+/// The belief MDP, reporting every row the builder asks for.
+struct ObservedRows<'a, 'b, 'm, M: GenerativeModel, C> {
+    mdp: &'a BeliefMdp<'m, M, C>,
+    on_row: &'b (dyn Fn() + Sync),
+}
+
+impl<M, C> ContinuousMdp for ObservedRows<'_, '_, '_, M, C>
+where
+    M: GenerativeModel<Visible = ()>,
+    C: Compressor,
+{
+    type Error = BeliefMdpError;
+
+    fn dim(&self) -> usize {
+        self.mdp.dim()
+    }
+
+    fn n_actions(&self) -> usize {
+        ContinuousMdp::n_actions(self.mdp)
+    }
+
+    fn action_model(&self, x: &[f64], action: usize) -> Result<ActionModel, BeliefMdpError> {
+        let row = self.mdp.action_model(x, action);
+        (self.on_row)();
+        row
+    }
 }

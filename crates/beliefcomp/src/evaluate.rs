@@ -40,6 +40,9 @@ pub struct EvaluateArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// No progress bar (it is drawn on stderr only when it is a terminal).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Runs `beliefcomp evaluate`.
@@ -99,6 +102,7 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
         &plan.values,
         args.controller,
         &params,
+        crate::progress::Progress::new(args.quiet),
     )?;
     let seconds = start.elapsed().as_secs_f64();
     let steps: usize = eval.trials.iter().map(|t| t.steps).sum();

@@ -10,6 +10,7 @@ mod compress;
 mod convert;
 mod evaluate;
 mod perseus;
+mod progress;
 mod saved_plan;
 mod solve;
 

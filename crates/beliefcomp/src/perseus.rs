@@ -108,9 +108,10 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
     let start = Instant::now();
     let policy = solution.policy();
+    let bar = crate::progress::Progress::new(args.quiet).bar("evaluate", args.trials);
     let eval = evaluate(
         &model,
-        || policy.clone(),
+        || crate::progress::TrialTicker::new(policy.clone(), &bar),
         &EvaluationParams {
             trials: args.trials,
             horizon,
@@ -118,6 +119,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
         }
         .check()?,
     )?;
+    bar.finish_and_clear();
     let evaluate_seconds = start.elapsed().as_secs_f64();
     if args.json {
         let out = serde_json::json!({

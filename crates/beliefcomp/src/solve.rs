@@ -12,12 +12,14 @@ use belief_mdp::{
     BeliefKnn, BeliefLookahead, BeliefMdp, Checked, CompressedController,
     CompressedModelController, ControllerFailures, Evaluation, EvaluationParams,
     IdentityCompressor, PlanParams, RefineParams, SupportAverager, absorbing_states,
-    collect_covering, default_collect_horizon, estimated_bytes, evaluate, solve, support_averager,
+    collect_covering_observed, default_collect_horizon, estimated_bytes, evaluate, solve_observed,
+    support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
 
 use crate::bases;
 use crate::checks::{Bounds, Health, ValueCheck};
+use crate::progress::{Progress, TrialTicker};
 use crate::saved_plan::{self, SaveCompressor, SavedAverager, SavedPlan};
 use fvi::{Averager, GridMode};
 use pomdp_model::Pomdp;
@@ -165,6 +167,9 @@ pub struct SolveArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// No progress bars (they are drawn on stderr only when it is a terminal).
+    #[arg(long)]
+    pub quiet: bool,
     /// The planner.
     #[arg(long, value_enum, default_value = "compression")]
     pub solver: crate::perseus::Solver,
@@ -289,7 +294,11 @@ fn collect(args: &SolveArgs, model: &Pomdp) -> anyhow::Result<(BeliefSet, Collec
     let params = CollectParams::new(args.samples)
         .horizon(horizon)
         .absorbing(absorbing_states(model));
-    Ok(collect_covering(model, &params, args.explore, args.seed)?)
+    let bar = Progress::new(args.quiet).bar("collect", args.samples);
+    let collected =
+        collect_covering_observed(model, &params, args.explore, args.seed, &mut || bar.inc(1))?;
+    bar.finish_and_clear();
+    Ok(collected)
 }
 
 fn averager_name(averager: &SupportAverager) -> &'static str {
@@ -422,7 +431,10 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             compressor.n_bases()
         );
     }
-    let mut plan = solve(&mdp, averager, &settings)?;
+    let progress = Progress::new(args.quiet);
+    let bar = progress.bar("build", averager.n_points() * model.n_actions());
+    let mut plan = solve_observed(&mdp, averager, &settings, &|| bar.inc(1))?;
+    bar.finish_and_clear();
     let horizon = args
         .horizon
         .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
@@ -470,6 +482,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         values,
         args.controller,
         &eval_params,
+        progress,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
     let steps: usize = eval.trials.iter().map(|t| t.steps).sum();
@@ -630,8 +643,8 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
 }
 
 /// Runs `controller` on the plan (`values` at the support points of
-/// `averager`) over the seeded trials; returns the evaluation and the
-/// controller's failure counts.
+/// `averager`) over the seeded trials, with a progress bar; returns the
+/// evaluation and the controller's failure counts.
 pub fn evaluate_plan<C: Compressor>(
     model: &Pomdp,
     mdp: &BeliefMdp<'_, Pomdp, C>,
@@ -639,24 +652,28 @@ pub fn evaluate_plan<C: Compressor>(
     values: &[f64],
     controller: ControllerChoice,
     params: &Checked<EvaluationParams>,
+    progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
-    Ok(match (controller, averager) {
+    let bar = progress.bar("evaluate", params.trials);
+    let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
             let prototype = BeliefLookahead::new(mdp, knn, values)?;
-            let eval = evaluate(model, || prototype.clone(), params)?;
+            let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())
         }
         (ControllerChoice::Lookahead, _) => {
             let prototype = CompressedController::new(mdp, averager, values)?;
-            let eval = evaluate(model, || prototype.clone(), params)?;
+            let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())
         }
         (ControllerChoice::Table2, _) => {
             let prototype = CompressedModelController::new(mdp, averager, values)?;
-            let eval = evaluate(model, || prototype.clone(), params)?;
+            let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())
         }
-    })
+    };
+    bar.finish_and_clear();
+    Ok(result)
 }
 
 /// `x`, or JSON null when it is not finite.
