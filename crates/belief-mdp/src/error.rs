@@ -71,10 +71,9 @@ pub enum BeliefMdpError {
     /// certificate that the values diverge (γ = 1 and a policy that never
     /// reaches a reset).
     #[error(
-        "value iteration on the fully observed MDP stopped without converging ({:?} after {} \
-         iterations, last change {:e}); with discount 1 every policy must reach a reset, \
-         so check that the goal is reachable",
-        info.stop, info.iterations, info.residual
+        "value iteration on the fully observed MDP stopped without converging ({} after {} \
+         iterations, last change {:e}); {}",
+        info.stop, info.iterations, info.residual, info.not_converged_hint()
     )]
     MdpNotSolved {
         /// How fvi's value iteration went.

@@ -216,6 +216,29 @@ mod tests {
     }
 
     #[test]
+    fn a_discounted_run_stopped_at_its_cap_does_not_speak_of_discount_1() {
+        // Issue 16: "with discount 1 ..." was printed for γ = 0.95.
+        let m = Pomdp::builder(Space::numbered(2), Space::numbered(1), Space::numbered(1))
+            .discount(0.95)
+            .transition(0, CsrMatrix::identity(2))
+            .rewards(vec![1.0, 1.0])
+            .initial_belief(vec![0.5, 0.5])
+            .build()
+            .unwrap();
+        let limits = ValueIteration {
+            max_iterations: 3,
+            tolerance: 1e-12,
+        };
+        let text = solve_mdp(&m, limits).unwrap_err().to_string();
+        assert!(!text.contains("discount 1"), "{text}");
+        assert!(
+            text.contains("the iteration cap after 3 iterations"),
+            "{text}"
+        );
+        assert!(text.contains("raise the iteration cap"), "{text}");
+    }
+
+    #[test]
     fn argmax_takes_the_first_of_ties() {
         assert_eq!(argmax(&[1.0, 3.0, 3.0, 2.0]), 1);
     }

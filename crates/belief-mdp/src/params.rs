@@ -43,6 +43,25 @@ fn rule(ok: bool, name: &'static str, reason: &str) -> Result<(), BeliefMdpError
     }
 }
 
+/// The most simulated steps one evaluation (trials × horizon) or one
+/// refinement (rounds × episodes × horizon) may ask for: 10⁹, a quarter of
+/// an hour or more on a small model and far above any run of the project
+/// (issue 16: `--horizon 18446744073709551615` ran forever).
+pub const MAX_SIMULATED_STEPS: u64 = 1_000_000_000;
+
+/// Refuses `runs × horizon` simulated steps above [`MAX_SIMULATED_STEPS`].
+fn check_steps(runs: usize, horizon: usize, what: &str) -> Result<(), BeliefMdpError> {
+    let steps = (runs as u128) * (horizon as u128);
+    rule(
+        steps <= u128::from(MAX_SIMULATED_STEPS),
+        "horizon",
+        &format!(
+            "{what} = {runs} x {horizon} = {steps} simulated steps at most, above the limit \
+             of {MAX_SIMULATED_STEPS}: use a shorter horizon or fewer trials"
+        ),
+    )
+}
+
 /// How to choose the support points B̃* and solve (Table 2, steps 1-4).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanParams {
@@ -139,6 +158,7 @@ impl EvaluationParams {
     pub fn check(self) -> Result<Checked<Self>, BeliefMdpError> {
         rule(self.trials >= 1, "trials", "at least one trial is needed")?;
         rule(self.horizon >= 1, "horizon", "at least one step is needed")?;
+        check_steps(self.trials, self.horizon, "trials x horizon")?;
         Ok(Checked(self))
     }
 }
@@ -207,6 +227,8 @@ impl RefineParams {
             "max_new_points",
             "at least one new point per round is needed",
         )?;
+        let episodes = self.episodes.saturating_mul(self.rounds.max(1));
+        check_steps(episodes, self.horizon, "rounds x episodes x horizon")?;
         Ok(Checked(self))
     }
 }
@@ -243,6 +265,26 @@ mod tests {
         assert!(RefineParams::new(0, 10, 1).check().is_ok());
         assert_eq!(*plan().check().unwrap(), plan());
         assert_eq!(plan().check().unwrap().into_inner(), plan());
+    }
+
+    #[test]
+    fn a_huge_horizon_is_refused_not_run() {
+        // Issue 16: `solve --horizon 18446744073709551615` ran forever.
+        let huge = EvaluationParams {
+            horizon: usize::MAX,
+            ..evaluation()
+        };
+        assert_eq!(rejected(huge.check()), "horizon");
+        let just = EvaluationParams {
+            trials: 1000,
+            horizon: 1_000_000,
+            ..evaluation()
+        };
+        assert!(just.check().is_ok());
+        assert_eq!(
+            rejected(RefineParams::new(3, usize::MAX / 2, 1).check()),
+            "horizon"
+        );
     }
 
     #[test]

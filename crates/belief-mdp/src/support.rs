@@ -121,11 +121,12 @@ pub fn grid_points_per_axis(n_points: usize, dim: usize) -> Result<usize, Belief
     while k > 0 && k.checked_pow(dim as u32).is_none_or(|p| p > n_points) {
         k -= 1;
     }
-    while (k + 1)
-        .checked_pow(dim as u32)
-        .is_some_and(|p| p <= n_points)
+    // `k + 1` is checked: with n_points = usize::MAX and one axis, k is
+    // already usize::MAX and a wrapping increment looped for 2^64 steps.
+    while let Some(next) = k.checked_add(1)
+        && next.checked_pow(dim as u32).is_some_and(|p| p <= n_points)
     {
-        k += 1;
+        k = next;
     }
     if k < 2 {
         return Err(BeliefMdpError::InvalidParameter {
@@ -201,6 +202,15 @@ mod tests {
         assert_eq!(grid_points_per_axis(999, 3).unwrap(), 9);
         assert!(grid_points_per_axis(3, 2).is_err());
         assert!(grid_points_per_axis(10, 0).is_err());
+    }
+
+    #[test]
+    fn the_largest_budget_returns_at_once() {
+        // Issue 16: `--points 18446744073709551615` looped (k + 1 wrapped).
+        assert_eq!(grid_points_per_axis(usize::MAX, 1).unwrap(), usize::MAX);
+        assert_eq!(grid_points_per_axis(usize::MAX, 2).unwrap(), 4_294_967_295);
+        assert_eq!(grid_points_per_axis(usize::MAX, 63).unwrap(), 2);
+        assert!(grid_points_per_axis(usize::MAX, 64).is_err());
     }
 
     #[test]

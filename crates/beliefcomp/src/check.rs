@@ -15,13 +15,18 @@ pub struct CheckArgs {
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
+    /// Refuse a file whose model would need more than this many GiB
+    /// (checked from its declared sizes before anything is allocated).
+    #[arg(long, default_value_t = crate::memory::DEFAULT_MAX_MEMORY_GB)]
+    pub max_memory_gb: f64,
 }
 
 /// Runs `beliefcomp check`: exits with an error (file:line:column: message
 /// for a malformed `.pomdp`) when the model does not parse or validate.
 pub fn run(args: &CheckArgs) -> anyhow::Result<()> {
+    let limits = crate::memory::limits(args.max_memory_gb)?;
     let kind = input_kind(&args.file)?;
-    let model = pomdp_model::load(&args.file)?;
+    let model = pomdp_model::load_with(&args.file, &limits)?;
     let summary = Summary::of(&model, kind);
     if args.json {
         println!("{}", summary.to_json(&args.file));

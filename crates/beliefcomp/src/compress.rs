@@ -6,6 +6,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
+
+use crate::table::{read_table, to_matrix};
 use epca::{
     Distributions, Epca, EpcaModel, ErrorRow, Exponential, FittedModel, Pca, PcaModel,
     ReconstructionErrors, reconstruction_errors,
@@ -61,149 +63,6 @@ pub struct CompressArgs {
     /// Read one distribution per row instead of per column.
     #[arg(long)]
     pub rows: bool,
-}
-
-/// A CSV of numbers, with the file line number of every row, and what was
-/// recognised around the numbers.
-struct Table {
-    rows: Vec<Vec<f64>>,
-    lines: Vec<usize>,
-    /// The line number of a header row that was skipped.
-    header: Option<usize>,
-    /// Whether a leading label column was skipped.
-    labels: bool,
-}
-
-fn is_number(field: &str) -> bool {
-    field.trim().parse::<f64>().is_ok()
-}
-
-/// The data lines of a CSV (blank lines and `#` comments skipped) with their
-/// line numbers, split into trimmed fields.
-fn data_lines(text: &str) -> Vec<(usize, Vec<&str>)> {
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| {
-            let t = l.trim();
-            !t.is_empty() && !t.starts_with('#')
-        })
-        .map(|(k, l)| (k + 1, l.trim().split(',').map(str::trim).collect()))
-        .collect()
-}
-
-/// Reads a CSV of numbers, recognising (auto-detection, documented in
-/// `--help`):
-/// - a **header row**: the first data line, when none of its fields is a
-///   number (e.g. `state,b0,b1,...`), is skipped;
-/// - a **label column**: the first field of every other data line, when it
-///   is not a number on any of them while the line has more fields (e.g.
-///   `0 (c0p0)`), is skipped.
-///
-/// Anything else that is not a finite non-negative number is an error naming
-/// the line and field, as are ragged lines.
-fn read_table(path: &Path) -> anyhow::Result<Table> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = data_lines(&text);
-    let header = match lines.first() {
-        Some((line, fields)) if !fields.iter().any(|f| is_number(f)) => Some(*line),
-        _ => None,
-    };
-    if header.is_some() {
-        lines.remove(0);
-    }
-    let labels = !lines.is_empty()
-        && lines
-            .iter()
-            .all(|(_, fields)| fields.len() > 1 && !is_number(fields[0]));
-    let mut table = Table {
-        rows: Vec::new(),
-        lines: Vec::new(),
-        header,
-        labels,
-    };
-    let skip = usize::from(labels);
-    for (line_no, fields) in lines {
-        let mut row = Vec::new();
-        for (f, field) in fields.iter().enumerate().skip(skip) {
-            let value: f64 = field.parse().map_err(|_| {
-                anyhow::anyhow!(
-                    "{}: line {line_no}, field {}: `{field}` is not a number",
-                    path.display(),
-                    f + 1
-                )
-            })?;
-            if !value.is_finite() {
-                bail!(
-                    "{}: line {line_no}, field {}: `{field}` is not a finite number",
-                    path.display(),
-                    f + 1
-                );
-            }
-            if value < 0.0 {
-                bail!(
-                    "{}: line {line_no}, field {}: negative entry {value}; distributions must be >= 0",
-                    path.display(),
-                    f + 1
-                );
-            }
-            row.push(value);
-        }
-        if let Some(first) = table.rows.first()
-            && first.len() != row.len()
-        {
-            bail!(
-                "{}: line {line_no} has {} fields but line {} has {}; every line needs the same number",
-                path.display(),
-                row.len() + skip,
-                table.lines[0],
-                first.len() + skip
-            );
-        }
-        table.rows.push(row);
-        table.lines.push(line_no);
-    }
-    if table.rows.is_empty() {
-        bail!("{}: no data lines", path.display());
-    }
-    Ok(table)
-}
-
-/// Column-major |S| × n matrix and its |S|, with zero-mass distributions
-/// reported by line (rows mode) or by field (columns mode).
-fn to_matrix(table: &Table, rows: bool, path: &Path) -> anyhow::Result<(Vec<f64>, usize)> {
-    let (n_lines, n_fields) = (table.rows.len(), table.rows[0].len());
-    if rows {
-        for (row, line) in table.rows.iter().zip(&table.lines) {
-            if row.iter().sum::<f64>() <= 0.0 {
-                bail!(
-                    "{}: line {line}: the distribution sums to 0",
-                    path.display()
-                );
-            }
-        }
-        Ok((table.rows.concat(), n_fields))
-    } else {
-        let mut data = vec![0.0; n_lines * n_fields];
-        for (i, row) in table.rows.iter().enumerate() {
-            for (j, &v) in row.iter().enumerate() {
-                data[j * n_lines + i] = v;
-            }
-        }
-        for j in 0..n_fields {
-            if data[j * n_lines..(j + 1) * n_lines].iter().sum::<f64>() <= 0.0 {
-                bail!(
-                    "{}: column {} (field {} of lines {}-{}) sums to 0",
-                    path.display(),
-                    j + 1,
-                    j + 1 + usize::from(table.labels),
-                    table.lines[0],
-                    table.lines[n_lines - 1]
-                );
-            }
-        }
-        Ok((data, n_lines))
-    }
 }
 
 /// A fitted model of either kind.
@@ -287,7 +146,7 @@ pub fn run(args: &CompressArgs) -> anyhow::Result<()> {
             args.input.display()
         );
     }
-    let (data, dim) = to_matrix(&table, args.rows, &args.input)?;
+    let (data, dim) = to_matrix(&table, args.rows, &args.input.display().to_string())?;
     let dist = Distributions::new(&data, dim)?;
     let n = dist.n_cols();
     let limit = match args.method {

@@ -17,6 +17,10 @@ pub struct ConvertArgs {
     /// solvers that need γ < 1; see `pbvi::absorbing_form`).
     #[arg(long)]
     pub absorbing_discount: Option<f64>,
+    /// Refuse an input whose model would need more than this many GiB
+    /// (checked from its declared sizes before anything is allocated).
+    #[arg(long, default_value_t = crate::memory::DEFAULT_MAX_MEMORY_GB)]
+    pub max_memory_gb: f64,
 }
 
 /// The output formats, chosen by extension.
@@ -48,7 +52,8 @@ fn output_format(path: &Path) -> anyhow::Result<Output> {
 /// atomically in the format the output's extension names.
 pub fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     let output = output_format(&args.output)?;
-    let mut model = pomdp_model::load(&args.input)?;
+    let limits = crate::memory::limits(args.max_memory_gb)?;
+    let mut model = pomdp_model::load_with(&args.input, &limits)?;
     if let Some(discount) = args.absorbing_discount {
         model = pbvi::absorbing_form(&model, discount)?;
     }

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use belief_mdp::{BeliefMdp, EvaluationParams, absorbing_states};
 use epca::Compressor;
 use fvi::Averager;
@@ -40,13 +40,16 @@ pub struct EvaluateArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Refuse a model file that would need more than this many GiB.
+    #[arg(long, default_value_t = crate::memory::DEFAULT_MAX_MEMORY_GB)]
+    pub max_memory_gb: f64,
 }
 
 /// Runs `beliefcomp evaluate`.
 pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
+    crate::memory::limits(args.max_memory_gb)?;
     let plan = SavedPlan::load(&args.plan)?;
-    let model = pomdp_model::load(&args.file)
-        .with_context(|| format!("cannot load {}", args.file.display()))?;
+    let model = crate::memory::load(&args.file, args.max_memory_gb)?;
     let model = if plan.episodic && model.discount() < 1.0 {
         pbvi::absorbing_form(&model, model.discount())?
     } else {

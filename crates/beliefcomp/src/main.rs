@@ -9,9 +9,11 @@ mod checks;
 mod compress;
 mod convert;
 mod evaluate;
+mod memory;
 mod perseus;
 mod saved_plan;
 mod solve;
+mod table;
 
 use std::process::ExitCode;
 

@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use belief_mdp::{EvaluationParams, evaluate};
 use pbvi::{IterationRecord, PerseusParams};
 
@@ -39,8 +39,7 @@ pub struct PerseusArgs {
 /// Runs Perseus on the model of `args` and evaluates its policy.
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     let p = &args.perseus;
-    let model = pomdp_model::load(&args.file)
-        .with_context(|| format!("cannot load {}", args.file.display()))?;
+    let model = crate::memory::load(&args.file, args.max_memory_gb)?;
     // --episodic: the same absorbing form the compression solver plans on.
     let model = if args.episodic && model.discount() < 1.0 {
         pbvi::absorbing_form(&model, model.discount())?

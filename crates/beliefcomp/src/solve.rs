@@ -140,7 +140,7 @@ pub struct SolveArgs {
     #[arg(long, default_value_t = 0)]
     pub refine: usize,
     /// Refuse settings whose estimated memory exceeds this many GiB.
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = crate::memory::DEFAULT_MAX_MEMORY_GB)]
     pub max_memory_gb: f64,
     /// End every episode at a reset (as published Hallway numbers do)
     /// instead of going on from b₀: the model's resets are sent to an
@@ -178,6 +178,7 @@ const BELIEF_METRIC_MAX_STATES: usize = 300;
 
 /// Runs `beliefcomp solve`.
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
+    crate::memory::limits(args.max_memory_gb)?;
     if let Some(n) = args.threads {
         if n == 0 {
             bail!("--threads must be at least 1");
@@ -190,16 +191,19 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     if args.solver == crate::perseus::Solver::Perseus {
         return crate::perseus::run(args);
     }
-    let model = pomdp_model::load(&args.file)
-        .with_context(|| format!("cannot load {}", args.file.display()))?;
+    let model = crate::memory::load(&args.file, args.max_memory_gb)?;
     let model = if args.episodic && model.discount() < 1.0 {
         pbvi::absorbing_form(&model, model.discount())?
     } else {
         model
     };
-    if let Some(l) = args.bases {
-        check_bases(args, &model, l)?;
-    }
+    // Before collecting: the sizes that do not depend on the bases chosen
+    // (the grid's weights are counted for one basis, a lower bound).
+    let known_bases = match args.compressor {
+        CompressorKind::None => Some(model.n_states() - 1),
+        _ => args.bases,
+    };
+    check_settings(args, &model, known_bases)?;
     let start = Instant::now();
     let (beliefs, collect_info) = collect(args, &model)?;
     let collect_seconds = start.elapsed().as_secs_f64();
@@ -235,7 +239,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
             (choice.bases, Some(choice))
         }
     };
-    check_settings(args, &model, l)?;
+    check_settings(args, &model, Some(l))?;
     let selection_seconds = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let setup = Setup {
@@ -325,15 +329,33 @@ fn check_bases(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> 
     Ok(())
 }
 
-/// Checks what can be checked before anything large is allocated.
-fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> {
+/// Checks what can be checked before anything large is allocated; `l`,
+/// the number of bases, is `None` while it is still to be chosen (the grid
+/// is then counted with one basis).
+fn check_settings(args: &SolveArgs, model: &Pomdp, l: Option<usize>) -> anyhow::Result<()> {
     if args.samples == 0 || args.trials == 0 || args.points == 0 {
         bail!("--samples, --trials and --points must be at least 1");
     }
     if args.horizon == Some(0) {
         bail!("--horizon must be at least 1");
     }
-    check_bases(args, model, l)?;
+    if let Some(l) = l {
+        check_bases(args, model, l)?;
+    }
+    let l = l.unwrap_or(1);
+    // Refuses a horizon whose simulation would not end in our lifetime.
+    let horizon = args
+        .horizon
+        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
+    EvaluationParams {
+        trials: args.trials,
+        horizon,
+        seed: args.seed,
+    }
+    .check()?;
+    if args.refine > 0 {
+        RefineParams::new(args.refine, horizon, args.seed).check()?;
+    }
     let weights = match args.support {
         SupportChoice::Grid => {
             support::grid_points_per_axis(args.points, l)?;
@@ -345,9 +367,11 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
         }
         SupportChoice::Training => args.neighbours,
     };
+    // Saturating: `--points 18446744073709551615` wrapped to 0 and skipped
+    // the memory estimate.
     let n_points = match args.support {
-        SupportChoice::Both => 2 * args.points + 1,
-        _ => args.points + 1,
+        SupportChoice::Both => args.points.saturating_mul(2).saturating_add(1),
+        _ => args.points.saturating_add(1),
     };
     let bytes = estimated_bytes(
         model.n_states(),
@@ -357,8 +381,8 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
         weights,
         args.samples,
     );
-    let limit = args.max_memory_gb * (1u64 << 30) as f64;
-    if bytes as f64 > limit {
+    let limit = crate::memory::max_bytes(args.max_memory_gb)?;
+    if bytes > u128::from(limit) {
         bail!(
             "this model is too large for these settings: the belief MDP would take about {:.1} GiB \
              ({n_points} support points x {} actions x {} observations x {weights} averager weights, \
@@ -435,7 +459,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let refine_seconds = start.elapsed().as_secs_f64();
     if plan.is_unbounded() {
         bail!(
-            "the belief MDP's values grow without bound (γ = 1 and a cycle that never ends): {:?}; \
+            "the belief MDP's values grow without bound (γ = 1 and a cycle that never ends): {}; \
              the model needs terminal outcomes that every policy reaches, or γ < 1",
             plan.solution.info.stop
         );
@@ -518,7 +542,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "tabular_nnz": plan.tabular.nnz(),
             "vi_iterations": vi.iterations,
             "vi_residual": vi.residual,
-            "vi_stop": format!("{:?}", vi.stop),
+            "vi_stop": vi.stop.to_string(),
             "collect_seconds": collect_seconds,
             "fit_seconds": fit_seconds,
             "build_seconds": plan.build_seconds,

@@ -211,6 +211,27 @@ fn a_header_row_and_a_label_column_are_recognised_and_skipped() {
 }
 
 #[test]
+fn a_utf8_byte_order_mark_is_skipped() {
+    // Issue 16: a spreadsheet's BOM before the first number was refused.
+    let dir = scratch("bom");
+    let input = dir.join("bom.csv");
+    std::fs::write(&input, "\u{feff}0.5,0.25\n0.5,0.75\n").unwrap();
+    let (ok, stdout, stderr) = run(&[
+        "--input",
+        input.to_str().unwrap(),
+        "--method",
+        "pca",
+        "--bases",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("2 distributions over 2 states"), "{stdout}");
+    assert!(!stderr.contains("header"), "{stderr}");
+}
+
+#[test]
 fn malformed_csv_is_a_clear_error_with_its_line() {
     let dir = scratch("bad");
     let cases = [
@@ -242,7 +263,20 @@ fn malformed_csv_is_a_clear_error_with_its_line() {
             "zero column",
             "0.5,0\n0.5,0\n",
             false,
-            "column 2 (field 2 of lines 1-2) sums to 0",
+            "column 2 (field 2 of lines 1-2): the distribution sums to 0",
+        ),
+        (
+            // Issue 16: reported as "sums to zero" (1e308 + 1e308 = inf).
+            "overflowing column",
+            "0.5,1e308\n0.5,1e308\n",
+            false,
+            "column 2 (field 2 of lines 1-2): the entries sum to more than the largest number",
+        ),
+        (
+            "overflowing row",
+            "0.5,0.5\n1e308,1e308\n",
+            true,
+            "line 2: the entries sum to more than the largest number",
         ),
         (
             "zero row",

@@ -83,6 +83,43 @@ pub enum StopReason {
     },
 }
 
+/// How many certified states [`StopReason`]'s `Display` names before it
+/// only counts the rest (a message must stay short on 10⁴ states).
+const SHOWN_STATES: usize = 8;
+
+impl std::fmt::Display for StopReason {
+    /// One line: `converged`, `the iteration cap`, or the divergence with
+    /// the number of certified states and the first few of them.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Converged => f.write_str("converged"),
+            Self::MaxIterations => f.write_str("the iteration cap"),
+            Self::Unbounded { direction, states } => {
+                let way = match direction {
+                    Divergence::PlusInfinity => "+∞",
+                    Divergence::MinusInfinity => "-∞",
+                };
+                let shown: Vec<String> = states
+                    .iter()
+                    .take(SHOWN_STATES)
+                    .map(usize::to_string)
+                    .collect();
+                let more = if states.len() > SHOWN_STATES {
+                    ", …"
+                } else {
+                    ""
+                };
+                write!(
+                    f,
+                    "values running off to {way} on {} states ({}{more})",
+                    states.len(),
+                    shown.join(", ")
+                )
+            }
+        }
+    }
+}
+
 /// What value iteration did.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ViInfo {
@@ -95,6 +132,25 @@ pub struct ViInfo {
     /// For γ < 1, `γ/(1 − γ) · residual`, a bound on `‖V^t − V*‖∞` where V*
     /// is the tabular MDP's optimal value; `None` for γ = 1.
     pub error_bound: Option<f64>,
+}
+
+impl ViInfo {
+    /// What to try when a run that had to converge did not, for error
+    /// messages: with γ = 1 ([`Self::error_bound`] `None`) every policy must
+    /// reach a terminal outcome; with γ < 1 the run only needs more
+    /// iterations or a looser tolerance.
+    pub fn not_converged_hint(&self) -> &'static str {
+        match (&self.stop, self.error_bound) {
+            (StopReason::Unbounded { .. }, _) | (_, None) => {
+                "with discount 1 every policy must reach a reset or terminal state, \
+                 so check that the goal is reachable"
+            }
+            (_, Some(_)) => {
+                "with a discount below 1 value iteration converges at rate γ: \
+                 raise the iteration cap or loosen the tolerance"
+            }
+        }
+    }
 }
 
 /// Values at the support points and what it took to get them.

@@ -456,3 +456,26 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_unbounded_stop_prints_a_short_line_on_many_states() {
+    // 10,000 states that each pay −1 forever (issue 16: the message printed
+    // every state, 23 KB): the text counts them and names the first few.
+    let n = 10_000;
+    let rows = (0..n)
+        .map(|i| TabularRow {
+            reward: -1.0,
+            transitions: vec![((i + 1) % n, 1.0)],
+            terminal_probability: 0.0,
+        })
+        .collect();
+    let mdp = TabularMdp::new(n, 1, rows).unwrap();
+    let sol = value_iteration(&mdp, &ViParams::new(1.0).max_iterations(1_000_000)).unwrap();
+    let StopReason::Unbounded { states, .. } = &sol.info.stop else {
+        panic!("expected a certified divergence, got {:?}", sol.info.stop);
+    };
+    assert_eq!(states.len(), n);
+    let text = sol.info.stop.to_string();
+    assert!(text.len() < 120, "{text}");
+    assert!(text.contains("-∞ on 10000 states (0, 1, 2"), "{text}");
+}

@@ -27,9 +27,8 @@ pub enum ScenarioError {
     /// Value iteration on the augmented MDP stopped other than by
     /// converging (its cap, or certified divergence with γ = 1).
     #[error(
-        "value iteration on the augmented MDP stopped by {:?} after {} backups; \
-         with discount 1 every policy must reach a reset, so check that the goal is reachable",
-        info.stop, info.iterations
+        "value iteration on the augmented MDP stopped by {} after {} backups; {}",
+        info.stop, info.iterations, info.not_converged_hint()
     )]
     AmdpNotSolved {
         /// How value iteration went.
