@@ -3,6 +3,7 @@
 
 mod error;
 pub mod heuristics;
+pub mod longwood;
 pub mod maps;
 pub mod mdp;
 pub mod nav;

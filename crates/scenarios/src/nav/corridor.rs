@@ -58,7 +58,7 @@ pub enum RelativeBeam {
 
 impl RelativeBeam {
     /// The grid steps this sensor looks along (two for [`RelativeBeam::Side`]).
-    fn steps(self, facing: Step) -> Vec<Step> {
+    pub(super) fn steps(self, facing: Step) -> Vec<Step> {
         let l = left_of(facing);
         let r = (-l.0, -l.1);
         match self {

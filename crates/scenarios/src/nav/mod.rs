@@ -7,6 +7,7 @@
 mod beams;
 mod corridor;
 mod grid;
+mod headed;
 
 pub use beams::{
     AXES, BeamParams, Step, beam_range, joint_distribution, joint_observations, left_of,
@@ -17,6 +18,10 @@ pub use corridor::{
     RelativeBeam, Start,
 };
 pub use grid::{GRID_ACTIONS, GridNavConfig, GridNavigation};
+pub use headed::{
+    ForwardNoise, HEADED_ACTIONS, HEADED_AT_GOAL, HEADED_FORWARD, HeadedConfig, HeadedGeometry,
+    HeadedNavigation, HeadedStart, TURN_LEFT, TURN_RIGHT, TurnNoise,
+};
 
 /// Sums the probabilities of repeated columns (blocked moves land on the
 /// same cell) and drops zeros, sorted by column.
