@@ -42,6 +42,7 @@ pub struct MapPanel {
     heat: Option<Vec<f64>>,
     paths: Vec<(Vec<(f64, f64)>, RGBColor)>,
     markers: Vec<Marker>,
+    particles: Vec<(Vec<(f64, f64)>, RGBColor)>,
 }
 
 impl MapPanel {
@@ -53,6 +54,7 @@ impl MapPanel {
             heat: None,
             paths: Vec::new(),
             markers: Vec::new(),
+            particles: Vec::new(),
         }
     }
 
@@ -67,6 +69,13 @@ impl MapPanel {
     /// A polyline in metres.
     pub fn path(mut self, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
         self.paths.push((points, color));
+        self
+    }
+
+    /// Particles: small dots at points in metres (Figure 4's way of
+    /// drawing a belief).
+    pub fn particles(mut self, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        self.particles.push((points, color));
         self
     }
 
@@ -223,6 +232,12 @@ impl MapFigure {
                 let px: Vec<(i32, i32)> = points.iter().map(|&(x, y)| to_px(x, y)).collect();
                 root.draw(&PathElement::new(px, colour.stroke_width(3)))
                     .map_err(err)?;
+            }
+            for (points, colour) in &p.particles {
+                for &(x, y) in points {
+                    root.draw(&Circle::new(to_px(x, y), 2, colour.filled()))
+                        .map_err(err)?;
+                }
             }
             for m in &p.markers {
                 let at = to_px(m.x, m.y);

@@ -393,7 +393,7 @@ fn pca_for_display(r: &[f64]) -> Vec<f64> {
     shifted.iter().map(|v| v / total).collect()
 }
 
-fn read_error_rows(path: &Path) -> Result<Vec<ErrorRow>> {
+pub(crate) fn read_error_rows(path: &Path) -> Result<Vec<ErrorRow>> {
     let text = fs::read_to_string(path)?;
     text.lines()
         .skip(1)
@@ -414,7 +414,7 @@ fn read_error_rows(path: &Path) -> Result<Vec<ErrorRow>> {
 
 /// Loads `path` if the stage is done with this fingerprint; otherwise runs
 /// `collect`, writes the CSV and stamps the stage.
-fn cached_beliefs(
+pub(crate) fn cached_beliefs(
     stages: &Stages,
     stage: &str,
     fingerprint: &str,

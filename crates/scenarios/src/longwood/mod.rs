@@ -7,8 +7,8 @@ mod policy;
 mod settings;
 
 pub use policy::{
-    Distances, HeadedEvaluation, HeadedHeuristic, HeadedTrial, TracedTrial, collect_headed_beliefs,
-    evaluate_headed_compressed, evaluate_headed_heuristic, headed_mdp, run_headed_trials,
-    trace_trial,
+    Distances, HeadedEvaluation, HeadedHeuristic, HeadedTrial, PARTICLE_EVERY, PARTICLES,
+    collect_headed_beliefs, evaluate_headed_compressed, evaluate_headed_heuristic, headed_mdp,
+    run_headed_trials,
 };
 pub use settings::{LongwoodExperiment, LongwoodPolicy, LongwoodQuick};

@@ -13,7 +13,7 @@ use belief_mdp::{
 };
 use epca::Compressor;
 use fvi::Averager;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -105,7 +105,16 @@ pub struct HeadedTrial {
     pub goal_distance: f64,
     /// Mean over the path's cells of their distance (m) to the nearest wall.
     pub wall_distance: f64,
+    /// Trial 0 only (for the figures): every [`PARTICLE_EVERY`] steps and
+    /// at the end, [`PARTICLES`] states drawn from the exact belief (on a
+    /// random stream of their own, so the trial is the same with or without).
+    pub particles: Vec<(u32, Vec<u32>)>,
 }
+
+/// Steps between the particle snapshots of trial 0.
+pub const PARTICLE_EVERY: usize = 15;
+/// Particles per snapshot.
+pub const PARTICLES: usize = 200;
 
 /// Every trial of one controller and its summary.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -199,15 +208,6 @@ impl HeadedEvaluation {
     }
 }
 
-/// One trial with the beliefs it went through at the steps asked for.
-#[derive(Debug, Clone)]
-pub struct TracedTrial {
-    /// The trial.
-    pub trial: HeadedTrial,
-    /// (step, exact belief before that step's action).
-    pub beliefs: Vec<(usize, Vec<f64>)>,
-}
-
 /// Runs `trials` trials with controllers from `factory`, in parallel, trial
 /// i on random stream i of `seed` (the same trials for every controller):
 /// the true state is drawn from b₀, then each step the controller acts on
@@ -229,35 +229,38 @@ where
         .into_par_iter()
         .map(|i| {
             let mut controller = factory();
-            let traced = trace_trial(nav, distances, &mut controller, horizon, seed, i, &[])?;
-            Ok(traced.trial)
+            one_trial(nav, distances, &mut controller, horizon, seed, i)
         })
         .collect()
 }
 
-/// Trial `trial` of stream `seed` with `controller`, keeping the exact
-/// belief at each step listed in `keep` that the trial reaches.
-pub fn trace_trial(
+/// Trial `trial` of stream `seed` with `controller`.
+fn one_trial(
     nav: &HeadedNavigation,
     distances: &Distances,
     controller: &mut dyn Controller<()>,
     horizon: usize,
     seed: u64,
     trial: usize,
-    keep: &[usize],
-) -> Result<TracedTrial, ScenarioError> {
+) -> Result<HeadedTrial, ScenarioError> {
     let pomdp = nav.pomdp();
     let mut rng = trial_rng(seed, trial);
     let ((), mut state) = pomdp.sample_initial(&mut rng);
     let mut belief = pomdp.initial_belief().to_vec();
     controller.reset();
     let mut states = vec![state as u32];
-    let mut beliefs = Vec::new();
+    let mut particles = Vec::new();
+    let mut particle_rng = trial_rng(seed ^ 0x9e37_79b9_7f4a_7c15, trial);
+    let mut snapshot = |step: usize, belief: &[f64]| {
+        if trial == 0 {
+            particles.push((step as u32, sample_states(belief, &mut particle_rng)));
+        }
+    };
     let mut reward = 0.0;
     let mut ending = Ending::Undeclared;
     for step in 0..horizon {
-        if keep.contains(&step) {
-            beliefs.push((step, belief.clone()));
+        if step % PARTICLE_EVERY == 0 {
+            snapshot(step, &belief);
         }
         let action = controller.act(&(), &belief, &mut rng);
         let outcome = pomdp.step(&(), state, action, &mut rng);
@@ -275,20 +278,35 @@ pub fn trace_trial(
         state = outcome.hidden;
         states.push(state as u32);
     }
+    snapshot(states.len() - 1, &belief);
     let cell = |s: u32| nav.pose_of(s as usize).0;
     let last = cell(*states.last().unwrap_or(&0));
     let wall_distance =
         states.iter().map(|&s| distances.wall[cell(s)]).sum::<f64>() / states.len() as f64;
-    Ok(TracedTrial {
-        trial: HeadedTrial {
-            reward,
-            ending,
-            states,
-            goal_distance: distances.goal[last],
-            wall_distance,
-        },
-        beliefs,
+    Ok(HeadedTrial {
+        reward,
+        ending,
+        states,
+        goal_distance: distances.goal[last],
+        wall_distance,
+        particles,
     })
+}
+
+/// [`PARTICLES`] states drawn from `belief` (inverse CDF on sorted uniforms).
+fn sample_states(belief: &[f64], rng: &mut ChaCha8Rng) -> Vec<u32> {
+    let mut u: Vec<f64> = (0..PARTICLES).map(|_| rng.random::<f64>()).collect();
+    u.sort_by(f64::total_cmp);
+    let mut out = Vec::with_capacity(PARTICLES);
+    let (mut cum, mut s) = (0.0, 0);
+    for v in u {
+        while s + 1 < belief.len() && cum + belief[s] < v {
+            cum += belief[s];
+            s += 1;
+        }
+        out.push(s as u32);
+    }
+    out
 }
 
 /// The heuristic controllers of Figure 18 by name.
