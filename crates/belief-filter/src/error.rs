@@ -1,7 +1,7 @@
 //! The error type of this crate.
 
-/// What can go wrong filtering a belief.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+/// What can go wrong filtering a belief or solving the underlying MDP.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum FilterError {
     /// The observation has probability zero under the predicted belief, so
@@ -38,5 +38,21 @@ pub enum FilterError {
         name: &'static str,
         /// The rule it breaks.
         reason: String,
+    },
+    /// An MDP iteration ([`crate::mdp`]) did not reach its tolerance within
+    /// its budget, or its values became infinite (an undiscounted problem
+    /// that never ends).
+    #[error(
+        "{what} did not converge: residual {residual:e} after {iterations} iterations \
+         (an undiscounted problem whose episodes need not end diverges; \
+         give it resets or a discount below 1)"
+    )]
+    NotConverged {
+        /// Which computation.
+        what: &'static str,
+        /// Iterations run.
+        iterations: usize,
+        /// The last change (sup norm).
+        residual: f64,
     },
 }

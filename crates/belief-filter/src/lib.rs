@@ -11,6 +11,7 @@
 mod collect;
 mod error;
 pub mod filter;
+pub mod mdp;
 mod model;
 mod tabular;
 

@@ -6,7 +6,9 @@ use belief_filter::FilterError;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum BeliefMdpError {
-    /// The Bayes filter refused a belief, action or observation.
+    /// The Bayes filter refused a belief, action or observation, or the
+    /// fully observed MDP ([`crate::mdp::solve_mdp`], belief-filter's
+    /// solver) had invalid limits or did not converge.
     #[error("belief filter: {0}")]
     Filter(#[from] FilterError),
     /// The compressor could not project or reconstruct a belief (its own
@@ -65,20 +67,6 @@ pub enum BeliefMdpError {
         action: usize,
         /// The observation simulated.
         observation: usize,
-    },
-    /// Value iteration on the fully observed MDP ([`crate::mdp::solve_mdp`])
-    /// stopped without converging: at its iteration cap, or with a
-    /// certificate that the values diverge (γ = 1 and a policy that never
-    /// reaches a reset).
-    #[error(
-        "value iteration on the fully observed MDP stopped without converging ({:?} after {} \
-         iterations, last change {:e}); with discount 1 every policy must reach a reset, \
-         so check that the goal is reachable",
-        info.stop, info.iterations, info.residual
-    )]
-    MdpNotSolved {
-        /// How fvi's value iteration went.
-        info: fvi::ViInfo,
     },
 }
 

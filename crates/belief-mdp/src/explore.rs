@@ -34,7 +34,7 @@ impl MdpGreedyExplorer {
     ///
     /// # Errors
     /// [`BeliefMdpError::InvalidParameter`] for `epsilon` outside [0, 1];
-    /// [`BeliefMdpError::MdpNotSolved`] when value iteration on the underlying MDP does not
+    /// [`BeliefMdpError::Filter`] when value iteration on the underlying MDP does not
     /// converge.
     pub fn new(model: &Pomdp, epsilon: f64) -> Result<Self, BeliefMdpError> {
         if !(0.0..=1.0).contains(&epsilon) {

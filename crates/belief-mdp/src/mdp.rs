@@ -1,37 +1,25 @@
-//! The fully observed MDP underlying a POMDP, solved by fvi's value
-//! iteration: the policy the maximum-likelihood, QMDP and belief-collection
-//! controllers consult (here and in `scenarios`).
+//! The fully observed MDP underlying a POMDP: the policy the
+//! maximum-likelihood, QMDP and belief-collection controllers consult (here
+//! and in `scenarios`). It is solved by belief-filter's MDP solver
+//! ([`belief_filter::mdp`], the one pbvi's bounds run too) with resets as
+//! the end of the episode.
 
-use fvi::{StopReason, TabularMdp, TabularRow, ViParams, value_iteration};
+use belief_filter::mdp::{QFunction, QParams, Resets, mdp_q};
 use pomdp_model::Pomdp;
 
 use crate::BeliefMdpError;
 
-/// The limits of [`solve_mdp`] (fvi's [`ViParams`] without the discount,
-/// which comes from the model or the caller).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ValueIteration {
-    /// Sweeps before giving up.
-    pub max_iterations: usize,
-    /// Stop when no value changes by more than this in a sweep.
-    pub tolerance: f64,
-}
+pub use belief_filter::mdp::argmax;
 
-impl Default for ValueIteration {
-    fn default() -> Self {
-        Self {
-            max_iterations: 100_000,
-            tolerance: 1e-9,
-        }
-    }
-}
+/// The limits of [`solve_mdp`] (sweeps and tolerance; the discount comes
+/// from the model or the caller).
+pub type ValueIteration = QParams;
 
 /// The optimal values of the fully observed MDP (S, A, T, R, γ).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MdpSolution {
-    n_actions: usize,
+    q: QFunction,
     values: Vec<f64>,
-    q: Vec<f64>,
     iterations: usize,
 }
 
@@ -42,24 +30,24 @@ impl MdpSolution {
     }
 
     /// Q*(s, a).
+    ///
+    /// # Panics
+    /// If `state` or `action` is out of range.
     pub fn q(&self, state: usize, action: usize) -> f64 {
-        self.q[state * self.n_actions + action]
+        self.q.q(state, action)
     }
 
     /// The greedy action at `state` (the lowest-numbered one on ties).
+    ///
+    /// # Panics
+    /// If `state` is out of range.
     pub fn action(&self, state: usize) -> usize {
-        argmax(&self.q[state * self.n_actions..(state + 1) * self.n_actions])
+        self.q.action(state)
     }
 
     /// QMDP's score `Σ_s b(s) Q*(s, a)` for every action.
     pub fn belief_q(&self, belief: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; self.n_actions];
-        for (s, &p) in belief.iter().enumerate().filter(|&(_, &p)| p != 0.0) {
-            for (a, slot) in out.iter_mut().enumerate() {
-                *slot += p * self.q(s, a);
-            }
-        }
-        out
+        self.q.belief_q(belief)
     }
 
     /// Sweeps value iteration needed.
@@ -68,53 +56,20 @@ impl MdpSolution {
     }
 }
 
-/// The fully observed MDP (S, A, T, R) as an fvi tabular MDP: row (s, a)
-/// is T(·|s,a) with reward R(s,a), except that an action that resets the
-/// problem ([`Pomdp::resets`]) ends the episode (terminal probability 1).
+/// Solves the fully observed MDP by value iteration on Q (eq. 30 on the
+/// states): `Q(s,a) = R(s,a) + γ Σ_s' T(s'|s,a) V(s')`, except that an
+/// action that resets the problem ([`Pomdp::resets`]) ends the episode
+/// ([`Resets::EndEpisode`]), so its Q is R(s,a) alone. With γ = 1 (the
+/// paper's setting) this is the episodic value, finite when every policy
+/// that never resets pays a cost per step.
 ///
 /// # Errors
-/// [`BeliefMdpError::Fvi`] if fvi refuses the rows (a model with more states
-/// than fvi can index).
-pub fn tabular_mdp(pomdp: &Pomdp) -> Result<TabularMdp, BeliefMdpError> {
-    let (ns, na) = (pomdp.n_states(), pomdp.n_actions());
-    let rows = (0..ns)
-        .flat_map(|s| (0..na).map(move |a| (s, a)))
-        .map(|(s, a)| {
-            let reward = pomdp.reward(s, a);
-            if pomdp.resets(s, a) {
-                return TabularRow {
-                    reward,
-                    transitions: Vec::new(),
-                    terminal_probability: 1.0,
-                };
-            }
-            let (cols, probs) = pomdp.transition(a).row(s);
-            // Rows of a file sum to one only to the model's tolerance (Tag:
-            // 1 + 1e-6); fvi wants a distribution to rounding.
-            let total: f64 = probs.iter().sum();
-            TabularRow {
-                reward,
-                transitions: cols
-                    .iter()
-                    .map(|&c| c as usize)
-                    .zip(probs.iter().map(|p| p / total))
-                    .collect(),
-                terminal_probability: 0.0,
-            }
-        })
-        .collect();
-    Ok(TabularMdp::new(ns, na, rows)?)
-}
-
-/// Solves the fully observed MDP by value iteration (eq. 30 on
-/// [`tabular_mdp`]): `Q(s,a) = R(s,a) + γ Σ_s' T(s'|s,a) V(s')`, except that
-/// an action that resets the problem ends the episode, so its Q is R(s,a)
-/// alone. With γ = 1 (the paper's setting) this is the episodic value,
-/// finite when every policy that never resets pays a cost per step.
-///
-/// # Errors
-/// [`BeliefMdpError::MdpNotSolved`] when value iteration stops other than
-/// by converging (the cap, or certified divergence with γ = 1).
+/// [`BeliefMdpError::Filter`] with
+/// [`FilterError::NotConverged`](belief_filter::FilterError::NotConverged)
+/// when value iteration does not converge within its cap (with γ = 1, a
+/// policy that never reaches a reset and does not pay for it), or
+/// [`FilterError::InvalidParameter`](belief_filter::FilterError::InvalidParameter)
+/// for limits out of range.
 pub fn solve_mdp(pomdp: &Pomdp, limits: ValueIteration) -> Result<MdpSolution, BeliefMdpError> {
     solve_mdp_with_discount(pomdp, pomdp.discount(), limits)
 }
@@ -122,46 +77,25 @@ pub fn solve_mdp(pomdp: &Pomdp, limits: ValueIteration) -> Result<MdpSolution, B
 /// [`solve_mdp`] with the discount `gamma` in place of the model's.
 ///
 /// # Errors
-/// As [`solve_mdp`], and [`BeliefMdpError::Fvi`] for `gamma` outside [0, 1]
-/// or invalid limits.
+/// As [`solve_mdp`], and for `gamma` outside [0, 1].
 pub fn solve_mdp_with_discount(
     pomdp: &Pomdp,
     gamma: f64,
     limits: ValueIteration,
 ) -> Result<MdpSolution, BeliefMdpError> {
-    let tabular = tabular_mdp(pomdp)?;
-    let params = ViParams::new(gamma)
-        .tolerance(limits.tolerance)
-        .max_iterations(limits.max_iterations);
-    let solution = value_iteration(&tabular, &params)?;
-    if solution.info.stop != StopReason::Converged {
-        return Err(BeliefMdpError::MdpNotSolved {
-            info: solution.info,
-        });
-    }
-    let q = tabular.q_values(gamma, &solution.values)?;
+    let (q, info) = mdp_q(pomdp, gamma, Resets::EndEpisode, &limits)?;
+    let values = (0..q.n_states()).map(|s| q.state_value(s)).collect();
     Ok(MdpSolution {
-        n_actions: pomdp.n_actions(),
-        values: solution.values,
         q,
-        iterations: solution.info.iterations,
+        values,
+        iterations: info.iterations,
     })
-}
-
-/// The index of the largest value (the first on ties).
-pub fn argmax(values: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &v) in values.iter().enumerate() {
-        if v > values[best] {
-            best = i;
-        }
-    }
-    best
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use belief_filter::FilterError;
     use pomdp_model::{CsrMatrix, Space};
 
     /// A chain 0 → 1 → 2 where action 1 ("stop") at state 2 resets with reward 10
@@ -204,15 +138,13 @@ mod tests {
             tolerance: 1e-9,
         };
         let err = solve_mdp(&m, limits).unwrap_err();
-        // fvi certifies the divergence (at iteration 16) before the cap.
-        let BeliefMdpError::MdpNotSolved { info } = err else {
-            panic!("expected MdpNotSolved, got {err}");
-        };
         assert!(
-            matches!(info.stop, StopReason::Unbounded { .. }),
-            "{info:?}"
+            matches!(
+                err,
+                BeliefMdpError::Filter(FilterError::NotConverged { iterations: 50, .. })
+            ),
+            "{err}"
         );
-        assert!(info.iterations <= 50);
     }
 
     #[test]

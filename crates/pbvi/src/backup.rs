@@ -83,7 +83,7 @@ impl ByState {
                 *acc += p * v;
             }
         }
-        crate::bounds::argmax(scratch)
+        belief_filter::mdp::argmax(scratch)
     }
 }
 

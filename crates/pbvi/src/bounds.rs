@@ -26,135 +26,23 @@
 //! certified upper bound, not only an approximation of one. With γ = 1 no
 //! such bound exists: the values are the episodic values to the tolerance
 //! (accurate, not certified), and a problem whose episodes need not end is
-//! [`PbviError::NotConverged`].
+//! [`FilterError::NotConverged`](belief_filter::FilterError::NotConverged).
+//! The iteration is belief-filter's ([`belief_filter::mdp`]), the one the
+//! heuristic controllers' MDP solver runs too.
 
+use belief_filter::mdp::{self, QInfo, QParams, Resets, max_of, q_iteration};
 use pomdp_model::Pomdp;
-use rayon::prelude::*;
+
+pub use belief_filter::mdp::QFunction;
 
 use crate::{PbviError, ends_episode};
 
-/// Limits of the bound iterations.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BoundsParams {
-    /// Sweeps before giving up (default 100,000).
-    pub max_iterations: usize,
-    /// Stop when no Q(s,a) changes by more than this in one sweep
-    /// (default 1e-9).
-    pub tolerance: f64,
-}
-
-impl Default for BoundsParams {
-    fn default() -> Self {
-        Self {
-            max_iterations: 100_000,
-            tolerance: 1e-9,
-        }
-    }
-}
-
-impl BoundsParams {
-    /// Returns the parameters if every one is in range.
-    pub fn check(self) -> Result<Self, PbviError> {
-        if self.max_iterations == 0 {
-            return Err(PbviError::InvalidParameter {
-                name: "max_iterations",
-                reason: "at least one sweep is needed".into(),
-            });
-        }
-        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
-            return Err(PbviError::InvalidParameter {
-                name: "tolerance",
-                reason: format!("must be a finite number > 0 (got {})", self.tolerance),
-            });
-        }
-        Ok(self)
-    }
-}
+/// Limits of the bound iterations (belief-filter's, shared with the
+/// heuristics' MDP solver).
+pub type BoundsParams = QParams;
 
 /// How a bound iteration ended.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BoundsInfo {
-    /// Sweeps run.
-    pub iterations: usize,
-    /// The last sweep's largest change.
-    pub residual: f64,
-    /// What was added to every Q so that it bounds the fixed point
-    /// (`γ/(1−γ)·residual`; 0 when γ = 1).
-    pub slack: f64,
-}
-
-/// State-action values Q(s,a), |S| × |A|, and the belief values built on them.
-#[derive(Debug, Clone, PartialEq)]
-pub struct QFunction {
-    n_actions: usize,
-    /// Q(s,a) at `s * |A| + a`.
-    q: Vec<f64>,
-}
-
-impl QFunction {
-    /// |A|.
-    pub fn n_actions(&self) -> usize {
-        self.n_actions
-    }
-
-    /// |S|.
-    pub fn n_states(&self) -> usize {
-        self.q.len() / self.n_actions
-    }
-
-    /// Q(s,a).
-    pub fn q(&self, state: usize, action: usize) -> f64 {
-        self.q[state * self.n_actions + action]
-    }
-
-    /// `max_a Q(s,a)`: the bound's value at the corner belief of `state`.
-    pub fn state_value(&self, state: usize) -> f64 {
-        self.row(state)
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max)
-    }
-
-    /// `Σ_s b(s) Q(s,a)` for every action.
-    pub fn belief_q(&self, belief: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; self.n_actions];
-        for (s, &p) in belief.iter().enumerate().filter(|&(_, &p)| p != 0.0) {
-            for (slot, &q) in out.iter_mut().zip(self.row(s)) {
-                *slot += p * q;
-            }
-        }
-        out
-    }
-
-    /// `max_a Σ_s b(s) Q(s,a)`: the QMDP value (with the MDP's Q) or the
-    /// fast informed bound (with FIB's Q) at `belief`. Positively
-    /// homogeneous, so an unnormalised belief gives the scaled value.
-    pub fn value(&self, belief: &[f64]) -> f64 {
-        self.belief_q(belief)
-            .into_iter()
-            .fold(f64::NEG_INFINITY, f64::max)
-    }
-
-    /// The action maximising `Σ_s b(s) Q(s,a)` (the first on ties).
-    pub fn best_action(&self, belief: &[f64]) -> usize {
-        argmax(&self.belief_q(belief))
-    }
-
-    /// `Σ_s b(s) max_a Q(s,a)`: the fully observed value of `belief` when
-    /// this is the MDP's Q.
-    pub fn fully_observed_value(&self, belief: &[f64]) -> f64 {
-        belief
-            .iter()
-            .enumerate()
-            .filter(|&(_, &p)| p != 0.0)
-            .map(|(s, &p)| p * self.state_value(s))
-            .sum()
-    }
-
-    fn row(&self, state: usize) -> &[f64] {
-        &self.q[state * self.n_actions..(state + 1) * self.n_actions]
-    }
-}
+pub type BoundsInfo = QInfo;
 
 /// The MDP, QMDP and fast informed bounds of one model.
 #[derive(Debug, Clone, PartialEq)]
@@ -196,154 +84,89 @@ pub fn upper_bounds(pomdp: &Pomdp, params: &BoundsParams) -> Result<Bounds, Pbvi
     })
 }
 
-/// The fully observed MDP's optimal Q (the MDP and QMDP bounds).
+/// The fully observed MDP's optimal Q (the MDP and QMDP bounds):
+/// belief-filter's [`mdp_q`](belief_filter::mdp::mdp_q) with the model's
+/// discount and the resets of [`crate::ends_episode`].
+///
+/// # Errors
+/// [`PbviError::Filter`] with
+/// [`FilterError::InvalidParameter`](belief_filter::FilterError::InvalidParameter)
+/// for limits out of range,
+/// [`FilterError::NotConverged`](belief_filter::FilterError::NotConverged)
+/// when the iteration does not converge.
 pub fn mdp_q(pomdp: &Pomdp, params: &BoundsParams) -> Result<(QFunction, BoundsInfo), PbviError> {
-    let na = pomdp.n_actions();
-    iterate(
+    let gamma = pomdp.discount();
+    Ok(mdp::mdp_q(
         pomdp,
+        gamma,
+        Resets::for_discount(gamma),
         params,
-        "the fully observed MDP value",
-        |q, s, out| {
-            for (a, slot) in out.iter_mut().enumerate() {
-                let future = if ends_episode(pomdp, s, a) {
-                    0.0
-                } else {
-                    let (cols, probs) = pomdp.transition(a).row(s);
-                    cols.iter()
-                        .zip(probs)
-                        .map(|(&c, &p)| p * max_of(&q[c as usize * na..(c as usize + 1) * na]))
-                        .sum()
-                };
-                *slot = pomdp.reward(s, a) + pomdp.discount() * future;
-            }
-        },
-    )
+    )?)
 }
 
-/// The fast informed bound's Q (Hauskrecht 2000, eq. 4.6 there).
+/// The fast informed bound's Q (Hauskrecht 2000, eq. 4.6 there), by
+/// belief-filter's [`q_iteration`].
+///
+/// # Errors
+/// As [`mdp_q`].
 pub fn fast_informed_q(
     pomdp: &Pomdp,
     params: &BoundsParams,
 ) -> Result<(QFunction, BoundsInfo), PbviError> {
-    let (na, nz) = (pomdp.n_actions(), pomdp.n_observations());
-    iterate(pomdp, params, "the fast informed bound", |q, s, out| {
-        // acc[z * |A| + a'] = Σ_s' T(s'|s,a) O(z|s',a) Q(s',a'), over the
-        // observations touched only.
-        let mut acc = vec![0.0; nz * na];
-        let mut seen = vec![false; nz];
-        let mut touched: Vec<usize> = Vec::new();
-        for (a, slot) in out.iter_mut().enumerate() {
-            let mut future = 0.0;
-            if !ends_episode(pomdp, s, a) {
-                let (next, probs) = pomdp.transition(a).row(s);
-                for (&s2, &t) in next.iter().zip(probs) {
-                    let s2 = s2 as usize;
-                    let (zs, os) = pomdp.observation(a).row(s2);
-                    for (&z, &o) in zs.iter().zip(os) {
-                        let z = z as usize;
-                        let cell = &mut acc[z * na..(z + 1) * na];
-                        if !seen[z] {
-                            seen[z] = true;
-                            touched.push(z);
-                        }
-                        let w = t * o;
-                        for (c, &qv) in cell.iter_mut().zip(&q[s2 * na..(s2 + 1) * na]) {
-                            *c += w * qv;
+    let (ns, na, nz) = (pomdp.n_states(), pomdp.n_actions(), pomdp.n_observations());
+    let gamma = pomdp.discount();
+    let fib = q_iteration(
+        ns,
+        na,
+        gamma,
+        params,
+        "the fast informed bound",
+        |q, s, out| {
+            // acc[z * |A| + a'] = Σ_s' T(s'|s,a) O(z|s',a) Q(s',a'), over the
+            // observations touched only.
+            let mut acc = vec![0.0; nz * na];
+            let mut seen = vec![false; nz];
+            let mut touched: Vec<usize> = Vec::new();
+            for (a, slot) in out.iter_mut().enumerate() {
+                let mut future = 0.0;
+                if !ends_episode(pomdp, s, a) {
+                    let (next, probs) = pomdp.transition(a).row(s);
+                    for (&s2, &t) in next.iter().zip(probs) {
+                        let s2 = s2 as usize;
+                        let (zs, os) = pomdp.observation(a).row(s2);
+                        for (&z, &o) in zs.iter().zip(os) {
+                            let z = z as usize;
+                            let cell = &mut acc[z * na..(z + 1) * na];
+                            if !seen[z] {
+                                seen[z] = true;
+                                touched.push(z);
+                            }
+                            let w = t * o;
+                            for (c, &qv) in cell.iter_mut().zip(&q[s2 * na..(s2 + 1) * na]) {
+                                *c += w * qv;
+                            }
                         }
                     }
+                    touched.sort_unstable();
+                    for &z in &touched {
+                        let cell = &mut acc[z * na..(z + 1) * na];
+                        future += max_of(cell);
+                        cell.fill(0.0);
+                        seen[z] = false;
+                    }
+                    touched.clear();
                 }
-                touched.sort_unstable();
-                for &z in &touched {
-                    let cell = &mut acc[z * na..(z + 1) * na];
-                    future += max_of(cell);
-                    cell.fill(0.0);
-                    seen[z] = false;
-                }
-                touched.clear();
+                *slot = pomdp.reward(s, a) + gamma * future;
             }
-            *slot = pomdp.reward(s, a) + pomdp.discount() * future;
-        }
-    })
-}
-
-/// Jacobi iteration `Q ← H Q` from 0, where `backup(q, s, out)` writes the
-/// new row of state `s` from the old table `q`.
-fn iterate<F>(
-    pomdp: &Pomdp,
-    params: &BoundsParams,
-    what: &'static str,
-    backup: F,
-) -> Result<(QFunction, BoundsInfo), PbviError>
-where
-    F: Fn(&[f64], usize, &mut [f64]) + Sync,
-{
-    let params = params.check()?;
-    let (ns, na) = (pomdp.n_states(), pomdp.n_actions());
-    let gamma = pomdp.discount();
-    let mut q = vec![0.0; ns * na];
-    let mut next = vec![0.0; ns * na];
-    for iteration in 1..=params.max_iterations {
-        next.par_chunks_mut(na)
-            .enumerate()
-            .for_each(|(s, out)| backup(&q, s, out));
-        let residual = q
-            .iter()
-            .zip(&next)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        std::mem::swap(&mut q, &mut next);
-        if !residual.is_finite() {
-            return Err(PbviError::NotConverged {
-                what,
-                iterations: iteration,
-                residual,
-            });
-        }
-        if residual <= params.tolerance {
-            let slack = if gamma < 1.0 {
-                gamma / (1.0 - gamma) * residual
-            } else {
-                0.0
-            };
-            q.iter_mut().for_each(|v| *v += slack);
-            return Ok((
-                QFunction { n_actions: na, q },
-                BoundsInfo {
-                    iterations: iteration,
-                    residual,
-                    slack,
-                },
-            ));
-        }
-        if iteration == params.max_iterations {
-            return Err(PbviError::NotConverged {
-                what,
-                iterations: iteration,
-                residual,
-            });
-        }
-    }
-    unreachable!("the loop returns at its last iteration")
-}
-
-fn max_of(values: &[f64]) -> f64 {
-    values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-}
-
-/// The index of the largest value (the first on ties).
-pub(crate) fn argmax(values: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &v) in values.iter().enumerate() {
-        if v > values[best] {
-            best = i;
-        }
-    }
-    best
+        },
+    )?;
+    Ok(fib)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use belief_filter::FilterError;
     use pomdp_model::{CsrMatrix, Space};
 
     /// Tiger (Kaelbling, Littman & Cassandra 1998) with γ = 0.95: states
@@ -473,10 +296,10 @@ mod tests {
         .unwrap_err();
         assert!(matches!(
             err,
-            PbviError::InvalidParameter {
+            PbviError::Filter(FilterError::InvalidParameter {
                 name: "tolerance",
                 ..
-            }
+            })
         ));
     }
 
@@ -493,7 +316,10 @@ mod tests {
         };
         assert!(matches!(
             fast_informed_q(&m, &params),
-            Err(PbviError::NotConverged { iterations: 50, .. })
+            Err(PbviError::Filter(FilterError::NotConverged {
+                iterations: 50,
+                ..
+            }))
         ));
     }
 }

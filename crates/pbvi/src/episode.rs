@@ -11,10 +11,14 @@
 //!   when episodes end; the solvers report divergence as an error rather
 //!   than loop.
 
+use belief_filter::mdp::Resets;
 use pomdp_model::Pomdp;
 
 /// Whether taking `action` in `state` ends the episode: the model resets
 /// there and γ = 1.
+///
+/// This is [`Resets::for_discount`] of the model's discount, the rule the
+/// bounds pass to belief-filter's MDP solver.
 pub fn ends_episode(pomdp: &Pomdp, state: usize, action: usize) -> bool {
-    pomdp.discount() >= 1.0 && pomdp.resets(state, action)
+    Resets::for_discount(pomdp.discount()).ends_episode(pomdp, state, action)
 }

@@ -15,22 +15,6 @@ pub enum PbviError {
         reason: String,
     },
 
-    /// An iteration did not reach its tolerance within its budget, or its
-    /// values became infinite (an undiscounted problem that never ends).
-    #[error(
-        "{what} did not converge: residual {residual:e} after {iterations} iterations \
-         (an undiscounted problem whose episodes need not end diverges; \
-         give it resets or a discount below 1)"
-    )]
-    NotConverged {
-        /// Which computation.
-        what: &'static str,
-        /// Iterations run.
-        iterations: usize,
-        /// The last change (sup norm).
-        residual: f64,
-    },
-
     /// With γ = 1 no blind policy (one action forever) ends its episodes with
     /// a finite value, so Perseus has no finite initial lower bound.
     #[error(
@@ -43,7 +27,9 @@ pub enum PbviError {
     #[error("size mismatch: {0}")]
     Size(String),
 
-    /// The filter failed while collecting beliefs.
+    /// The filter failed while collecting beliefs, or an MDP iteration
+    /// (belief-filter's, which the bounds run) had invalid limits or did
+    /// not converge.
     #[error(transparent)]
     Filter(#[from] FilterError),
 }
