@@ -40,19 +40,31 @@ pub enum FilterError {
         reason: String,
     },
     /// An MDP iteration ([`crate::mdp`]) did not reach its tolerance within
-    /// its budget, or its values became infinite (an undiscounted problem
-    /// that never ends).
+    /// its budget, or its values became infinite (with γ = 1, a problem
+    /// whose episodes need not end).
     #[error(
-        "{what} did not converge: residual {residual:e} after {iterations} iterations \
-         (an undiscounted problem whose episodes need not end diverges; \
-         give it resets or a discount below 1)"
+        "{what} did not converge: {} after {iterations} iterations (last change {residual:e}); {}",
+        if residual.is_finite() { "stopped at the iteration cap" } else { "the values became infinite" },
+        not_converged_hint(*gamma)
     )]
     NotConverged {
         /// Which computation.
         what: &'static str,
+        /// The discount it ran with.
+        gamma: f64,
         /// Iterations run.
         iterations: usize,
         /// The last change (sup norm).
         residual: f64,
     },
+}
+
+/// What to try when an MDP iteration did not converge.
+fn not_converged_hint(gamma: f64) -> &'static str {
+    if gamma >= 1.0 {
+        "with discount 1 every policy must reach a reset, so check that the goal is reachable"
+    } else {
+        "with a discount below 1 the iteration converges at rate γ: \
+         raise the iteration cap or loosen the tolerance"
+    }
 }

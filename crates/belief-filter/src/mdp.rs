@@ -270,6 +270,7 @@ where
         std::mem::swap(&mut q, &mut next);
         let not_converged = || FilterError::NotConverged {
             what,
+            gamma,
             iterations: iteration,
             residual,
         };

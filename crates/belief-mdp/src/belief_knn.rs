@@ -13,7 +13,7 @@ use rand::RngCore;
 
 use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 
-type Reconstruct = dyn Fn(&[f64]) -> Option<Vec<f64>> + Send + Sync;
+type Reconstruct = dyn Fn(&[f64]) -> Result<Vec<f64>, BeliefMdpError> + Send + Sync;
 
 /// k-nearest-neighbour averager over support points B̃* whose distance is
 /// the Euclidean distance between the *reconstructed beliefs* (eq. 28),
@@ -68,6 +68,27 @@ impl BeliefKnn {
         points: Vec<Vec<f64>>,
         k: usize,
     ) -> Result<Self, BeliefMdpError> {
+        let owned = compressor.clone();
+        let reconstruct: Arc<Reconstruct> =
+            Arc::new(move |x| owned.reconstruct(x).map_err(BeliefMdpError::compression));
+        Self::over(compressor.n_bases(), points, k, reconstruct)
+    }
+
+    /// The same metric (the same compressor's reconstructions) over other
+    /// support points, with `k` neighbours: what refinement rebuilds on.
+    ///
+    /// # Errors
+    /// As [`BeliefKnn::new`].
+    pub fn with_points(&self, points: Vec<Vec<f64>>, k: usize) -> Result<Self, BeliefMdpError> {
+        Self::over(self.dim, points, k, Arc::clone(&self.reconstruct))
+    }
+
+    fn over(
+        dim: usize,
+        points: Vec<Vec<f64>>,
+        k: usize,
+        reconstruct: Arc<Reconstruct>,
+    ) -> Result<Self, BeliefMdpError> {
         if points.is_empty() {
             return Err(BeliefMdpError::NoPoints);
         }
@@ -77,7 +98,6 @@ impl BeliefKnn {
                 reason: format!("k = {k} neighbours for {} support points", points.len()),
             });
         }
-        let dim = compressor.n_bases();
         let mut beliefs = Vec::with_capacity(points.len());
         for p in &points {
             if p.len() != dim {
@@ -87,21 +107,16 @@ impl BeliefKnn {
                     found: p.len(),
                 });
             }
-            beliefs.push(
-                compressor
-                    .reconstruct(p)
-                    .map_err(BeliefMdpError::compression)?,
-            );
+            beliefs.push(reconstruct(p)?);
         }
         let norms = beliefs.iter().map(|b| dot(b, b)).collect();
-        let owned = compressor.clone();
         Ok(Self {
             dim,
             points,
             beliefs,
             norms,
             k,
-            reconstruct: Arc::new(move |x| owned.reconstruct(x).ok()),
+            reconstruct,
         })
     }
 
@@ -125,15 +140,26 @@ impl BeliefKnn {
     /// The k nearest support points to `belief`, nearest first.
     fn nearest(&self, belief: &[f64]) -> Vec<usize> {
         let own = dot(belief, belief);
+        // Posteriors are sparse: the dot products run over their non-zeros only.
+        let support: Vec<(usize, f64)> = belief
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| **p != 0.0)
+            .map(|(s, &p)| (s, p))
+            .collect();
         let mut scored: Vec<(f64, usize)> = self
             .beliefs
             .iter()
             .zip(&self.norms)
             .enumerate()
-            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(belief, b), i))
+            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(&support, b), i))
             .collect();
-        scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        scored.truncate(self.k);
+        let order = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        if self.k < scored.len() {
+            scored.select_nth_unstable_by(self.k - 1, order);
+            scored.truncate(self.k);
+        }
+        scored.sort_by(order);
         scored.into_iter().map(|(_, i)| i).collect()
     }
 }
@@ -142,13 +168,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// `a · b`, skipping the zeros of `a`.
-fn sparse_dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .filter(|(x, _)| **x != 0.0)
-        .map(|(x, y)| x * y)
-        .sum()
+/// `a · b` for `a` given by its non-zero entries `(index, value)`.
+fn sparse_dot(a: &[(usize, f64)], b: &[f64]) -> f64 {
+    a.iter().map(|&(s, x)| x * b[s]).sum()
 }
 
 impl Averager for BeliefKnn {
