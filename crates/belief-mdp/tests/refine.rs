@@ -78,10 +78,11 @@ fn refinement_keeps_the_belief_metric() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    // A coarse 1-NN support between beliefs: 4 points and b̃₀.
-    let settings = PlanParams::new(SupportKind::Training, 4).check().unwrap();
-    let knn = support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let averager = SupportAverager::Belief(BeliefKnn::new(&c, knn.points(), 1).unwrap());
+    // The coarse support of the test above (4 grid nodes), as a 1-NN set
+    // between beliefs.
+    let settings = PlanParams::new(SupportKind::Grid, 4).check().unwrap();
+    let grid = support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
+    let averager = SupportAverager::Belief(BeliefKnn::new(&c, grid.points(), 1).unwrap());
     let coarse = solve(&mdp, averager, &settings).unwrap();
     let (refined, rounds) = refine(
         &mdp,
