@@ -2,48 +2,111 @@
 //! rename) and the CSV files of the reproduction.
 
 use std::fs;
+use std::hash::{Hash, Hasher};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result, bail, ensure};
 use belief_filter::BeliefSet;
+use tempfile::NamedTempFile;
 
-/// A temporary sibling of `path`, unique to this process.
-fn temporary(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
+/// The name prefix of every temporary file the xtask writes; a run starts
+/// by removing those a killed run left ([`remove_temporaries`]).
+pub const TEMP_PREFIX: &str = ".xtask-tmp-";
+
+/// A new temporary file beside `path` (same folder, so the final rename is
+/// atomic), ending in `path`'s extension (the PNG encoder picks its format
+/// from it). It deletes itself when dropped unpersisted, so an error leaves
+/// nothing behind.
+fn temporary(path: &Path) -> Result<NamedTempFile> {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
+    let suffix = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    tempfile::Builder::new()
+        .prefix(TEMP_PREFIX)
+        .suffix(&suffix)
+        .tempfile_in(parent)
+        .with_context(|| format!("cannot create a temporary file in {}", parent.display()))
+}
+
+/// Renames `tmp` onto `path` (atomic on one file system).
+fn persist(tmp: NamedTempFile, path: &Path) -> Result<()> {
+    tmp.persist(path)
+        .map(drop)
+        .map_err(|e| anyhow::Error::new(e.error))
+        .with_context(|| format!("cannot move {} into place", path.display()))
 }
 
 /// Writes `bytes` to `path` atomically: readers see the old file or the
 /// complete new one, never a partial write.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(parent) = path.parent() {
-        fs::create_dir_all(parent)
-            .with_context(|| format!("cannot create {}", parent.display()))?;
-    }
-    let tmp = temporary(path);
-    let mut file =
-        fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-    file.write_all(bytes)
-        .and_then(|()| file.sync_all())
-        .with_context(|| format!("cannot write {}", tmp.display()))?;
-    drop(file);
-    fs::rename(&tmp, path).with_context(|| format!("cannot move {} into place", path.display()))
+    let mut tmp = temporary(path)?;
+    tmp.write_all(bytes)
+        .and_then(|()| tmp.as_file().sync_all())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    persist(tmp, path)
 }
 
-/// Runs `save` on a temporary sibling of `path`, then renames it into place
-/// (for savers that take a path, such as the fitted models').
+/// Runs `save` on a temporary sibling of `path` (with the same extension),
+/// then renames it into place (for savers that take a path, such as the
+/// fitted models' and the figures'); the temporary file is removed if
+/// `save` fails.
 pub fn save_atomic(path: &Path, save: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    if let Some(parent) = path.parent() {
-        fs::create_dir_all(parent)
-            .with_context(|| format!("cannot create {}", parent.display()))?;
+    let tmp = temporary(path)?;
+    save(tmp.path())?;
+    persist(tmp, path)
+}
+
+/// Removes the temporary files a killed run left under `dir` (any depth):
+/// those named with [`TEMP_PREFIX`] and the `.NAME.tmp-PID` files of
+/// earlier versions. Returns how many.
+pub fn remove_temporaries(dir: &Path) -> Result<usize> {
+    let mut removed = 0;
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Ok(0);
+    };
+    for entry in entries {
+        let entry = entry.with_context(|| format!("cannot list {}", dir.display()))?;
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if entry.file_type()?.is_dir() {
+            removed += remove_temporaries(&path)?;
+        } else if name.starts_with(TEMP_PREFIX) || (name.starts_with('.') && name.contains(".tmp-"))
+        {
+            fs::remove_file(&path)
+                .with_context(|| format!("cannot remove the stale {}", path.display()))?;
+            removed += 1;
+        }
     }
-    let tmp = temporary(path);
-    save(&tmp)?;
-    fs::rename(&tmp, path).with_context(|| format!("cannot move {} into place", path.display()))
+    Ok(removed)
+}
+
+/// A 64-bit hash of a file's bytes, in hex (std's SipHash with its fixed
+/// keys: detects damage and substitution, not an attacker).
+pub fn hash_file(path: &Path) -> Result<String> {
+    let bytes = fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut hasher = std::hash::DefaultHasher::new();
+    bytes.hash(&mut hasher);
+    Ok(format!("{:016x}", hasher.finish()))
+}
+
+/// `timings.csv`: `stage,seconds,resumed`, one line per stage. Wall-clock
+/// seconds live only here, so every other output of two runs with the same
+/// seed is byte-identical.
+pub fn write_timings(path: &Path, timings: &[(String, f64, bool)]) -> Result<()> {
+    write_csv(
+        path,
+        "stage,seconds,resumed",
+        timings
+            .iter()
+            .map(|(stage, s, resumed)| format!("{},{s:.3},{resumed}", stage.replace(',', ";"))),
+    )
 }
 
 /// Writes a CSV file atomically: the header line, then one line per row.
@@ -132,11 +195,40 @@ mod tests {
         let leftovers: Vec<_> = fs::read_dir(&dir)
             .unwrap()
             .filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+            .filter(|e| e.file_name().to_string_lossy().starts_with(TEMP_PREFIX))
             .collect();
         assert!(leftovers.is_empty());
         fs::write(&path, "state,b0\na,0.5,0.5\n").unwrap();
         assert!(read_beliefs(&path).is_err());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_failed_save_leaves_nothing_and_stale_temporaries_are_removed() {
+        let dir = std::env::temp_dir().join(format!("xtask-files-tmp-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        let target = dir.join("sub/figure.png");
+        let err = save_atomic(&target, |tmp| {
+            assert!(tmp.to_string_lossy().ends_with(".png"), "{}", tmp.display());
+            fs::write(tmp, b"half a figure")?;
+            bail!("renderer failed")
+        })
+        .unwrap_err();
+        assert_eq!(err.to_string(), "renderer failed");
+        assert_eq!(fs::read_dir(dir.join("sub")).unwrap().count(), 0);
+        save_atomic(&target, |tmp| Ok(fs::write(tmp, b"whole")?)).unwrap();
+        assert_eq!(fs::read(&target).unwrap(), b"whole");
+        // What a kill -9 leaves: a new-style and an old-style temporary.
+        fs::write(dir.join(format!("sub/{TEMP_PREFIX}abc.bin")), b"x").unwrap();
+        fs::write(dir.join(".beliefs.csv.tmp-1234"), b"x").unwrap();
+        assert_eq!(remove_temporaries(&dir).unwrap(), 2);
+        let left: Vec<_> = fs::read_dir(dir.join("sub")).unwrap().collect();
+        assert_eq!(left.len(), 1);
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        assert_ne!(hash_file(&target).unwrap(), {
+            fs::write(dir.join("other"), b"whold").unwrap();
+            hash_file(&dir.join("other")).unwrap()
+        });
         fs::remove_dir_all(&dir).unwrap();
     }
 }

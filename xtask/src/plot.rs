@@ -29,7 +29,6 @@ mod render;
 use anyhow::{Context, Result, bail, ensure};
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Loads and registers the figure font now (the bundled DejaVu Sans, or the
 /// `BELIEFCOMP_PLOT_FONT` override), so a bad override is reported before
@@ -344,10 +343,10 @@ impl Figure {
         }
         font::ensure_registered()?;
         let svg_text = render::to_svg(self)?;
-        write_atomically(&svg, |tmp| {
+        crate::files::save_atomic(&svg, |tmp| {
             fs::write(tmp, &svg_text).with_context(|| format!("cannot write {}", tmp.display()))
         })?;
-        write_atomically(&png, |tmp| render::to_png(self, tmp))
+        crate::files::save_atomic(&png, |tmp| render::to_png(self, tmp))
     }
 }
 
@@ -360,32 +359,6 @@ fn with_suffix(stem: &Path, ext: &str) -> Result<PathBuf> {
     name.push(".");
     name.push(ext);
     Ok(stem.with_file_name(name))
-}
-
-/// Calls `write` on a temporary path beside `target` that keeps its
-/// extension (the PNG encoder picks its format from it), then renames it
-/// onto `target`; the temporary file is removed if anything fails.
-fn write_atomically(target: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    let name = target
-        .file_name()
-        .with_context(|| format!("{} does not name a file", target.display()))?
-        .to_string_lossy();
-    let ext = target
-        .extension()
-        .map(|e| e.to_string_lossy())
-        .unwrap_or_default();
-    static NEXT: AtomicU64 = AtomicU64::new(0);
-    let unique = NEXT.fetch_add(1, Ordering::Relaxed);
-    let tmp = target.with_file_name(format!(".{name}.{}-{unique}.tmp.{ext}", std::process::id()));
-    let result = write(&tmp).and_then(|()| {
-        fs::rename(&tmp, target)
-            .with_context(|| format!("cannot move {} onto {}", tmp.display(), target.display()))
-    });
-    if result.is_err() {
-        // Best effort: the error being returned matters more than a stray temp file.
-        let _ = fs::remove_file(&tmp);
-    }
-    result
 }
 
 #[cfg(test)]
@@ -574,27 +547,6 @@ mod tests {
             .validate()
             .unwrap_err();
         assert!(err.to_string().contains("finite"), "{err}");
-    }
-
-    #[test]
-    fn failed_write_leaves_no_files() {
-        let dir = temp_dir("atomic");
-        let target = dir.join("figure.png");
-        let err = write_atomically(&target, |tmp| {
-            fs::write(tmp, b"half a figure")?;
-            bail!("renderer failed")
-        })
-        .unwrap_err();
-        assert_eq!(err.to_string(), "renderer failed");
-        assert_eq!(
-            fs::read_dir(&dir).unwrap().count(),
-            0,
-            "temp file left behind"
-        );
-        write_atomically(&target, |tmp| Ok(fs::write(tmp, b"whole")?)).unwrap();
-        assert_eq!(fs::read(&target).unwrap(), b"whole");
-        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
-        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

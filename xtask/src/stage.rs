@@ -1,5 +1,14 @@
 //! Resumable stages: a stage whose stamp matches its current inputs and
-//! whose outputs all exist is skipped.
+//! whose outputs all exist unchanged is skipped.
+//!
+//! A stage's stamp, `<out>/.stages/<stage>.json`, holds its fingerprint and
+//! a hash of every output it covers, taken from the files on disk when the
+//! stage finished. It is written (atomically) after those outputs, so a
+//! kill at any moment leaves either the old stamp, whose hashes the new
+//! outputs fail, or the new one: an output is never paired with another
+//! run's stamp. On resume an output whose hash differs is recomputed with a
+//! warning naming it; callers also recompute, with a warning, an output
+//! that fails to load or disagrees with its settings.
 //!
 //! A stamp (fingerprint) is the stage's name, its settings and seed, and the
 //! [`CodeFingerprint`] of the program that computes it: the crate version
@@ -8,15 +17,17 @@
 //! rebuilt xtask never reuses results of older code, and `--fresh` ignores
 //! every stamp.
 
+use std::collections::BTreeMap;
 use std::fs;
 use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use anyhow::{Context, Result};
-use serde::Serialize;
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 
-use crate::files::write_atomic;
+use crate::files::{hash_file, remove_temporaries, write_atomic};
 
 /// What identifies the code that computes the stages.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -51,27 +62,57 @@ impl CodeFingerprint {
     }
 }
 
+/// What a stamp file holds.
+#[derive(Debug, Serialize, Deserialize)]
+struct Stamp {
+    /// [`Stages::fingerprint`] of the run that wrote it.
+    fingerprint: String,
+    /// Each output (relative to the output folder) and [`hash_file`] of it.
+    outputs: BTreeMap<String, String>,
+}
+
 /// The stamps of one output folder, kept in `<out>/.stages/<stage>.json`.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Stages {
+    out: PathBuf,
     dir: PathBuf,
     code: CodeFingerprint,
     fresh: bool,
+    /// The outputs each stage was last asked about ([`Self::is_done`]): the
+    /// files its [`Self::mark_done`] stamp covers.
+    outputs: Mutex<BTreeMap<String, Vec<PathBuf>>>,
 }
 
 impl Stages {
     /// The stamps under `out`, for stages computed by `code`. With `fresh`,
     /// no stage counts as done (everything is recomputed and restamped).
+    /// Temporary files a killed run left under `out` are removed.
     pub fn new(out: &Path, code: CodeFingerprint, fresh: bool) -> Self {
+        match remove_temporaries(out) {
+            Ok(0) => {}
+            Ok(n) => eprintln!("removed {n} temporary files left by an interrupted run"),
+            Err(e) => eprintln!("warning: {e:#}"),
+        }
         Self {
+            out: out.to_path_buf(),
             dir: out.join(".stages"),
             code,
             fresh,
+            outputs: Mutex::new(BTreeMap::new()),
         }
     }
 
     fn path(&self, stage: &str) -> PathBuf {
         self.dir.join(format!("{stage}.json"))
+    }
+
+    /// How an output is named in a stamp: relative to the output folder.
+    fn key(&self, output: &Path) -> String {
+        output
+            .strip_prefix(&self.out)
+            .unwrap_or(output)
+            .to_string_lossy()
+            .replace('\\', "/")
     }
 
     /// The stamp that identifies a stage's inputs: its name, the code
@@ -86,17 +127,66 @@ impl Stages {
     }
 
     /// Whether `stage` already ran with exactly this fingerprint and every
-    /// one of its `outputs` still exists (never, with `fresh`).
+    /// one of its `outputs` still exists with the hash the stamp recorded
+    /// (never, with `fresh`). An output that exists but differs is named in
+    /// a warning. `outputs` are also the files the stage's next
+    /// [`Self::mark_done`] covers.
     pub fn is_done(&self, stage: &str, fingerprint: &str, outputs: &[PathBuf]) -> bool {
-        !self.fresh
-            && fs::read_to_string(self.path(stage)).is_ok_and(|s| s == fingerprint)
-            && outputs.iter().all(|p| p.exists())
+        self.outputs
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .insert(stage.to_string(), outputs.to_vec());
+        if self.fresh {
+            return false;
+        }
+        let Some(stamp) = fs::read_to_string(self.path(stage))
+            .ok()
+            .and_then(|s| serde_json::from_str::<Stamp>(&s).ok())
+        else {
+            return false;
+        };
+        if stamp.fingerprint != fingerprint {
+            return false;
+        }
+        outputs.iter().all(|p| {
+            if !p.exists() {
+                return false;
+            }
+            let recorded = stamp.outputs.get(&self.key(p));
+            let same = recorded.is_some_and(|h| hash_file(p).is_ok_and(|now| &now == h));
+            if !same {
+                eprintln!(
+                    "warning: {} is not the file stage {stage} wrote (its hash differs from the \
+                     stamp's): recomputing it",
+                    p.display()
+                );
+            }
+            same
+        })
     }
 
-    /// Records that `stage` finished with this fingerprint (after its
-    /// outputs were written).
+    /// Records that `stage` finished with this fingerprint: hashes the
+    /// outputs of its last [`Self::is_done`] call, as they are on disk now
+    /// (after they were written), and writes the stamp atomically.
     pub fn mark_done(&self, stage: &str, fingerprint: &str) -> Result<()> {
-        write_atomic(&self.path(stage), fingerprint.as_bytes())
+        let outputs = self
+            .outputs
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .get(stage)
+            .cloned()
+            .unwrap_or_default();
+        let mut stamp = Stamp {
+            fingerprint: fingerprint.to_string(),
+            outputs: BTreeMap::new(),
+        };
+        for output in &outputs {
+            stamp.outputs.insert(self.key(output), hash_file(output)?);
+        }
+        write_atomic(
+            &self.path(stage),
+            serde_json::to_string_pretty(&stamp)?.as_bytes(),
+        )
     }
 
     /// The result of the stage `policy-<name>`, saved as JSON in
@@ -114,9 +204,16 @@ impl Stages {
         let path = out.join("policy").join(format!("{name}.json"));
         let stage = format!("policy-{name}");
         if self.is_done(&stage, fingerprint, std::slice::from_ref(&path)) {
-            let text = fs::read_to_string(&path)?;
-            return serde_json::from_str(&text)
-                .with_context(|| format!("cannot parse {}", path.display()));
+            let read = fs::read_to_string(&path)
+                .map_err(anyhow::Error::from)
+                .and_then(|text| Ok(serde_json::from_str(&text)?));
+            match read {
+                Ok(result) => return Ok(result),
+                Err(e) => eprintln!(
+                    "warning: {} does not load ({e:#}): recomputing it",
+                    path.display()
+                ),
+            }
         }
         *resumed = false;
         let result = run()?;

@@ -11,7 +11,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use scenarios::maps::{CellClass, OccupancyMap};
 
 use super::font::{FAMILY, ensure_registered};
-use super::{with_suffix, write_atomically};
+use super::with_suffix;
 
 const FREE: RGBColor = RGBColor(255, 255, 255);
 const OCCUPIED: RGBColor = RGBColor(40, 40, 40);
@@ -152,8 +152,8 @@ impl MapFigure {
             root.present()
                 .map_err(|e| anyhow::anyhow!("cannot draw the SVG: {e}"))?;
         }
-        write_atomically(&svg, |tmp| Ok(std::fs::write(tmp, &text)?))?;
-        write_atomically(&png, |tmp| {
+        crate::files::save_atomic(&svg, |tmp| Ok(std::fs::write(tmp, &text)?))?;
+        crate::files::save_atomic(&png, |tmp| {
             let root = BitMapBackend::new(tmp, size).into_drawing_area();
             self.draw(&root)?;
             root.present()

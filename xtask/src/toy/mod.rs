@@ -20,7 +20,9 @@ use scenarios::toy::{
 use scenarios::{Toy, ToyExperiment};
 use serde::{Deserialize, Serialize};
 
-use crate::files::{read_beliefs, save_atomic, write_atomic, write_beliefs, write_csv};
+use crate::files::{
+    read_beliefs, save_atomic, write_atomic, write_beliefs, write_csv, write_timings,
+};
 use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
 
@@ -75,8 +77,6 @@ pub struct PolicyResult {
     /// Mean KL(b ‖ r) of the compressor on its training beliefs (compressed
     /// controllers only).
     pub training_kl: Option<f64>,
-    /// Wall-clock seconds of planning and evaluation.
-    pub seconds: f64,
 }
 
 /// Everything the figures and the report are drawn from.
@@ -101,7 +101,8 @@ pub struct Measured {
     pub policy: Vec<PolicyResult>,
     /// `policy-grid.csv`.
     pub policy_grid: Vec<PolicyResult>,
-    /// (stage, seconds, resumed) in order.
+    /// (stage, seconds, resumed) in order, for `timings.csv` (never in a
+    /// result file: two runs with one seed write identical results).
     pub timings: Vec<(String, f64, bool)>,
 }
 
@@ -158,8 +159,9 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &out.join(format!("models/pca-{l:02}.bin")),
             &format!("pca-{l:02}"),
             &fp,
+            (l, beliefs.n_states()),
             &mut resumed,
-            |p| Ok(p.map(PcaModel::load_file).transpose()?),
+            |p| Ok(PcaModel::load_file(p)?),
             |m, p| Ok(m.save_file(p)?),
             || Ok(fit_pca(&beliefs, l)?),
         )?);
@@ -177,8 +179,9 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &out.join(format!("models/epca-{l:02}.bin")),
             &format!("epca-{l:02}"),
             &fp,
+            (l, beliefs.n_states()),
             &mut resumed,
-            |p| Ok(p.map(EpcaModel::<Exponential>::load_file).transpose()?),
+            |p| Ok(EpcaModel::<Exponential>::load_file(p)?),
             |m, p| Ok(m.save_file(p)?),
             || Ok(fit_epca(&beliefs, l, &c.epca, seeds.epca, warm)?),
         )?;
@@ -262,7 +265,9 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &name,
             &(&eval_inputs, &p.epca, seeds.policy_epca, support, bases),
         )?;
-        let results = stages.cached_policy(out, &name, &fp, &mut resumed, || {
+        let t_one = Instant::now();
+        let mut this_resumed = true;
+        let results = stages.cached_policy(out, &name, &fp, &mut this_resumed, || {
             let (small, training) = (&small, &training);
             if method == "epca" {
                 let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
@@ -272,6 +277,12 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 score_compressed(small, method, &model, training, support, p, seeds)
             }
         })?;
+        resumed &= this_resumed;
+        timings.push((
+            format!("policy {name}"),
+            t_one.elapsed().as_secs_f64(),
+            this_resumed,
+        ));
         if grid {
             policy_grid.extend(results)
         } else {
@@ -294,17 +305,23 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             p.entropy_threshold,
         );
         let fp = stages.fingerprint(name, &(&eval_inputs, heuristic_inputs))?;
-        policy.extend(stages.cached_policy(out, name, &fp, &mut resumed, || {
-            let t = Instant::now();
+        let t_one = Instant::now();
+        let mut this_resumed = true;
+        policy.extend(stages.cached_policy(out, name, &fp, &mut this_resumed, || {
             let row = evaluate_heuristic(&small, heuristic, p, seeds.trials)?;
             Ok(vec![PolicyResult {
                 row,
                 support_points: None,
                 initial_value: None,
                 training_kl: None,
-                seconds: t.elapsed().as_secs_f64(),
             }])
         })?);
+        resumed &= this_resumed;
+        timings.push((
+            format!("policy {name}"),
+            t_one.elapsed().as_secs_f64(),
+            this_resumed,
+        ));
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -349,6 +366,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         &out.join("report.md"),
         report::render(&measured)?.as_bytes(),
     )?;
+    write_timings(&out.join("timings.csv"), &measured.timings)?;
     eprintln!(
         "toy: wrote {} in {:.1} s",
         out.display(),
@@ -370,13 +388,29 @@ fn cached_beliefs(
 ) -> Result<BeliefSet> {
     let t = Instant::now();
     if stages.is_done(stage, fingerprint, &[path.to_path_buf()]) {
-        let set = read_beliefs(path)?;
-        timings.push((
-            format!("{stage} (read back)"),
-            t.elapsed().as_secs_f64(),
-            true,
-        ));
-        return Ok(set);
+        let states = toy.pomdp().n_states();
+        let read = read_beliefs(path).and_then(|set| {
+            anyhow::ensure!(
+                set.n_states() == states,
+                "beliefs over {} states, the model has {states}",
+                set.n_states()
+            );
+            Ok(set)
+        });
+        match read {
+            Ok(set) => {
+                timings.push((
+                    format!("{stage} (read back)"),
+                    t.elapsed().as_secs_f64(),
+                    true,
+                ));
+                return Ok(set);
+            }
+            Err(e) => eprintln!(
+                "warning: {} does not load ({e:#}): recomputing it",
+                path.display()
+            ),
+        }
     }
     let set = collect()?;
     let names: Vec<String> = (0..set.n_states())
@@ -388,23 +422,39 @@ fn cached_beliefs(
     Ok(set)
 }
 
-/// A fitted model saved at `path`: loaded when its stage is done, otherwise
-/// fitted, saved atomically and stamped. Clears `resumed` when it fits.
+/// A fitted model saved at `path`: loaded when its stage is done (and it
+/// loads, with `bases` bases over `dim` states), otherwise fitted, saved
+/// atomically and stamped; a saved model that fails to load or has other
+/// sizes is named in a warning and refitted. Clears `resumed` when it fits.
 #[allow(clippy::too_many_arguments)]
-fn cached_model<M>(
+fn cached_model<M: FittedModel>(
     stages: &Stages,
     path: &Path,
     stage: &str,
     fingerprint: &str,
+    (bases, dim): (usize, usize),
     resumed: &mut bool,
-    load: impl FnOnce(Option<&Path>) -> Result<Option<M>>,
+    load: impl FnOnce(&Path) -> Result<M>,
     save: impl FnOnce(&M, &Path) -> Result<()>,
     fit: impl FnOnce() -> Result<M>,
 ) -> Result<M> {
-    if stages.is_done(stage, fingerprint, &[path.to_path_buf()])
-        && let Some(model) = load(Some(path))?
-    {
-        return Ok(model);
+    if stages.is_done(stage, fingerprint, &[path.to_path_buf()]) {
+        let loaded = load(path).and_then(|m| {
+            anyhow::ensure!(
+                m.n_bases() == bases && m.dim() == dim,
+                "{} bases over {} states, the stage fits {bases} over {dim}",
+                m.n_bases(),
+                m.dim()
+            );
+            Ok(m)
+        });
+        match loaded {
+            Ok(model) => return Ok(model),
+            Err(e) => eprintln!(
+                "warning: {} does not load ({e:#}): recomputing it",
+                path.display()
+            ),
+        }
     }
     *resumed = false;
     let model = fit()?;
@@ -424,7 +474,6 @@ fn score_compressed<C: FittedModel>(
     p: &PolicySettings,
     seeds: Seeds,
 ) -> Result<Vec<PolicyResult>> {
-    let t = Instant::now();
     let kl = error_row(method, compressor, training)?.mean_kl;
     let c = evaluate_compressed(
         small,
@@ -436,7 +485,6 @@ fn score_compressed<C: FittedModel>(
         seeds.trials,
         seeds.selection,
     )?;
-    let seconds = t.elapsed().as_secs_f64();
     Ok([c.paper, c.lookahead]
         .into_iter()
         .map(|row| PolicyResult {
@@ -444,7 +492,6 @@ fn score_compressed<C: FittedModel>(
             support_points: Some(c.support_points),
             initial_value: Some(c.initial_value),
             training_kl: Some(kl),
-            seconds,
         })
         .collect())
 }

@@ -183,12 +183,9 @@ pub fn render(m: &Measured) -> Result<String> {
     let _ = writeln!(s, "\n\n## Policies (policy.csv, policy-grid.csv)\n");
     let _ = writeln!(
         s,
-        "| controller | support | mean reward | 95% CI | selection-trials mean | success rate | mean steps | support points | planned V(b0) | training KL | failures | fallbacks | seconds |"
+        "| controller | support | mean reward | 95% CI | selection-trials mean | success rate | mean steps | support points | planned V(b0) | training KL | failures | fallbacks |"
     );
-    let _ = writeln!(
-        s,
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
-    );
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (r, support) in m
         .policy
         .iter()
@@ -206,7 +203,7 @@ pub fn render(m: &Measured) -> Result<String> {
     {
         let _ = writeln!(
             s,
-            "| {} | {support} | {} | {} to {} | {} | {:.3} | {:.1} | {} | {} | {} | {} | {} | {:.1} |",
+            "| {} | {support} | {} | {} to {} | {} | {:.3} | {:.1} | {} | {} | {} | {} | {} |",
             label(r),
             num(r.row.mean_reward),
             num(r.row.ci95_low),
@@ -221,7 +218,6 @@ pub fn render(m: &Measured) -> Result<String> {
             r.training_kl.map(num).unwrap_or_else(|| "-".into()),
             r.row.failures,
             r.row.fallbacks,
-            r.seconds
         );
     }
     let _ = writeln!(
@@ -230,23 +226,16 @@ pub fn render(m: &Measured) -> Result<String> {
          act greedily on the low-dimensional model at b̃); `-lookahead` rows plan on the same \
          values but value actions on the exact belief. Failures count failed compressions or \
          action evaluations, fallbacks the steps where every action failed and action 0 was \
-         taken; `seconds` is planning plus evaluating both controllers. The best number of bases \
+         taken. The best number of bases \
          of each method (the claims above) is chosen on the selection trials, which have their \
          own seed; the reported mean is over the other, reported trials.\n"
     );
     controller_comparison(m, &mut s);
-    let _ = writeln!(s, "\n## Run time\n");
-    for (stage, seconds, resumed) in &m.timings {
-        let _ = writeln!(
-            s,
-            "- {stage}: {seconds:.1} s{}",
-            if *resumed {
-                " (resumed from saved output)"
-            } else {
-                ""
-            }
-        );
-    }
+    let _ = writeln!(
+        s,
+        "\n## Run time\n\nWall-clock seconds of every stage are in `timings.csv` (kept out of \
+         this report, so that two runs with the same seed write identical files)."
+    );
     Ok(s)
 }
 
