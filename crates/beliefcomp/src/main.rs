@@ -11,6 +11,7 @@ mod convert;
 mod evaluate;
 mod memory;
 mod perseus;
+mod progress;
 mod saved_plan;
 mod solve;
 mod table;

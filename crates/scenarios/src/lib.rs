@@ -3,9 +3,11 @@
 
 mod error;
 pub mod heuristics;
+pub mod longwood;
 pub mod maps;
 pub mod mdp;
 pub mod nav;
+pub mod people;
 pub mod toy;
 pub mod von_mises;
 pub mod wean;
