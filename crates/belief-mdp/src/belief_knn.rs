@@ -13,6 +13,11 @@ use rand::RngCore;
 
 use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 
+/// Reconstructed entries below this are dropped from a query
+/// ([`BeliefKnn::weights`]): an E-PCA reconstruction is positive everywhere,
+/// but mostly with masses far below any that matter.
+const QUERY_FLOOR: f64 = 1e-12;
+
 type Reconstruct = dyn Fn(&[f64]) -> Option<Vec<f64>> + Send + Sync;
 
 /// k-nearest-neighbour averager over support points B̃* whose distance is
@@ -122,33 +127,54 @@ impl BeliefKnn {
         near.iter().map(|&i| values[i]).sum::<f64>() / near.len() as f64
     }
 
-    /// The k nearest support points to `belief`, nearest first.
+    /// The reconstruction of `x` as a query: entries below
+    /// [`QUERY_FLOOR`] are set to zero, so that the sparse distance of
+    /// [`BeliefKnn::nearest`] skips them. Dropping an entry q changes a
+    /// squared distance by at most 2q, so every distance moves by at most
+    /// 2·10⁻¹²·|S| in all: only exact ties can change.
+    fn reconstructed_query(&self, x: &[f64]) -> Vec<f64> {
+        let mut belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
+        belief
+            .iter_mut()
+            .filter(|q| q.abs() < QUERY_FLOOR)
+            .for_each(|q| *q = 0.0);
+        belief
+    }
+
+    /// The k nearest support points to `belief`, nearest first (ties to
+    /// the lowest index). The query's zero entries are skipped once, so a
+    /// sparse belief (an exact posterior) costs O(nnz) per support point;
+    /// only the k nearest are sorted.
     fn nearest(&self, belief: &[f64]) -> Vec<usize> {
-        let own = dot(belief, belief);
+        let entries: Vec<(usize, f64)> = belief
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| **x != 0.0)
+            .map(|(s, &x)| (s, x))
+            .collect();
+        let own: f64 = entries.iter().map(|(_, x)| x * x).sum();
         let mut scored: Vec<(f64, usize)> = self
             .beliefs
             .iter()
             .zip(&self.norms)
             .enumerate()
-            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(belief, b), i))
+            .map(|(i, (b, &n))| {
+                let cross: f64 = entries.iter().map(|&(s, x)| x * b[s]).sum();
+                (own + n - 2.0 * cross, i)
+            })
             .collect();
-        scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        scored.truncate(self.k);
+        let order = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        if self.k < scored.len() {
+            scored.select_nth_unstable_by(self.k - 1, order);
+            scored.truncate(self.k);
+        }
+        scored.sort_by(order);
         scored.into_iter().map(|(_, i)| i).collect()
     }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// `a · b`, skipping the zeros of `a`.
-fn sparse_dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .filter(|(x, _)| **x != 0.0)
-        .map(|(x, y)| x * y)
-        .sum()
 }
 
 impl Averager for BeliefKnn {
@@ -169,13 +195,13 @@ impl Averager for BeliefKnn {
     fn weights(&self, x: &[f64], out: &mut Vec<(usize, f64)>) {
         out.clear();
         assert_eq!(x.len(), self.dim, "query point of the wrong length");
-        let belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
+        let belief = self.reconstructed_query(x);
         let w = 1.0 / self.k as f64;
         out.extend(self.nearest(&belief).into_iter().map(|i| (i, w)));
     }
 
     fn nearest_point(&self, x: &[f64]) -> usize {
-        let belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
+        let belief = self.reconstructed_query(x);
         self.nearest(&belief)[0]
     }
 }

@@ -17,7 +17,7 @@ use scenarios::maps::{OccupancyMap, read_map};
 use scenarios::nav::{CorridorNavigation, GridNavigation};
 use scenarios::toy::{error_row, fit_epca, fit_pca};
 use scenarios::wean::{
-    CorridorEvaluation, OnlineController, WeanExperiment, collect_corridor_beliefs,
+    CorridorEvaluation, OnlineController, SupportMetric, WeanExperiment, collect_corridor_beliefs,
     collect_grid_beliefs, evaluate_corridor_compressed, evaluate_corridor_heuristic,
 };
 use serde::{Deserialize, Serialize};
@@ -260,6 +260,8 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &settings.corridor,
             p.beliefs,
             p.explore_probability,
+            p.declare_threshold,
+            p.collect_horizon,
             seeds.policy_beliefs,
         ),
     )?;
@@ -300,6 +302,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 &corridor,
                 "epca",
                 &epca_model,
+                SupportMetric::Beliefs,
                 &training,
                 &both,
                 p,
@@ -317,6 +320,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             &corridor,
             "pca",
             &pca_model,
+            SupportMetric::Coordinates,
             &training,
             &both,
             p,

@@ -7,7 +7,8 @@ mod settings;
 
 pub use compression::{WanderingController, collect_grid_beliefs};
 pub use policy::{
-    CorridorEvaluation, CorridorTrial, Ending, OnlineController, collect_corridor_beliefs,
-    corridor_mdp, evaluate_corridor_compressed, evaluate_corridor_heuristic, run_corridor_trials,
+    CorridorEvaluation, CorridorTrial, Ending, GoalSeekingCollector, OnlineController,
+    SupportMetric, collect_corridor_beliefs, corridor_mdp, evaluate_corridor_compressed,
+    evaluate_corridor_heuristic, run_corridor_trials,
 };
 pub use settings::{WeanCompression, WeanExperiment, WeanPolicy, WeanQuick};

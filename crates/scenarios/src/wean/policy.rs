@@ -4,44 +4,127 @@
 
 use std::sync::Arc;
 
-use belief_filter::{BeliefSet, Controller, GenerativeModel, collect_beliefs, filter};
+use belief_filter::{
+    BeliefSet, CollectParams, Controller, GenerativeModel, collect_episodes, filter,
+};
 use belief_mdp::support::{SupportKind, compress_beliefs};
 use belief_mdp::{
-    BeliefMdp, CompressedController, CompressedModelController, PlanParams, solve,
-    support_averager, trial_rng,
+    BeliefKnn, BeliefLookahead, BeliefMdp, CompressedController, CompressedModelController,
+    PlanParams, SupportAverager, solve, support_averager, trial_rng,
 };
 use epca::Compressor;
 use fvi::Averager;
-use rand::SeedableRng;
+use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ScenarioError;
-use crate::heuristics::{ExplorationController, MlController, QmdpController};
+use crate::heuristics::{MlController, QmdpController};
 use crate::mdp::{MdpSolution, ValueIteration, solve_mdp};
 use crate::nav::{AT_GOAL, BACKWARD, CorridorNavigation, FORWARD};
 use crate::wean::WeanPolicy;
 
-/// Training beliefs for the corridor: the exploration controller (with
-/// probability `explore_probability` forward or backward uniformly,
-/// otherwise the MDP action of the most likely state), exact filtering,
-/// restarting from b₀ at every `at_goal`.
+/// Training beliefs for the corridor: episodes of [`GoalSeekingCollector`]
+/// (a random motion with probability `explore_probability`, otherwise the
+/// QMDP motion; `at_goal` once P(at the goal) reaches `declare_threshold`),
+/// filtered exactly, restarting from b₀ at every `at_goal` and after
+/// `collect_horizon` steps.
 pub fn collect_corridor_beliefs(
     nav: &CorridorNavigation,
     settings: &WeanPolicy,
     seed: u64,
 ) -> Result<BeliefSet, ScenarioError> {
     let mdp = Arc::new(solve_mdp(nav.pomdp(), ValueIteration::default())?);
-    let mut controller =
-        ExplorationController::new(mdp, settings.explore_probability, vec![FORWARD, BACKWARD])?;
+    let mut controller = GoalSeekingCollector::new(
+        nav,
+        mdp,
+        settings.explore_probability,
+        settings.declare_threshold,
+    )?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    Ok(collect_beliefs(
-        nav.pomdp(),
-        &mut controller,
-        settings.beliefs,
-        &mut rng,
-    )?)
+    let params = CollectParams::new(settings.beliefs).horizon(settings.collect_horizon);
+    Ok(collect_episodes(nav.pomdp(), &mut controller, &params, &mut rng)?.0)
+}
+
+/// The corridor's belief-collection controller, after section 3's
+/// "exploration actions and the MDP solution": with probability
+/// `explore_probability` forward or backward uniformly; otherwise `at_goal`
+/// if the belief's mass on goal positions is at least `declare_threshold`,
+/// else the motion of highest `Σ_s b(s) Q*(s, a)` (QMDP over the motions).
+///
+/// Why not the maximum-likelihood MDP action: it declares as soon as the
+/// most likely state is the goal (14 motions on average), so its episodes
+/// never reach the lab door, never return with a known heading, and the
+/// sample holds almost no belief confident of the goal (7 of 1,000 with
+/// P(goal) > 0.5, none above 0.7, measured on thickwean): the support
+/// points then give the planner nothing to declare from.
+#[derive(Debug, Clone)]
+pub struct GoalSeekingCollector {
+    mdp: Arc<MdpSolution>,
+    goal: Vec<bool>,
+    explore_probability: f64,
+    declare_threshold: f64,
+}
+
+impl GoalSeekingCollector {
+    /// The collector for `nav` with the solved MDP of its POMDP.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Config`] for a probability or threshold outside [0, 1].
+    pub fn new(
+        nav: &CorridorNavigation,
+        mdp: Arc<MdpSolution>,
+        explore_probability: f64,
+        declare_threshold: f64,
+    ) -> Result<Self, ScenarioError> {
+        for (name, p) in [
+            ("explore_probability", explore_probability),
+            ("declare_threshold", declare_threshold),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(ScenarioError::Config(format!(
+                    "[policy] {name} = {p} must lie in [0, 1]"
+                )));
+            }
+        }
+        let goal = (0..nav.pomdp().n_states())
+            .map(|s| nav.is_goal_position(nav.pose_of(s).0))
+            .collect();
+        Ok(Self {
+            mdp,
+            goal,
+            explore_probability,
+            declare_threshold,
+        })
+    }
+}
+
+impl Controller<()> for GoalSeekingCollector {
+    fn act(&mut self, _: &(), belief: &[f64], rng: &mut dyn RngCore) -> usize {
+        if rng.random::<f64>() < self.explore_probability {
+            return if rng.random::<bool>() {
+                FORWARD
+            } else {
+                BACKWARD
+            };
+        }
+        let at_goal: f64 = belief
+            .iter()
+            .zip(&self.goal)
+            .filter(|(_, g)| **g)
+            .map(|(p, _)| p)
+            .sum();
+        if at_goal >= self.declare_threshold {
+            return AT_GOAL;
+        }
+        let q = self.mdp.belief_q(belief);
+        if q[BACKWARD] > q[FORWARD] {
+            BACKWARD
+        } else {
+            FORWARD
+        }
+    }
 }
 
 /// How a corridor trial ended.
@@ -128,10 +211,18 @@ pub struct CorridorEvaluation {
     pub support_points: Option<usize>,
     /// Compressions that failed during the trials (compressed controllers only).
     pub compression_failures: Option<usize>,
+    /// The planned value at b₀: V(b̃₀) for the compressed controllers; for
+    /// the point-based baseline, its lower bound at b₀.
+    #[serde(default)]
+    pub planned_value: Option<f64>,
+    /// The point-based baseline's upper bound at b₀.
+    #[serde(default)]
+    pub upper_bound: Option<f64>,
 }
 
 impl CorridorEvaluation {
-    fn new(controller: &str, bases: Option<usize>, trials: Vec<CorridorTrial>) -> Self {
+    /// The summary of `trials` (mean, sample standard deviation, 95% CI).
+    pub fn new(controller: &str, bases: Option<usize>, trials: Vec<CorridorTrial>) -> Self {
         let n = trials.len() as f64;
         let mean = trials.iter().map(|t| t.reward).sum::<f64>() / n;
         let var = trials
@@ -149,6 +240,8 @@ impl CorridorEvaluation {
             ci95: (mean - half, mean + half),
             support_points: None,
             compression_failures: None,
+            planned_value: None,
+            upper_bound: None,
         }
     }
 
@@ -296,14 +389,30 @@ pub enum OnlineController {
     Table2,
 }
 
+/// How the averager measures the distance from a successor to the support
+/// points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SupportMetric {
+    /// Euclidean distance between coordinates. For PCA this is the distance
+    /// between the (linear) reconstructions, its bases being orthonormal.
+    Coordinates,
+    /// Euclidean distance between the reconstructed beliefs
+    /// ([`BeliefKnn`]). E-PCA's coordinates are natural parameters, whose
+    /// distance is dominated by states of negligible probability.
+    Beliefs,
+}
+
 /// Plans on the belief MDP seen through `compressor` with the compressed
-/// training beliefs as support points (1-nearest-neighbour, the paper's
-/// variable-resolution scheme; at most `settings.grid_points`), then runs
-/// each requested online controller over the seeded trials.
-pub fn evaluate_corridor_compressed<C: Compressor>(
+/// training beliefs as support points (1-nearest-neighbour under `metric`,
+/// the paper's variable-resolution scheme; at most `settings.grid_points`),
+/// then runs each requested online controller over the seeded trials.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_corridor_compressed<C: Compressor + Clone + 'static>(
     nav: &CorridorNavigation,
     method: &str,
     compressor: &C,
+    metric: SupportMetric,
     training: &BeliefSet,
     controllers: &[OnlineController],
     settings: &WeanPolicy,
@@ -312,7 +421,10 @@ pub fn evaluate_corridor_compressed<C: Compressor>(
     let mdp = BeliefMdp::new(nav.pomdp(), compressor)?;
     let coordinates = compress_beliefs(compressor, training)?;
     let plan_params = PlanParams::new(SupportKind::Training, settings.grid_points).check()?;
-    let averager = support_averager(&coordinates, mdp.initial_coordinates(), &plan_params)?;
+    let mut averager = support_averager(&coordinates, mdp.initial_coordinates(), &plan_params)?;
+    if metric == SupportMetric::Beliefs {
+        averager = SupportAverager::Belief(BeliefKnn::new(compressor, averager.points(), 1)?);
+    }
     let plan = solve(&mdp, averager, &plan_params)?;
     if plan.is_unbounded() {
         return Err(ScenarioError::Config(format!(
@@ -324,14 +436,19 @@ pub fn evaluate_corridor_compressed<C: Compressor>(
     let bases = Some(compressor.n_bases());
     let mut out = Vec::new();
     for &kind in controllers {
-        let (name, trials, failures) = match kind {
-            OnlineController::Lookahead => {
-                let proto = CompressedController::new(&mdp, &plan.averager, plan.values())?;
+        let (name, trials, failures) = match (kind, &plan.averager) {
+            (OnlineController::Lookahead, SupportAverager::Belief(knn)) => {
+                let proto = BeliefLookahead::new(&mdp, knn, plan.values())?;
                 let trials = run_corridor_trials(nav, || proto.clone(), t, h, seed)?;
                 (method.to_string(), trials, proto.failures().failures)
             }
-            OnlineController::Table2 => {
-                let proto = CompressedModelController::new(&mdp, &plan.averager, plan.values())?;
+            (OnlineController::Lookahead, averager) => {
+                let proto = CompressedController::new(&mdp, averager, plan.values())?;
+                let trials = run_corridor_trials(nav, || proto.clone(), t, h, seed)?;
+                (method.to_string(), trials, proto.failures().failures)
+            }
+            (OnlineController::Table2, averager) => {
+                let proto = CompressedModelController::new(&mdp, averager, plan.values())?;
                 let t = settings.table2_trials.min(t);
                 let trials = run_corridor_trials(nav, || proto.clone(), t, h, seed)?;
                 (
@@ -344,6 +461,7 @@ pub fn evaluate_corridor_compressed<C: Compressor>(
         let mut e = CorridorEvaluation::new(&name, bases, trials);
         e.support_points = Some(plan.averager.n_points());
         e.compression_failures = Some(failures);
+        e.planned_value = Some(plan.value_at(mdp.initial_coordinates())?);
         out.push(e);
     }
     Ok(out)

@@ -29,8 +29,12 @@ pub struct WeanCompression {
 pub struct WeanPolicy {
     /// Training beliefs for the compressions and support points.
     pub beliefs: usize,
-    /// P(a random motion instead of the ML-MDP action) while collecting them.
+    /// P(a random motion instead of the collector's choice) while collecting them.
     pub explore_probability: f64,
+    /// The collector declares the goal once P(at the goal) reaches this.
+    pub declare_threshold: f64,
+    /// Collection episodes restart from b₀ after this many steps.
+    pub collect_horizon: usize,
     /// Bases of the E-PCA and PCA controllers (the paper: 5).
     pub bases: usize,
     /// At most this many support points.
@@ -124,6 +128,7 @@ impl WeanExperiment {
                 "[policy] explore_probability",
                 self.policy.explore_probability,
             ),
+            ("[policy] declare_threshold", self.policy.declare_threshold),
         ] {
             if !(0.0..=1.0).contains(&p) {
                 return bad(format!("{name} = {p} must lie in [0, 1]"));
@@ -172,11 +177,14 @@ impl WeanExperiment {
             return bad("trials must be at least 2 (a confidence interval needs two)".into());
         }
         if p.horizon == 0
+            || p.collect_horizon == 0
             || self.quick.horizon == 0
             || p.grid_points == 0
             || self.quick.grid_points == 0
         {
-            return bad("[policy] horizon and grid_points must be at least 1".into());
+            return bad(
+                "[policy] horizon, collect_horizon and grid_points must be at least 1".into(),
+            );
         }
         if self.quick.compression_beliefs < 2 || self.quick.epca_iterations == 0 {
             return bad("[quick] compression_beliefs must be >= 2 and epca_iterations >= 1".into());
