@@ -15,10 +15,10 @@ use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 
 /// Reconstructed entries below this are dropped from a query
 /// ([`BeliefKnn::weights`]): an E-PCA reconstruction is positive everywhere,
-/// but mostly with masses far below any that matter.
+/// mostly with masses far below any that matter.
 const QUERY_FLOOR: f64 = 1e-12;
 
-type Reconstruct = dyn Fn(&[f64]) -> Option<Vec<f64>> + Send + Sync;
+type Reconstruct = dyn Fn(&[f64]) -> Result<Vec<f64>, BeliefMdpError> + Send + Sync;
 
 /// k-nearest-neighbour averager over support points B̃* whose distance is
 /// the Euclidean distance between the *reconstructed beliefs* (eq. 28),
@@ -73,6 +73,27 @@ impl BeliefKnn {
         points: Vec<Vec<f64>>,
         k: usize,
     ) -> Result<Self, BeliefMdpError> {
+        let owned = compressor.clone();
+        let reconstruct: Arc<Reconstruct> =
+            Arc::new(move |x| owned.reconstruct(x).map_err(BeliefMdpError::compression));
+        Self::over(compressor.n_bases(), points, k, reconstruct)
+    }
+
+    /// The same metric (the same compressor's reconstructions) over other
+    /// support points, with `k` neighbours: what refinement rebuilds on.
+    ///
+    /// # Errors
+    /// As [`BeliefKnn::new`].
+    pub fn with_points(&self, points: Vec<Vec<f64>>, k: usize) -> Result<Self, BeliefMdpError> {
+        Self::over(self.dim, points, k, Arc::clone(&self.reconstruct))
+    }
+
+    fn over(
+        dim: usize,
+        points: Vec<Vec<f64>>,
+        k: usize,
+        reconstruct: Arc<Reconstruct>,
+    ) -> Result<Self, BeliefMdpError> {
         if points.is_empty() {
             return Err(BeliefMdpError::NoPoints);
         }
@@ -82,7 +103,6 @@ impl BeliefKnn {
                 reason: format!("k = {k} neighbours for {} support points", points.len()),
             });
         }
-        let dim = compressor.n_bases();
         let mut beliefs = Vec::with_capacity(points.len());
         for p in &points {
             if p.len() != dim {
@@ -92,21 +112,16 @@ impl BeliefKnn {
                     found: p.len(),
                 });
             }
-            beliefs.push(
-                compressor
-                    .reconstruct(p)
-                    .map_err(BeliefMdpError::compression)?,
-            );
+            beliefs.push(reconstruct(p)?);
         }
         let norms = beliefs.iter().map(|b| dot(b, b)).collect();
-        let owned = compressor.clone();
         Ok(Self {
             dim,
             points,
             beliefs,
             norms,
             k,
-            reconstruct: Arc::new(move |x| owned.reconstruct(x).ok()),
+            reconstruct,
         })
     }
 
@@ -127,11 +142,11 @@ impl BeliefKnn {
         near.iter().map(|&i| values[i]).sum::<f64>() / near.len() as f64
     }
 
-    /// The reconstruction of `x` as a query: entries below
-    /// [`QUERY_FLOOR`] are set to zero, so that the sparse distance of
+    /// The reconstruction of `x` as a query: entries below [`QUERY_FLOOR`]
+    /// are set to zero, so that the sparse distance of
     /// [`BeliefKnn::nearest`] skips them. Dropping an entry q changes a
     /// squared distance by at most 2q, so every distance moves by at most
-    /// 2·10⁻¹²·|S| in all: only exact ties can change.
+    /// 2·10⁻¹²·|S| in all: only near-exact ties can change.
     fn reconstructed_query(&self, x: &[f64]) -> Vec<f64> {
         let mut belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
         belief
@@ -141,27 +156,22 @@ impl BeliefKnn {
         belief
     }
 
-    /// The k nearest support points to `belief`, nearest first (ties to
-    /// the lowest index). The query's zero entries are skipped once, so a
-    /// sparse belief (an exact posterior) costs O(nnz) per support point;
-    /// only the k nearest are sorted.
+    /// The k nearest support points to `belief`, nearest first.
     fn nearest(&self, belief: &[f64]) -> Vec<usize> {
-        let entries: Vec<(usize, f64)> = belief
+        let own = dot(belief, belief);
+        // Posteriors are sparse: the dot products run over their non-zeros only.
+        let support: Vec<(usize, f64)> = belief
             .iter()
             .enumerate()
-            .filter(|(_, x)| **x != 0.0)
-            .map(|(s, &x)| (s, x))
+            .filter(|(_, p)| **p != 0.0)
+            .map(|(s, &p)| (s, p))
             .collect();
-        let own: f64 = entries.iter().map(|(_, x)| x * x).sum();
         let mut scored: Vec<(f64, usize)> = self
             .beliefs
             .iter()
             .zip(&self.norms)
             .enumerate()
-            .map(|(i, (b, &n))| {
-                let cross: f64 = entries.iter().map(|&(s, x)| x * b[s]).sum();
-                (own + n - 2.0 * cross, i)
-            })
+            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(&support, b), i))
             .collect();
         let order = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
         if self.k < scored.len() {
@@ -175,6 +185,11 @@ impl BeliefKnn {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `a · b` for `a` given by its non-zero entries `(index, value)`.
+fn sparse_dot(a: &[(usize, f64)], b: &[f64]) -> f64 {
+    a.iter().map(|&(s, x)| x * b[s]).sum()
 }
 
 impl Averager for BeliefKnn {

@@ -12,12 +12,14 @@ use belief_mdp::{
     BeliefKnn, BeliefLookahead, BeliefMdp, Checked, CompressedController,
     CompressedModelController, ControllerFailures, Evaluation, EvaluationParams,
     IdentityCompressor, PlanParams, RefineParams, SupportAverager, absorbing_states,
-    collect_covering, default_collect_horizon, estimated_bytes, evaluate, solve, support_averager,
+    collect_covering_observed, default_collect_horizon, estimated_bytes, evaluate, solve_observed,
+    support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
 
 use crate::bases;
 use crate::checks::{Bounds, Health, ValueCheck};
+use crate::progress::{Progress, TrialTicker};
 use crate::saved_plan::{self, SaveCompressor, SavedAverager, SavedPlan};
 use fvi::{Averager, GridMode};
 use pomdp_model::Pomdp;
@@ -140,7 +142,7 @@ pub struct SolveArgs {
     #[arg(long, default_value_t = 0)]
     pub refine: usize,
     /// Refuse settings whose estimated memory exceeds this many GiB.
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = crate::memory::DEFAULT_MAX_MEMORY_GB)]
     pub max_memory_gb: f64,
     /// End every episode at a reset (as published Hallway numbers do)
     /// instead of going on from b₀: the model's resets are sent to an
@@ -165,6 +167,9 @@ pub struct SolveArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// No progress bars (they are drawn on stderr only when it is a terminal).
+    #[arg(long)]
+    pub quiet: bool,
     /// The planner.
     #[arg(long, value_enum, default_value = "compression")]
     pub solver: crate::perseus::Solver,
@@ -178,6 +183,7 @@ const BELIEF_METRIC_MAX_STATES: usize = 300;
 
 /// Runs `beliefcomp solve`.
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
+    crate::memory::limits(args.max_memory_gb)?;
     if let Some(n) = args.threads {
         if n == 0 {
             bail!("--threads must be at least 1");
@@ -190,16 +196,19 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     if args.solver == crate::perseus::Solver::Perseus {
         return crate::perseus::run(args);
     }
-    let model = pomdp_model::load(&args.file)
-        .with_context(|| format!("cannot load {}", args.file.display()))?;
+    let model = crate::memory::load(&args.file, args.max_memory_gb)?;
     let model = if args.episodic && model.discount() < 1.0 {
         pbvi::absorbing_form(&model, model.discount())?
     } else {
         model
     };
-    if let Some(l) = args.bases {
-        check_bases(args, &model, l)?;
-    }
+    // Before collecting: the sizes that do not depend on the bases chosen
+    // (the grid's weights are counted for one basis, a lower bound).
+    let known_bases = match args.compressor {
+        CompressorKind::None => Some(model.n_states() - 1),
+        _ => args.bases,
+    };
+    check_settings(args, &model, known_bases)?;
     let start = Instant::now();
     let (beliefs, collect_info) = collect(args, &model)?;
     let collect_seconds = start.elapsed().as_secs_f64();
@@ -235,7 +244,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
             (choice.bases, Some(choice))
         }
     };
-    check_settings(args, &model, l)?;
+    check_settings(args, &model, Some(l))?;
     let selection_seconds = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let setup = Setup {
@@ -289,7 +298,11 @@ fn collect(args: &SolveArgs, model: &Pomdp) -> anyhow::Result<(BeliefSet, Collec
     let params = CollectParams::new(args.samples)
         .horizon(horizon)
         .absorbing(absorbing_states(model));
-    Ok(collect_covering(model, &params, args.explore, args.seed)?)
+    let bar = Progress::new(args.quiet).bar("collect", args.samples);
+    let collected =
+        collect_covering_observed(model, &params, args.explore, args.seed, &mut || bar.inc(1))?;
+    bar.finish_and_clear();
+    Ok(collected)
 }
 
 fn averager_name(averager: &SupportAverager) -> &'static str {
@@ -325,15 +338,33 @@ fn check_bases(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> 
     Ok(())
 }
 
-/// Checks what can be checked before anything large is allocated.
-fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> {
+/// Checks what can be checked before anything large is allocated; `l`,
+/// the number of bases, is `None` while it is still to be chosen (the grid
+/// is then counted with one basis).
+fn check_settings(args: &SolveArgs, model: &Pomdp, l: Option<usize>) -> anyhow::Result<()> {
     if args.samples == 0 || args.trials == 0 || args.points == 0 {
         bail!("--samples, --trials and --points must be at least 1");
     }
     if args.horizon == Some(0) {
         bail!("--horizon must be at least 1");
     }
-    check_bases(args, model, l)?;
+    if let Some(l) = l {
+        check_bases(args, model, l)?;
+    }
+    let l = l.unwrap_or(1);
+    // Refuses a horizon whose simulation would not end in our lifetime.
+    let horizon = args
+        .horizon
+        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
+    EvaluationParams {
+        trials: args.trials,
+        horizon,
+        seed: args.seed,
+    }
+    .check()?;
+    if args.refine > 0 {
+        RefineParams::new(args.refine, horizon, args.seed).check()?;
+    }
     let weights = match args.support {
         SupportChoice::Grid => {
             support::grid_points_per_axis(args.points, l)?;
@@ -345,9 +376,11 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
         }
         SupportChoice::Training => args.neighbours,
     };
+    // Saturating: `--points 18446744073709551615` wrapped to 0 and skipped
+    // the memory estimate.
     let n_points = match args.support {
-        SupportChoice::Both => 2 * args.points + 1,
-        _ => args.points + 1,
+        SupportChoice::Both => args.points.saturating_mul(2).saturating_add(1),
+        _ => args.points.saturating_add(1),
     };
     let bytes = estimated_bytes(
         model.n_states(),
@@ -357,8 +390,8 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<(
         weights,
         args.samples,
     );
-    let limit = args.max_memory_gb * (1u64 << 30) as f64;
-    if bytes as f64 > limit {
+    let limit = crate::memory::max_bytes(args.max_memory_gb)?;
+    if bytes > u128::from(limit) {
         bail!(
             "this model is too large for these settings: the belief MDP would take about {:.1} GiB \
              ({n_points} support points x {} actions x {} observations x {weights} averager weights, \
@@ -422,7 +455,10 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             compressor.n_bases()
         );
     }
-    let mut plan = solve(&mdp, averager, &settings)?;
+    let progress = Progress::new(args.quiet);
+    let bar = progress.bar("build", averager.n_points() * model.n_actions());
+    let mut plan = solve_observed(&mdp, averager, &settings, &|| bar.inc(1))?;
+    bar.finish_and_clear();
     let horizon = args
         .horizon
         .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
@@ -435,7 +471,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let refine_seconds = start.elapsed().as_secs_f64();
     if plan.is_unbounded() {
         bail!(
-            "the belief MDP's values grow without bound (γ = 1 and a cycle that never ends): {:?}; \
+            "the belief MDP's values grow without bound (γ = 1 and a cycle that never ends): {}; \
              the model needs terminal outcomes that every policy reaches, or γ < 1",
             plan.solution.info.stop
         );
@@ -470,6 +506,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         values,
         args.controller,
         &eval_params,
+        progress,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
     let steps: usize = eval.trials.iter().map(|t| t.steps).sum();
@@ -518,7 +555,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "tabular_nnz": plan.tabular.nnz(),
             "vi_iterations": vi.iterations,
             "vi_residual": vi.residual,
-            "vi_stop": format!("{:?}", vi.stop),
+            "vi_stop": vi.stop.to_string(),
             "collect_seconds": collect_seconds,
             "fit_seconds": fit_seconds,
             "build_seconds": plan.build_seconds,
@@ -630,8 +667,8 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
 }
 
 /// Runs `controller` on the plan (`values` at the support points of
-/// `averager`) over the seeded trials; returns the evaluation and the
-/// controller's failure counts.
+/// `averager`) over the seeded trials, with a progress bar; returns the
+/// evaluation and the controller's failure counts.
 pub fn evaluate_plan<C: Compressor>(
     model: &Pomdp,
     mdp: &BeliefMdp<'_, Pomdp, C>,
@@ -639,24 +676,28 @@ pub fn evaluate_plan<C: Compressor>(
     values: &[f64],
     controller: ControllerChoice,
     params: &Checked<EvaluationParams>,
+    progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
-    Ok(match (controller, averager) {
+    let bar = progress.bar("evaluate", params.trials);
+    let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
             let prototype = BeliefLookahead::new(mdp, knn, values)?;
-            let eval = evaluate(model, || prototype.clone(), params)?;
+            let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())
         }
         (ControllerChoice::Lookahead, _) => {
             let prototype = CompressedController::new(mdp, averager, values)?;
-            let eval = evaluate(model, || prototype.clone(), params)?;
+            let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())
         }
         (ControllerChoice::Table2, _) => {
             let prototype = CompressedModelController::new(mdp, averager, values)?;
-            let eval = evaluate(model, || prototype.clone(), params)?;
+            let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())
         }
-    })
+    };
+    bar.finish_and_clear();
+    Ok(result)
 }
 
 /// `x`, or JSON null when it is not finite.
