@@ -66,6 +66,13 @@ pub enum BeliefMdpError {
         /// The observation simulated.
         observation: usize,
     },
+    /// A visible part that no group of a [`crate::VisibleSupport`] holds
+    /// (a transition or a controller reached a pose the plan has no points for).
+    #[error("no support points carry the visible part {visible}")]
+    UnknownVisible {
+        /// The visible part, as `Debug` prints it.
+        visible: String,
+    },
     /// Value iteration on the fully observed MDP ([`crate::mdp::solve_mdp`])
     /// stopped without converging: at its iteration cap, or with a
     /// certificate that the values diverge (γ = 1 and a policy that never

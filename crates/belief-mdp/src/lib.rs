@@ -19,6 +19,8 @@
 //! - [`CompressedController`] acts on exact beliefs by lookahead on V.
 //! - [`evaluate`] runs seeded, parallel, thread-count-independent trials.
 //! - [`MdpGreedyExplorer`] is the default belief-collection controller.
+//! - [`VisibleSupport`], [`solve_visible`] and [`VisibleController`] plan
+//!   with a visible part: support points carry it (mixed observability).
 
 mod belief_knn;
 mod controller;
@@ -33,6 +35,7 @@ mod params;
 mod plan;
 pub mod refine;
 pub mod support;
+mod visible;
 
 pub use belief_knn::{BeliefKnn, BeliefLookahead};
 pub use controller::{CompressedController, ControllerFailures};
@@ -46,6 +49,9 @@ pub use identity::{IdentityCompressor, IdentityError};
 pub use model::{BeliefMdp, BeliefTransition, Successor};
 pub use params::{Checked, EvaluationParams, PlanParams, RefineParams};
 pub use plan::{Plan, SupportAverager, estimated_bytes, solve, support_averager};
+pub use visible::{
+    VisibleBeliefMdp, VisibleController, VisiblePlan, VisibleSupport, solve_visible,
+};
 
 // The types of the leaf crates that this crate's API shows, so a user needs
 // no direct dependency on them to name them.
