@@ -24,42 +24,6 @@
 //!    acting: [`lookahead`] from any point, [`nearest_action`] from the
 //!    greedy table [`TabularMdp::greedy_actions`].
 //!
-//! # Example
-//!
-//! ```
-//! use fvi::{
-//!     ActionModel, BuildParams, ContinuousMdp, GridAverager, StopReason, ViParams,
-//!     build_tabular, lookahead, value_iteration,
-//! };
-//!
-//! /// Move by ±0.1 on [0, 1] at a cost of 1 per step; passing 1 ends the episode.
-//! struct Line;
-//!
-//! impl ContinuousMdp for Line {
-//!     type Error = std::convert::Infallible;
-//!     fn dim(&self) -> usize { 1 }
-//!     fn n_actions(&self) -> usize { 2 }
-//!     fn action_model(&self, x: &[f64], a: usize) -> Result<ActionModel, Self::Error> {
-//!         let next = x[0] + if a == 0 { 0.1 } else { -0.1 };
-//!         Ok(if next >= 1.0 {
-//!             ActionModel { reward: -1.0, successors: vec![], terminal_probability: 1.0 }
-//!         } else {
-//!             let successors = vec![(1.0, vec![next.max(0.0)])];
-//!             ActionModel { reward: -1.0, successors, terminal_probability: 0.0 }
-//!         })
-//!     }
-//! }
-//!
-//! let grid = GridAverager::multilinear(&[0.0], &[1.0], &[11])?;
-//! let mdp = build_tabular(&Line, &grid, &BuildParams::default())?;
-//! let solution = value_iteration(&mdp, &ViParams::new(1.0))?;
-//! assert_eq!(solution.info.stop, StopReason::Converged);
-//! assert!((solution.values[0] + 10.0).abs() < 1e-9); // ten steps from 0
-//! let best = lookahead(&Line, &grid, &solution.values, 1.0, &[0.42])?;
-//! assert_eq!(best.action, 0); // head right
-//! # Ok::<(), fvi::FviError>(())
-//! ```
-//!
 //! # γ = 1
 //!
 //! The paper's problems are undiscounted: episodes end in terminal

@@ -34,15 +34,7 @@ pub struct TabularRow {
 /// within [`LOAD_TOLERANCE`], so a damaged file is an error, not a wrong MDP.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(try_from = "TabularParts")]
-pub struct TabularMdp {
-    n_states: usize,
-    n_actions: usize,
-    rewards: Vec<f64>,
-    terminal: Vec<f64>,
-    row_ptr: Vec<usize>,
-    cols: Vec<u32>,
-    probs: Vec<f64>,
-}
+pub struct TabularMdp(TabularParts);
 
 impl TabularMdp {
     /// Builds a tabular MDP from `n_states * n_actions` rows, in the order
@@ -97,27 +89,27 @@ impl TabularMdp {
 
     /// Number of states (support points).
     pub fn n_states(&self) -> usize {
-        self.n_states
+        self.0.n_states
     }
 
     /// Number of actions.
     pub fn n_actions(&self) -> usize {
-        self.n_actions
+        self.0.n_actions
     }
 
     /// Number of stored transition entries.
     pub fn nnz(&self) -> usize {
-        self.probs.len()
+        self.0.probs.len()
     }
 
     /// R̃*(i, a).
     pub fn reward(&self, state: usize, action: usize) -> f64 {
-        self.rewards[self.row(state, action)]
+        self.0.rewards[self.row(state, action)]
     }
 
     /// The probability that the episode ends after `action` in `state`.
     pub fn terminal_probability(&self, state: usize, action: usize) -> f64 {
-        self.terminal[self.row(state, action)]
+        self.0.terminal[self.row(state, action)]
     }
 
     /// The non-zero entries `(j, T̃*(i, a, j))` of a row, by increasing `j`.
@@ -127,24 +119,24 @@ impl TabularMdp {
         action: usize,
     ) -> impl Iterator<Item = (usize, f64)> + '_ {
         let r = self.row(state, action);
-        let range = self.row_ptr[r]..self.row_ptr[r + 1];
-        self.cols[range.clone()]
+        let range = self.0.row_ptr[r]..self.0.row_ptr[r + 1];
+        self.0.cols[range.clone()]
             .iter()
-            .zip(&self.probs[range])
+            .zip(&self.0.probs[range])
             .map(|(&j, &p)| (j as usize, p))
     }
 
     /// `max_{i,a} |R̃*(i, a)|`.
     pub fn max_abs_reward(&self) -> f64 {
-        self.rewards.iter().fold(0.0, |m, r| m.max(r.abs()))
+        self.0.rewards.iter().fold(0.0, |m, r| m.max(r.abs()))
     }
 
     /// `Σ_j T̃*(i, a, j) V(j)` over the row's entries in column order.
     pub(crate) fn expected_next(&self, row: usize, values: &[f64]) -> f64 {
-        let range = self.row_ptr[row]..self.row_ptr[row + 1];
-        self.cols[range.clone()]
+        let range = self.0.row_ptr[row]..self.0.row_ptr[row + 1];
+        self.0.cols[range.clone()]
             .iter()
-            .zip(&self.probs[range])
+            .zip(&self.0.probs[range])
             .map(|(&j, &p)| p * values[j as usize])
             .sum()
     }
@@ -152,27 +144,27 @@ impl TabularMdp {
     /// Row index of `(state, action)`, panicking with a clear message when out of range.
     pub(crate) fn row(&self, state: usize, action: usize) -> usize {
         assert!(
-            state < self.n_states && action < self.n_actions,
+            state < self.0.n_states && action < self.0.n_actions,
             "(state {state}, action {action}) is outside {} states × {} actions",
-            self.n_states,
-            self.n_actions
+            self.0.n_states,
+            self.0.n_actions
         );
-        state * self.n_actions + action
+        state * self.0.n_actions + action
     }
 
     /// The columns of a row.
     pub(crate) fn row_columns(&self, row: usize) -> &[u32] {
-        &self.cols[self.row_ptr[row]..self.row_ptr[row + 1]]
+        &self.0.cols[self.0.row_ptr[row]..self.0.row_ptr[row + 1]]
     }
 
     /// The rewards, by row.
     pub(crate) fn rewards(&self) -> &[f64] {
-        &self.rewards
+        &self.0.rewards
     }
 
     /// The terminal probabilities, by row.
     pub(crate) fn terminals(&self) -> &[f64] {
-        &self.terminal
+        &self.0.terminal
     }
 }
 
@@ -233,7 +225,7 @@ impl RowAssembler {
 
     pub(crate) fn finish(self, n_states: usize, n_actions: usize) -> TabularMdp {
         debug_assert_eq!(self.rewards.len(), n_states * n_actions);
-        TabularMdp {
+        TabularMdp(TabularParts {
             n_states,
             n_actions,
             rewards: self.rewards,
@@ -241,7 +233,7 @@ impl RowAssembler {
             row_ptr: self.row_ptr,
             cols: self.cols,
             probs: self.probs,
-        }
+        })
     }
 }
 
@@ -291,8 +283,10 @@ pub(crate) fn check_total(
     })
 }
 
-/// The serialized fields of a [`TabularMdp`], checked before use.
-#[derive(serde::Deserialize)]
+/// The fields of a [`TabularMdp`], as serialized (a newtype struct
+/// serializes as its field, so the format is these fields); checked before
+/// use when loaded.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 struct TabularParts {
     n_states: usize,
     n_actions: usize,
@@ -347,14 +341,6 @@ impl TryFrom<TabularParts> for TabularMdp {
             }
             check_total(total, LOAD_TOLERANCE, &location)?;
         }
-        Ok(Self {
-            n_states: p.n_states,
-            n_actions: p.n_actions,
-            rewards: p.rewards,
-            terminal: p.terminal,
-            row_ptr: p.row_ptr,
-            cols: p.cols,
-            probs: p.probs,
-        })
+        Ok(Self(p))
     }
 }
