@@ -99,9 +99,12 @@ const CASES: &[Case] = &[
             fraction: 0.15,
         },
     },
+    // Continuing, as the file is written (its goal resets to the start
+    // distribution and the observation after the reset is filtered): the
+    // semantics of the published ≈ 1.02 (docs/solve-audit.md).
     Case {
         file: "Hallway.pomdp",
-        extra: &["--episodic"],
+        extra: &[],
         trials: 100,
         target: Target::Within {
             optimum: 1.02,
@@ -110,8 +113,8 @@ const CASES: &[Case] = &[
     },
     Case {
         file: "Hallway2.pomdp",
-        extra: &["--episodic"],
-        trials: 100,
+        extra: &[],
+        trials: 50,
         target: Target::None,
     },
     Case {
@@ -223,7 +226,9 @@ fn render(rows: &[Row], skipped: &[&str], data: &Path) -> String {
          by held-out KL, training-belief support with 1-nearest-neighbour between beliefs up to \
          300 states, lookahead controller). The return is the discounted return from b₀ \
          averaged over N trials of the tool's own evaluation (at most the default horizon, \
-         γ^H ≤ 1e-4: 180 steps for γ = 0.95). Bounds are upper bounds on any policy's value at \
+         γ^H ≤ 1e-4: 180 steps for γ = 0.95); with γ < 1 a trial goes on through the file's \
+         resets (the reset row leads to b₀ and the observation that follows is filtered). \
+         Bounds are upper bounds on any policy's value at \
          b₀ (pbvi's bounds module). Run time is the wall-clock time of the whole `solve` run \
          on a shared machine (see the load below), so it is an upper bound.\n",
         data.display()
