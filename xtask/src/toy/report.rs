@@ -793,11 +793,25 @@ fn baseline_section(m: &Measured, s: &mut String) {
             num(x.upper),
             if v > x.upper {
                 "above the upper bound on the optimal value, so the compressed model is optimistic \
-                 (its value cannot be achieved by any policy)"
-            } else if v > best_epca.row.ci95_high {
-                "within the bounds but above what its controller achieves"
+                 (no policy can achieve it)"
+                    .to_string()
             } else {
-                "not above what its controller achieves"
+                format!(
+                    "{} and {} what its own controller achieves",
+                    if v < x.lower {
+                        "below the lower bound on the optimal value (the compressed model \
+                         underrates what is achievable)"
+                    } else {
+                        "within the bounds on the optimal value"
+                    },
+                    if v > best_epca.row.ci95_high {
+                        "above"
+                    } else if v < best_epca.row.ci95_low {
+                        "below"
+                    } else {
+                        "within the 95% CI of"
+                    }
+                )
             }
         );
     }
@@ -815,14 +829,25 @@ fn baseline_section(m: &Measured, s: &mut String) {
     );
     let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
     let mut line = |what: &str, r: &PolicyResult, mean: f64, trials: &str| {
+        // Success and steps are of the row's own trials; for the full-support
+        // reference scored by its selection mean they are not measured.
+        let own = mean == r.row.mean_reward;
         let _ = writeln!(
             s,
-            "| {what} | {} | {trials} | {} | {} | {:.3} | {:.1} | {} |",
+            "| {what} | {} | {trials} | {} | {} | {} | {} | {} |",
             label(r),
             num(mean),
             num(target - mean),
-            r.row.success_rate,
-            r.row.mean_steps,
+            if own {
+                format!("{:.3}", r.row.success_rate)
+            } else {
+                "-".into()
+            },
+            if own {
+                format!("{:.1}", r.row.mean_steps)
+            } else {
+                "-".into()
+            },
             r.support_points.map_or("-".into(), |n| n.to_string())
         );
     };
