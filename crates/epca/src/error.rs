@@ -91,6 +91,12 @@ pub enum EpcaError {
     Io(#[from] std::io::Error),
 
     /// A model file is truncated, corrupted, of another format or of another kind.
+    ///
+    /// Prose on purpose: the causes (no magic bytes, another format version,
+    /// a model of another kind or family, a body that does not decode, sizes
+    /// that disagree or would need more memory than a model file may) are
+    /// all answered by refusing the file, and each message tells the person
+    /// which of them the bytes showed.
     #[error("not a valid model file: {0}")]
     Format(String),
 }

@@ -90,13 +90,27 @@ pub enum ModelError {
         /// The offending value.
         value: f64,
     },
-    /// The initial belief is not a distribution.
-    #[error("initial belief: {0}")]
-    InitialBelief(String),
+    /// The initial belief does not sum to one. (An initial belief of the
+    /// wrong length is [`ModelError::SizeMismatch`], a negative or
+    /// non-finite entry [`ModelError::InvalidValue`].)
+    #[error("initial belief: sums to {sum} (expected 1 within {tolerance})")]
+    InitialBeliefSum {
+        /// The sum found.
+        sum: f64,
+        /// The tolerance used.
+        tolerance: f64,
+    },
     /// The discount is outside [0, 1].
     #[error("discount {0} is outside [0, 1]")]
     Discount(f64),
     /// A `.pomdp` file that does not follow the grammar.
+    ///
+    /// The place is typed (file, line, column); what is wrong there is
+    /// prose on purpose: the parser has dozens of distinct complaints (a
+    /// token where another was expected, a name not declared, a count that
+    /// disagrees, a statement the grammar lacks), each worded for the person
+    /// editing the file, and a program can do nothing with them but show
+    /// them and refuse the file, which the variant alone tells it to do.
     #[error("{file}:{line}:{column}: {message}")]
     Parse {
         /// The file name (or `<input>` for in-memory text).
@@ -109,6 +123,13 @@ pub enum ModelError {
         message: String,
     },
     /// A saved model that is truncated, foreign or of another format version.
+    ///
+    /// The message is prose on purpose: the causes (no header, a short
+    /// header, another format version, a declared length that disagrees,
+    /// corrupt bincode, trailing bytes) are all answered the same way, by
+    /// refusing the file, and each message says for a person what the bytes
+    /// showed; a size that needs more memory than allowed has its own
+    /// variant, [`ModelError::ExceedsReadLimits`].
     #[error("saved model {file}: {message}")]
     SavedModel {
         /// The file name.

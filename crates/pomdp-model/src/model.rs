@@ -301,7 +301,7 @@ impl PomdpBuilder {
     /// # Errors
     /// [`ModelError::MissingObservations`] and every rule of validation: [`ModelError::Empty`],
     /// [`ModelError::SizeMismatch`], [`ModelError::TooLarge`], [`ModelError::Discount`],
-    /// [`ModelError::InvalidValue`], [`ModelError::RowSum`], [`ModelError::InitialBelief`].
+    /// [`ModelError::InvalidValue`], [`ModelError::RowSum`], [`ModelError::InitialBeliefSum`].
     pub fn build(self) -> Result<Pomdp, ModelError> {
         let Self {
             mut data,
@@ -492,23 +492,21 @@ pub(crate) fn validate(data: &PomdpData, tolerance: f64) -> Result<(), ModelErro
     }
     let b0 = &data.initial_belief;
     if b0.len() != ns {
-        return Err(ModelError::InitialBelief(format!(
-            "{} entries for {ns} states",
-            b0.len()
-        )));
+        return Err(ModelError::SizeMismatch {
+            what: "initial belief entries vs states".into(),
+            expected: ns,
+            found: b0.len(),
+        });
     }
     if let Some(i) = b0.iter().position(|p| !p.is_finite() || *p < 0.0) {
-        return Err(ModelError::InitialBelief(format!(
-            "entry {} is {}",
-            data.states.describe(i),
-            b0[i]
-        )));
+        return Err(ModelError::InvalidValue {
+            location: format!("the initial belief of state {}", data.states.describe(i)),
+            value: b0[i],
+        });
     }
     let sum: f64 = b0.iter().sum();
     if (sum - 1.0).abs() > tolerance {
-        return Err(ModelError::InitialBelief(format!(
-            "sums to {sum} (expected 1 within {tolerance})"
-        )));
+        return Err(ModelError::InitialBeliefSum { sum, tolerance });
     }
     Ok(())
 }

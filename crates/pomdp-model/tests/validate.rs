@@ -82,6 +82,36 @@ fn negative_or_non_finite_values_and_bad_beliefs_are_errors() {
         err.contains("initial belief") && err.contains("sums to 1.4"),
         "{err}"
     );
+    // The initial belief's faults are typed: its sum, a bad entry, its length.
+    let err = builder()
+        .initial_belief(vec![0.7, 0.7])
+        .build()
+        .unwrap_err();
+    assert!(
+        matches!(err, ModelError::InitialBeliefSum { sum, .. } if (sum - 1.4).abs() < 1e-12),
+        "{err}"
+    );
+    let err = builder()
+        .initial_belief(vec![1.5, -0.5])
+        .build()
+        .unwrap_err();
+    assert!(
+        matches!(&err, ModelError::InvalidValue { location, value }
+            if *value == -0.5 && location.contains("initial belief")),
+        "{err}"
+    );
+    let err = builder().initial_belief(vec![1.0]).build().unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ModelError::SizeMismatch {
+                expected: 2,
+                found: 1,
+                ..
+            }
+        ),
+        "{err}"
+    );
     let err = builder().discount(1.5).build().unwrap_err();
     assert!(matches!(err, ModelError::Discount(d) if d == 1.5));
     let wrong = CsrMatrix::identity(3);
