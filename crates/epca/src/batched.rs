@@ -47,7 +47,7 @@ fn at_b(a: &[f64], rows: usize, ac: usize, b: &[f64], bc: usize) -> Vec<f64> {
 
 /// f(U x[..l] + x[l]) for one column into `out`; returns Σ F(θ).
 fn column_means<F: Family>(u: &[f64], l: usize, x: &[f64], out: &mut [f64]) -> f64 {
-    F::affine_means(u, &x[..l], x[l], out, None)
+    F::affine_means(u, &x[..=l], out, None)
 }
 
 /// Evaluates the whole state: means = f(U B̃ + 1cᵀ) and the penalised
@@ -389,13 +389,7 @@ fn u_block<F: Family>(
     let mut trial = vec![0.0; rc];
     for j in 0..n {
         let x = &xaug[j * (l + 1)..(j + 1) * (l + 1)];
-        F::affine_means(
-            &ublock,
-            &x[..l],
-            x[l],
-            col_segment(&mut m, j),
-            Some(&mut trial),
-        );
+        F::affine_means(&ublock, x, col_segment(&mut m, j), Some(&mut trial));
     }
     let mut objectives = vec![0.0; rc];
     let mut backtracked = 0;

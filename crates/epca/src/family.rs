@@ -66,20 +66,16 @@ pub(crate) mod kernels {
             total
         }
 
-        /// `out ← f(basis · coeffs + offset)` (basis: `out.len() × coeffs.len()`,
+        /// `out ← f(basis · x[..l] + x[l])` for augmented coordinates `x`
+        /// (l coefficients, then the offset; basis: `out.len() × l`,
         /// column-major); returns Σ F(θ) and, when given, adds F(θ_i) to `acc[i]`.
-        fn affine_means(
-            basis: &[f64],
-            coeffs: &[f64],
-            offset: f64,
-            out: &mut [f64],
-            acc: Option<&mut [f64]>,
-        ) -> f64
+        fn affine_means(basis: &[f64], x: &[f64], out: &mut [f64], acc: Option<&mut [f64]>) -> f64
         where
             Self: Family,
         {
+            let (coeffs, offset) = x.split_at(x.len() - 1);
             let rows = out.len();
-            out.fill(offset);
+            out.fill(offset[0]);
             for (a, &c) in coeffs.iter().enumerate() {
                 for (o, &u) in out.iter_mut().zip(&basis[a * rows..(a + 1) * rows]) {
                     *o += u * c;
@@ -158,14 +154,8 @@ impl Kernels for Exponential {
     }
 
     /// The vectorised affine exponential.
-    fn affine_means(
-        basis: &[f64],
-        coeffs: &[f64],
-        offset: f64,
-        out: &mut [f64],
-        acc: Option<&mut [f64]>,
-    ) -> f64 {
-        vexp::affine_exp(basis, coeffs, offset, out, acc)
+    fn affine_means(basis: &[f64], x: &[f64], out: &mut [f64], acc: Option<&mut [f64]>) -> f64 {
+        vexp::affine_exp(basis, x, out, acc)
     }
 
     /// δ = ln(Σ b / Σ e^θ).

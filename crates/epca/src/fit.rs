@@ -7,6 +7,7 @@ use rand_distr::{Distribution, Normal};
 
 use crate::batched::{self, Sweep};
 use crate::family::Family;
+use crate::model::EpcaData;
 use crate::params::{EpcaValidParams, FitInfo, IterationReport, StopReason};
 use crate::problem::{Problem, State, half_ridge};
 use crate::unbatched;
@@ -310,14 +311,15 @@ fn run<F: Family>(
         restart_objectives: finals,
         best_restart,
     };
-    Ok(EpcaModel::from_fit(
-        d,
-        l,
-        params.is_normalized(),
-        params.ridge(),
-        st.u,
-        st.bt,
-        st.offsets,
+    Ok(EpcaModel::from_fit(EpcaData {
+        dim: d,
+        n_bases: l,
+        normalized: params.is_normalized(),
+        ridge: params.ridge(),
+        basis: st.u,
+        coordinates: st.bt,
+        offsets: st.offsets,
+        mean_coordinates: Vec::new(),
         info,
-    ))
+    }))
 }

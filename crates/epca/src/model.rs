@@ -29,16 +29,16 @@ const MAX_THETA_STEP: f64 = 4.0;
 
 /// The part of a model that is saved.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct EpcaData {
-    dim: usize,
-    n_bases: usize,
-    normalized: bool,
-    ridge: f64,
-    basis: Vec<f64>,
-    coordinates: Vec<f64>,
-    offsets: Vec<f64>,
-    mean_coordinates: Vec<f64>,
-    info: FitInfo,
+pub(crate) struct EpcaData {
+    pub(crate) dim: usize,
+    pub(crate) n_bases: usize,
+    pub(crate) normalized: bool,
+    pub(crate) ridge: f64,
+    pub(crate) basis: Vec<f64>,
+    pub(crate) coordinates: Vec<f64>,
+    pub(crate) offsets: Vec<f64>,
+    pub(crate) mean_coordinates: Vec<f64>,
+    pub(crate) info: FitInfo,
 }
 
 /// A fitted E-PCA model of family `F`: b ≈ f(U b̃) (eq. 4), or its
@@ -52,29 +52,11 @@ pub struct EpcaModel<F: Family> {
 }
 
 impl<F: Family> EpcaModel<F> {
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn from_fit(
-        dim: usize,
-        n_bases: usize,
-        normalized: bool,
-        ridge: f64,
-        basis: Vec<f64>,
-        coordinates: Vec<f64>,
-        offsets: Vec<f64>,
-        info: FitInfo,
-    ) -> Self {
-        let mean_coordinates = column_mean(&coordinates, n_bases);
-        Self::from_data(EpcaData {
-            dim,
-            n_bases,
-            normalized,
-            ridge,
-            basis,
-            coordinates,
-            offsets,
-            mean_coordinates,
-            info,
-        })
+    /// A model from a fit's results; `data.mean_coordinates` is computed
+    /// here from `data.coordinates`.
+    pub(crate) fn from_fit(mut data: EpcaData) -> Self {
+        data.mean_coordinates = column_mean(&data.coordinates, data.n_bases);
+        Self::from_data(data)
     }
 
     fn from_data(data: EpcaData) -> Self {
@@ -141,8 +123,7 @@ impl<F: Family> EpcaModel<F> {
 
     /// θ = U x[..l] + x[l] into `means`, then f(θ); returns Σ F(θ).
     fn means_at(&self, x: &[f64], means: &mut [f64]) -> f64 {
-        let l = self.data.n_bases;
-        F::affine_means(&self.data.basis, &x[..l], x[l], means, None)
+        F::affine_means(&self.data.basis, &x[..=self.data.n_bases], means, None)
     }
 
     /// A starting point for projecting `b` without a warm start: the
@@ -264,16 +245,10 @@ impl<F: Family> EpcaModel<F> {
         if basis.iter().chain(&coordinates).any(|v| !v.is_finite()) {
             return Err(EpcaError::Decomposition("orthonormalisation"));
         }
-        Ok(Self::from_fit(
-            d,
-            l,
-            self.data.normalized,
-            self.data.ridge,
-            basis,
-            coordinates,
-            self.data.offsets.clone(),
-            self.data.info.clone(),
-        ))
+        let mut data = self.data.clone();
+        data.basis = basis;
+        data.coordinates = coordinates;
+        Ok(Self::from_fit(data))
     }
 
     /// Writes the model (magic header, format version, family, bincode body).

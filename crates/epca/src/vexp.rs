@@ -287,21 +287,22 @@ fn tail_exp<S: Simd>(
     exp_lanes(simd, t)
 }
 
-/// `out ← exp(clamp(basis · coeffs + offset))` fused in one pass, with
-/// `basis` the `out.len() × coeffs.len()` column-major matrix; returns the
-/// sum of the results and, when given, adds them to `acc`.
+/// `out ← exp(clamp(basis · x[..l] + x[l]))` fused in one pass, for
+/// augmented coordinates `x` (l coefficients, then the offset) and `basis`
+/// the `out.len() × l` column-major matrix; returns the sum of the results
+/// and, when given, adds them to `acc`.
 pub(crate) fn affine_exp(
     basis: &[f64],
-    coeffs: &[f64],
-    offset: f64,
+    x: &[f64],
     out: &mut [f64],
     acc: Option<&mut [f64]>,
 ) -> f64 {
+    let (coeffs, offset) = x.split_at(x.len() - 1);
     debug_assert_eq!(basis.len(), out.len() * coeffs.len());
     Arch::new().dispatch(AffineExp {
         basis,
         coeffs,
-        offset,
+        offset: offset[0],
         out,
         acc,
     })
@@ -372,7 +373,12 @@ mod tests {
         let coeffs = [0.5, -1.5];
         let mut out = vec![0.0; 37];
         let mut acc = vec![1.0; 37];
-        let s = affine_exp(&basis, &coeffs, 0.25, &mut out, Some(&mut acc));
+        let s = affine_exp(
+            &basis,
+            &[coeffs[0], coeffs[1], 0.25],
+            &mut out,
+            Some(&mut acc),
+        );
         let mut plain: Vec<f64> = (0..37)
             .map(|i| 0.25 + 0.5 * basis[i] + -1.5 * basis[37 + i])
             .collect();
@@ -389,7 +395,8 @@ mod tests {
             .collect();
         let cs: Vec<f64> = (0..many).map(|a| a as f64 * 0.3 - 1.0).collect();
         let mut o2 = vec![0.0; 37];
-        affine_exp(&wide, &cs, -0.5, &mut o2, None);
+        let augmented: Vec<f64> = cs.iter().copied().chain([-0.5]).collect();
+        affine_exp(&wide, &augmented, &mut o2, None);
         for (i, &v) in o2.iter().enumerate() {
             let t: f64 = -0.5 + (0..many).map(|a| wide[a * 37 + i] * cs[a]).sum::<f64>();
             assert!(ulps(v, t.exp()) <= 4, "{v} vs {}", t.exp());
