@@ -1,7 +1,8 @@
 //! The CSV reader of `beliefcomp compress`: numbers, one distribution per
 //! column (or per row), with a header row and a label column recognised and
-//! skipped. Depends on `std` and `anyhow` only, so that the fuzz target
-//! `compress_csv` compiles this file as it is (`fuzz/`, docs/reliability.md).
+//! skipped. Depends on `std`, `anyhow` and `csv` only, so that the fuzz
+//! target `compress_csv` compiles this file as it is (with those two
+//! crates; `fuzz/`, docs/reliability.md).
 
 use std::path::Path;
 
@@ -22,17 +23,44 @@ fn is_number(field: &str) -> bool {
     field.trim().parse::<f64>().is_ok()
 }
 
-/// The data lines of a CSV (blank lines and `#` comments skipped) with their
-/// line numbers, split into trimmed fields.
-fn data_lines(text: &str) -> Vec<(usize, Vec<&str>)> {
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| {
-            let t = l.trim();
-            !t.is_empty() && !t.starts_with('#')
-        })
-        .map(|(k, l)| (k + 1, l.trim().split(',').map(str::trim).collect()))
-        .collect()
+/// The data records of a CSV (blank lines and `#` comments skipped) with
+/// the line each starts on, split into trimmed fields by the `csv` crate
+/// (so a quoted label may hold a comma).
+///
+/// # Errors
+/// A record the `csv` crate cannot read, by line.
+fn data_lines(text: &str, name: &str) -> anyhow::Result<Vec<(usize, Vec<String>)>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let mut lines = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map_or(0, csv::Position::line);
+            anyhow::anyhow!("{name}: line {line}: {e}")
+        })?;
+        // The csv crate dates a record after blank lines from the first
+        // of them: count them to name the record's own line.
+        let (line, byte) = record
+            .position()
+            .map_or((0, 0), |p| (p.line() as usize, p.byte() as usize));
+        let blanks = text.as_bytes()[byte.min(text.len())..]
+            .iter()
+            .take_while(|&&b| b == b'\n' || b == b'\r')
+            .filter(|&&b| b == b'\n')
+            .count();
+        let line = line + blanks;
+        let blank = record.len() == 1 && record[0].is_empty();
+        // An indented `#` comment is a comment too.
+        let comment = record.get(0).is_some_and(|f| f.starts_with('#'));
+        if !blank && !comment {
+            lines.push((line, record.iter().map(str::to_owned).collect()));
+        }
+    }
+    Ok(lines)
 }
 
 /// Reads a CSV of numbers, recognising (auto-detection, documented in
@@ -55,7 +83,7 @@ pub fn read_table(path: &Path) -> anyhow::Result<Table> {
 /// leading UTF-8 byte-order mark is skipped (spreadsheets write one).
 pub fn parse_table(text: &str, name: &str) -> anyhow::Result<Table> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut lines = data_lines(text);
+    let mut lines = data_lines(text, name)?;
     let header = match lines.first() {
         Some((line, fields)) if !fields.iter().any(|f| is_number(f)) => Some(*line),
         _ => None,
@@ -66,7 +94,7 @@ pub fn parse_table(text: &str, name: &str) -> anyhow::Result<Table> {
     let labels = !lines.is_empty()
         && lines
             .iter()
-            .all(|(_, fields)| fields.len() > 1 && !is_number(fields[0]));
+            .all(|(_, fields)| fields.len() > 1 && !is_number(&fields[0]));
     let mut table = Table {
         rows: Vec::new(),
         lines: Vec::new(),
@@ -166,4 +194,26 @@ fn check_sum(sum: f64, what: impl Fn() -> String) -> anyhow::Result<()> {
         bail!("{}: the distribution sums to 0", what());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quoted_labels_comments_and_blank_lines_keep_their_line_numbers() {
+        // A quoted label may hold a comma (the `csv` crate reads quotes);
+        // blank lines, `#` comments (indented too) and the header are
+        // skipped, and an error still names the file's own line.
+        let text = "state,b0,b1\n\n\"s0, left\",0.5,0.25\n  # a note\n\n\r\n\"s1, right\",0.5,x\n";
+        let err = parse_table(text, "t.csv").err().expect("x is not a number");
+        assert_eq!(
+            err.to_string(),
+            "t.csv: line 7, field 3: `x` is not a number"
+        );
+        let ok = parse_table(&text.replace(",x", ",0.75"), "t.csv").unwrap();
+        assert_eq!((ok.header, ok.labels), (Some(1), true));
+        assert_eq!(ok.rows, vec![vec![0.5, 0.25], vec![0.5, 0.75]]);
+        assert_eq!(ok.lines, vec![3, 7]);
+    }
 }
