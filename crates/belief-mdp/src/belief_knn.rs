@@ -202,6 +202,36 @@ impl Averager for BeliefKnn {
     }
 }
 
+/// The support of a [`BeliefKnn`] seen in belief space: its points are the
+/// reconstructed support beliefs (|S| coordinates) and a query is a belief,
+/// matched with its k nearest support beliefs directly (no compression).
+/// What the plan is built on (see [`crate::solve`]).
+pub(crate) struct BeliefSpace<'a>(pub(crate) &'a BeliefKnn);
+
+impl Averager for BeliefSpace<'_> {
+    fn n_points(&self) -> usize {
+        self.0.points.len()
+    }
+
+    fn dim(&self) -> usize {
+        self.0.beliefs[0].len()
+    }
+
+    fn point(&self, i: usize) -> &[f64] {
+        &self.0.beliefs[i]
+    }
+
+    fn weights(&self, x: &[f64], out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        let w = 1.0 / self.0.k as f64;
+        out.extend(self.0.nearest(x).into_iter().map(|i| (i, w)));
+    }
+
+    fn nearest_point(&self, x: &[f64]) -> usize {
+        self.0.nearest(x)[0]
+    }
+}
+
 /// One-step lookahead on V from the exact belief, valuing each exact
 /// posterior through [`BeliefKnn::value_of_belief`]:
 ///

@@ -10,6 +10,7 @@ use fvi::{
     KnnWeighting, StopReason, TabularMdp, ViParams, ViSolution, build_tabular, value_iteration,
 };
 
+use crate::belief_knn::BeliefSpace;
 use crate::params::{Checked, PlanParams};
 use crate::support::{self, BoundingBox, SupportKind};
 use crate::{BeliefKnn, BeliefMdp, BeliefMdpError};
@@ -204,6 +205,14 @@ pub fn estimated_bytes(
 /// builder (in parallel, deterministic) and runs value iteration (eq. 30)
 /// with the model's discount.
 ///
+/// With the belief metric ([`SupportAverager::Belief`]) a row starts from
+/// the support point's reconstructed belief r(b̃*_i) (eq. 28), and each exact
+/// posterior (eq. 34-36) goes to its nearest support beliefs directly,
+/// without being projected and reconstructed first: the compression enters
+/// through the support beliefs only, as in the [`crate::BeliefLookahead`]
+/// controller that acts on the plan (and the projections, the costly part
+/// of a build, are saved: Tag's build took 356 s with them).
+///
 /// # Errors
 /// The model or compressor failing at a support point, or fvi refusing
 /// the tabular MDP or the discount.
@@ -236,8 +245,24 @@ where
     C: Compressor,
 {
     let start = Instant::now();
-    let observed = ObservedRows { mdp, on_row };
-    let tabular = build_tabular(&observed, &averager, &BuildParams::default())?;
+    let tabular = match &averager {
+        SupportAverager::Belief(knn) => {
+            let rows = ObservedRows {
+                mdp,
+                on_row,
+                exact: true,
+            };
+            build_tabular(&rows, &BeliefSpace(knn), &BuildParams::default())?
+        }
+        _ => {
+            let rows = ObservedRows {
+                mdp,
+                on_row,
+                exact: false,
+            };
+            build_tabular(&rows, &averager, &BuildParams::default())?
+        }
+    };
     let build_seconds = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let params = ViParams::new(mdp.model().discount())
@@ -254,10 +279,14 @@ where
     })
 }
 
-/// The belief MDP, reporting every row the builder asks for.
+/// The belief MDP, reporting every row the builder asks for. With `exact`,
+/// points are beliefs and successors the exact posteriors
+/// ([`BeliefMdp::exact_transition`]); otherwise points and successors are
+/// compressed coordinates (eq. 28, 34-36, then eq. 26).
 struct ObservedRows<'a, 'b, 'm, M: GenerativeModel, C> {
     mdp: &'a BeliefMdp<'m, M, C>,
     on_row: &'b (dyn Fn() + Sync),
+    exact: bool,
 }
 
 impl<M, C> ContinuousMdp for ObservedRows<'_, '_, '_, M, C>
@@ -268,7 +297,11 @@ where
     type Error = BeliefMdpError;
 
     fn dim(&self) -> usize {
-        self.mdp.dim()
+        if self.exact {
+            self.mdp.model().n_hidden()
+        } else {
+            self.mdp.dim()
+        }
     }
 
     fn n_actions(&self) -> usize {
@@ -276,7 +309,21 @@ where
     }
 
     fn action_model(&self, x: &[f64], action: usize) -> Result<ActionModel, BeliefMdpError> {
-        let row = self.mdp.action_model(x, action);
+        let row = if self.exact {
+            self.mdp
+                .exact_transition(&(), x, action)
+                .map(|t| ActionModel {
+                    reward: t.reward,
+                    successors: t
+                        .successors
+                        .into_iter()
+                        .map(|s| (s.probability, s.coordinates))
+                        .collect(),
+                    terminal_probability: t.terminal_probability,
+                })
+        } else {
+            self.mdp.action_model(x, action)
+        };
         (self.on_row)();
         row
     }
