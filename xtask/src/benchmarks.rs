@@ -120,7 +120,7 @@ const CASES: &[Case] = &[
     Case {
         file: "TagAvoid.pomdp",
         extra: &[],
-        trials: 50,
+        trials: 200,
         target: Target::AtLeastQmdp,
     },
     Case {
@@ -224,7 +224,7 @@ fn render(rows: &[Row], skipped: &[&str], data: &Path) -> String {
          Each line is one run of `beliefcomp solve FILE [options] --trials N --json` on the file \
          in `{}`: every other setting is the default (500 beliefs collected, seed 0, bases chosen \
          by held-out KL, training-belief support with 1-nearest-neighbour between beliefs up to \
-         300 states, lookahead controller). The return is the discounted return from b₀ \
+         1,000 states, lookahead controller). The return is the discounted return from b₀ \
          averaged over N trials of the tool's own evaluation (at most the default horizon, \
          γ^H ≤ 1e-4: 180 steps for γ = 0.95); with γ < 1 a trial goes on through the file's \
          resets (the reset row leads to b₀ and the observation that follows is filtered). \

@@ -106,8 +106,9 @@ pub struct SolveArgs {
     #[arg(long, value_enum, default_value = "training")]
     pub support: SupportChoice,
     /// Distance of the k-nearest-neighbour averager (training / both
-    /// supports). Default: between beliefs up to 300 states (each query
-    /// costs |S| per support point), between coordinates above.
+    /// supports). Default: between beliefs up to 1,000 states (each support
+    /// point holds its reconstructed belief of |S| entries), between
+    /// coordinates above.
     #[arg(long, value_enum)]
     pub metric: Option<Metric>,
     /// The E-PCA ridge λ (eq. 26/27); it also pulls projections towards the
@@ -179,7 +180,9 @@ pub struct SolveArgs {
 }
 
 /// Above this many states the default metric is between coordinates.
-const BELIEF_METRIC_MAX_STATES: usize = 300;
+/// (Raised from 300 to 1,000 after Tag's 870 states measured -16.9 ± 0.7
+/// over 500 trials with beliefs, -18.0 ± 1.5 over 50 with coordinates.)
+const BELIEF_METRIC_MAX_STATES: usize = 1000;
 
 /// Runs `beliefcomp solve`.
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
