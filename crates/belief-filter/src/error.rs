@@ -1,7 +1,7 @@
 //! The error type of this crate.
 
-/// What can go wrong filtering a belief.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+/// What can go wrong filtering a belief or solving the underlying MDP.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum FilterError {
     /// The observation has probability zero under the predicted belief, so
@@ -39,4 +39,32 @@ pub enum FilterError {
         /// The rule it breaks.
         reason: String,
     },
+    /// An MDP iteration ([`crate::mdp`]) did not reach its tolerance within
+    /// its budget, or its values became infinite (with γ = 1, a problem
+    /// whose episodes need not end).
+    #[error(
+        "{what} did not converge: {} after {iterations} iterations (last change {residual:e}); {}",
+        if residual.is_finite() { "stopped at the iteration cap" } else { "the values became infinite" },
+        not_converged_hint(*gamma)
+    )]
+    NotConverged {
+        /// Which computation.
+        what: &'static str,
+        /// The discount it ran with.
+        gamma: f64,
+        /// Iterations run.
+        iterations: usize,
+        /// The last change (sup norm).
+        residual: f64,
+    },
+}
+
+/// What to try when an MDP iteration did not converge.
+fn not_converged_hint(gamma: f64) -> &'static str {
+    if gamma >= 1.0 {
+        "with discount 1 every policy must reach a reset, so check that the goal is reachable"
+    } else {
+        "with a discount below 1 the iteration converges at rate γ: \
+         raise the iteration cap or loosen the tolerance"
+    }
 }

@@ -13,6 +13,11 @@ use rand::RngCore;
 
 use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 
+/// Reconstructed entries below this are dropped from a query
+/// ([`BeliefKnn::weights`]): an E-PCA reconstruction is positive everywhere,
+/// mostly with masses far below any that matter.
+const QUERY_FLOOR: f64 = 1e-12;
+
 type Reconstruct = dyn Fn(&[f64]) -> Result<Vec<f64>, BeliefMdpError> + Send + Sync;
 
 /// k-nearest-neighbour averager over support points B̃* whose distance is
@@ -137,6 +142,20 @@ impl BeliefKnn {
         near.iter().map(|&i| values[i]).sum::<f64>() / near.len() as f64
     }
 
+    /// The reconstruction of `x` as a query: entries below [`QUERY_FLOOR`]
+    /// are set to zero, so that the sparse distance of
+    /// [`BeliefKnn::nearest`] skips them. Dropping an entry q changes a
+    /// squared distance by at most 2q, so every distance moves by at most
+    /// 2·10⁻¹²·|S| in all: only near-exact ties can change.
+    fn reconstructed_query(&self, x: &[f64]) -> Vec<f64> {
+        let mut belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
+        belief
+            .iter_mut()
+            .filter(|q| q.abs() < QUERY_FLOOR)
+            .for_each(|q| *q = 0.0);
+        belief
+    }
+
     /// The k nearest support points to `belief`, nearest first.
     fn nearest(&self, belief: &[f64]) -> Vec<usize> {
         let own = dot(belief, belief);
@@ -191,13 +210,13 @@ impl Averager for BeliefKnn {
     fn weights(&self, x: &[f64], out: &mut Vec<(usize, f64)>) {
         out.clear();
         assert_eq!(x.len(), self.dim, "query point of the wrong length");
-        let belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
+        let belief = self.reconstructed_query(x);
         let w = 1.0 / self.k as f64;
         out.extend(self.nearest(&belief).into_iter().map(|i| (i, w)));
     }
 
     fn nearest_point(&self, x: &[f64]) -> usize {
-        let belief = (self.reconstruct)(x).expect("reconstruction of finite coordinates");
+        let belief = self.reconstructed_query(x);
         self.nearest(&belief)[0]
     }
 }
