@@ -145,8 +145,8 @@ pub struct SolveArgs {
     /// Refuse settings whose estimated memory exceeds this many GiB.
     #[arg(long, default_value_t = crate::memory::DEFAULT_MAX_MEMORY_GB)]
     pub max_memory_gb: f64,
-    /// End every episode at a reset (as published Hallway numbers do)
-    /// instead of going on from b₀: the model's resets are sent to an
+    /// End every episode at a reset instead of going on as the file says
+    /// (through the reset row to b₀, observing): the model's resets are sent to an
     /// added absorbing zero-reward state (`episode-end`), for planning and
     /// evaluation alike. With γ = 1 episodes end at a reset anyway.
     #[arg(long)]
