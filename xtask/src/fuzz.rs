@@ -5,7 +5,8 @@
 //! Seeds are made at run time under `fuzz/seeds/` (ignored by git): the
 //! `.pomdp` files of `../shared/data/pomdp` (when present) and `fixtures/`,
 //! the same models gzip-compressed and saved as `.bcpomdp`, and small E-PCA
-//! and PCA models fitted here. Each run's libFuzzer log is kept in
+//! and PCA models fitted here, small CSV tables of distributions, and the
+//! shared CARMEN maps gzip-compressed. Each run's libFuzzer log is kept in
 //! `fuzz/logs/<target>.log` and one line per run is appended to
 //! `fuzz/logs/runs.csv`; a crash, hang or out-of-memory input is left in
 //! `fuzz/artifacts/<target>/` and fails the command.
@@ -19,7 +20,14 @@ use epca::{Distributions, Epca, Gaussian, Pca};
 use pomdp_model::{format, saved};
 
 /// The fuzz targets, in the order they run.
-pub const TARGETS: [&str; 4] = ["pomdp_text", "pomdp_gzip", "saved_model", "epca_model"];
+pub const TARGETS: [&str; 6] = [
+    "pomdp_text",
+    "pomdp_gzip",
+    "saved_model",
+    "epca_model",
+    "compress_csv",
+    "carmen_map",
+];
 
 /// Seeds larger than this are left out (they would slow every execution).
 const MAX_SEED_BYTES: u64 = 256 << 10;
@@ -113,9 +121,25 @@ fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<S
         "-print_final_stats=1".to_owned(),
         format!("-artifact_prefix={}/", artifacts.display()),
     ];
-    if target == "pomdp_text" {
-        libfuzzer.push(format!("-dict={}", fuzz.join("dict/pomdp.dict").display()));
+    let dict = match target {
+        "pomdp_text" => Some("pomdp.dict"),
+        "compress_csv" => Some("csv.dict"),
+        "carmen_map" => Some("carmen.dict"),
+        _ => None,
+    };
+    if let Some(dict) = dict {
+        libfuzzer.push(format!("-dict={}", fuzz.join("dict").join(dict).display()));
     }
+    // Built first at normal priority (a niced build of faer's kernels took
+    // over 40 minutes on the shared machine); only the fuzzing is niced.
+    let built = Command::new("cargo")
+        .args(["+nightly", "fuzz", "build", "--sanitizer", "none"])
+        .arg("--fuzz-dir")
+        .arg(fuzz)
+        .arg(target)
+        .status()
+        .context("cannot run cargo fuzz build")?;
+    ensure!(built.success(), "cargo fuzz build {target} failed");
     // libFuzzer writes the job's output to fuzz-0.log in the working folder.
     let status = Command::new("nice")
         .args([
@@ -193,8 +217,11 @@ fn make_seeds(root: &Path, target: &str, dir: &Path) -> Result<usize> {
         fs::remove_dir_all(dir)?;
     }
     fs::create_dir_all(dir)?;
-    if target == "epca_model" {
-        return epca_seeds(dir);
+    match target {
+        "epca_model" => return epca_seeds(dir),
+        "compress_csv" => return csv_seeds(dir),
+        "carmen_map" => return map_seeds(root, dir),
+        _ => {}
     }
     let mut n = 0;
     for path in pomdp_sources(root)? {
@@ -273,4 +300,58 @@ fn epca_seeds(dir: &Path) -> Result<usize> {
     let pca = Pca::params(2).fit(data)?;
     save("pca.model", &|b| Ok(pca.save(b)?))?;
     Ok(4)
+}
+
+/// Small tables of distributions in the layouts `compress` recognises: one
+/// per column, with a header and labels, one per row, with comments and a
+/// byte-order mark.
+fn csv_seeds(dir: &Path) -> Result<usize> {
+    let seeds = [
+        ("columns.csv", "0.5,0.25,1\n0.5,0.75,0\n"),
+        (
+            "labelled.csv",
+            "state,b0,b1\ns0,0.1,0.3\ns1,0.2,0.3\ns2,0.7,0.4\n",
+        ),
+        ("rows.csv", "# one per row\n0.2,0.8\n\n1e-300,1\n"),
+        ("bom.csv", "\u{feff}1,2,3\n4,5,6\n"),
+    ];
+    for (name, text) in seeds {
+        fs::write(dir.join(name), text)?;
+    }
+    Ok(seeds.len())
+}
+
+/// The shared CARMEN maps gzip-compressed (when present and at most
+/// [`MAX_SEED_BYTES`] compressed; libFuzzer's inputs are capped at 64 KiB,
+/// so only the smaller ones seed whole), and a small text map.
+fn map_seeds(root: &Path, dir: &Path) -> Result<usize> {
+    use std::io::Write;
+    let mut n = 0;
+    let shared = root.join("../shared/data/maps");
+    match fs::read_dir(&shared) {
+        Ok(entries) => {
+            let mut paths: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "map"))
+                .collect();
+            paths.sort();
+            for path in paths {
+                let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+                gz.write_all(&fs::read(&path)?)?;
+                let bytes = gz.finish()?;
+                if bytes.len() as u64 <= MAX_SEED_BYTES {
+                    let name = path.file_name().unwrap_or_default().to_string_lossy();
+                    fs::write(dir.join(format!("{name}.gz")), bytes)?;
+                    n += 1;
+                }
+            }
+        }
+        Err(_) => println!("   (no seeds from {}: not found)", shared.display()),
+    }
+    fs::write(
+        dir.join("small-text.map"),
+        "beliefcomp-map 1\nresolution 0.5\nsize 4 3\nplace start 0.5 0.5\n\
+         place goal 1.5 1.0 1.57\ngrid\n####\n#..?\n####\n",
+    )?;
+    Ok(n + 1)
 }

@@ -1,0 +1,28 @@
+//! The map readers of `scenarios::maps` on arbitrary bytes: the CARMEN
+//! `.map` reader (plain or gzip) and the project's text maps; seeds: the
+//! shared CARMEN maps gzip-compressed and the fixture maps, made at run
+//! time; dictionary `dict/carmen.dict`. A map that reads has as many cells
+//! as width × height, each an occupancy in [0, 1] or unknown, and a text
+//! map that reads writes back to the same map.
+#![no_main]
+
+use scenarios::maps::{OccupancyMap, parse_carmen, parse_text_map, to_text_map};
+
+fn check(map: &OccupancyMap) {
+    assert_eq!(map.cells().len(), map.width() * map.height());
+    assert!(map.resolution().is_finite() && map.resolution() > 0.0);
+    assert!(map.cells().iter().all(|v| v.is_finite()), "a non-finite cell");
+}
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    if let Ok(map) = parse_carmen(data) {
+        check(&map);
+    }
+    if let Ok(text) = std::str::from_utf8(data)
+        && let Ok(map) = parse_text_map(text)
+    {
+        check(&map);
+        let back = parse_text_map(&to_text_map(&map)).expect("a written text map reads back");
+        assert_eq!(back.cells(), map.cells(), "text map round trip");
+    }
+});
