@@ -46,19 +46,24 @@ fn model(robot: f64) -> PeopleFinding {
     PeopleFinding::new(&small_map(), config(robot)).unwrap()
 }
 
-#[test]
-fn the_fixture_parses_and_builds_on_the_shared_map() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let text = std::fs::read_to_string(root.join("fixtures/people.toml")).unwrap();
-    let config = PeopleConfig::from_toml(&text).unwrap();
+fn map_for(root: &std::path::Path) -> OccupancyMap {
     let path = root.join("../shared/data/maps/thickwean.map");
     let path = if path.exists() {
         path
     } else {
         root.join("fixtures/wean-like.map")
     };
-    let map = scenarios::maps::read_map(&path).unwrap();
-    let m = PeopleFinding::new(&map, config).unwrap();
+    scenarios::maps::read_map(&path).unwrap()
+}
+
+#[test]
+fn the_fixture_parses_and_builds_on_the_shared_map() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("fixtures/people.toml")).unwrap();
+    let settings = scenarios::people::PeopleExperiment::from_toml(&text).unwrap();
+    let config = settings.problem.clone();
+    assert!(PeopleFinding::new(&map_for(&root), settings.quick().problem).is_ok());
+    let m = PeopleFinding::new(&map_for(&root), config).unwrap();
     assert!(m.n_cells() > 1000, "{} person cells", m.n_cells());
     assert!(m.layout().nodes().len() > 50);
     let unseen = (0..m.n_cells())
