@@ -202,6 +202,13 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     } else {
         model
     };
+    if model.n_states() < 2 {
+        bail!(
+            "{} has one state: every belief is the same point mass, so there is nothing to \
+             compress or plan",
+            args.file.display()
+        );
+    }
     // Before collecting: the sizes that do not depend on the bases chosen
     // (the grid's weights are counted for one basis, a lower bound).
     let known_bases = match args.compressor {

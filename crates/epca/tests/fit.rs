@@ -464,3 +464,44 @@ fn a_warm_start_from_one_basis_fewer_never_ends_above_it() {
         })
     ));
 }
+
+#[test]
+fn one_state_and_one_belief_give_a_result_or_an_error_never_nan() {
+    // |S| = 1 (every belief is the point mass 1), and a single belief of
+    // a larger space: fits give finite bases or refuse the bases count.
+    let cases: [(&str, Vec<f64>, usize); 3] = [
+        ("one state, five beliefs", vec![1.0; 5], 1),
+        ("one belief", vec![0.2, 0.3, 0.5], 3),
+        ("one point mass", vec![0.0, 1.0, 0.0, 0.0], 4),
+    ];
+    for (name, data, d) in cases {
+        let dist = Distributions::new(&data, d).unwrap();
+        for normalized in [false, true] {
+            match Epca::params(1)
+                .normalized(normalized)
+                .max_iterations(40)
+                .fit(dist)
+            {
+                Ok(m) => {
+                    assert!(
+                        m.basis()
+                            .iter()
+                            .chain(m.coordinates())
+                            .all(|v| v.is_finite()),
+                        "{name}"
+                    );
+                    let r = m.reconstruct(&m.coordinates()[..1]).unwrap();
+                    assert!(r.iter().all(|v| v.is_finite()), "{name}: {r:?}");
+                }
+                Err(e) => assert!(matches!(e, EpcaError::TooManyBases { .. }), "{name}: {e}"),
+            }
+        }
+        match Pca::params(1).fit(dist) {
+            Ok(p) => {
+                let e = reconstruction_errors(&p, dist, Some(p.coordinates())).unwrap();
+                assert!(e.kl.mean.is_finite() && e.l2.mean.is_finite(), "{name}");
+            }
+            Err(e) => assert!(matches!(e, EpcaError::TooManyBases { .. }), "{name}: {e}"),
+        }
+    }
+}
