@@ -72,6 +72,7 @@ pub struct BeliefMdp<'a, M: GenerativeModel, C> {
     initial_visible: M::Visible,
     initial_coordinates: Vec<f64>,
     absorbing: Vec<bool>,
+    observation_floor: f64,
 }
 
 impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
@@ -96,6 +97,7 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
             initial_visible,
             initial_coordinates: Vec::new(),
             absorbing: Vec::new(),
+            observation_floor: 0.0,
         };
         mdp.initial_coordinates = mdp.compress(&b0, None)?;
         Ok(mdp)
@@ -122,6 +124,27 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
             });
         }
         self.absorbing = absorbing;
+        Ok(self)
+    }
+
+    /// Drops the observations whose probability `p(z|b_a)` is below
+    /// `floor` times the total (default 0: none) and renormalises the rest,
+    /// so a successor list holds at most 1/`floor` posteriors. A
+    /// reconstructed belief (eq. 28) is positive on every state, so every
+    /// observation has some probability and each would be projected; the
+    /// dropped ones carry at most `floor · |Z|` of the mass in all. The most
+    /// likely observation is always kept.
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::InvalidParameter`] unless 0 ≤ `floor` < 1.
+    pub fn with_observation_floor(mut self, floor: f64) -> Result<Self, BeliefMdpError> {
+        if !(0.0..1.0).contains(&floor) {
+            return Err(BeliefMdpError::InvalidParameter {
+                name: "observation_floor",
+                reason: format!("must lie in [0, 1), got {floor}"),
+            });
+        }
+        self.observation_floor = floor;
         Ok(self)
     }
 
@@ -356,12 +379,19 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
             .iter()
             .filter(|p| p.is_finite() && **p >= f64::MIN_POSITIVE)
             .sum();
+        // The observation floor never drops the most likely observation.
+        let floor = self.observation_floor * total;
+        let most_likely = likelihoods
+            .iter()
+            .copied()
+            .filter(|p| p.is_finite())
+            .fold(0.0, f64::max);
         let first = out.len();
         let mut kept = 0.0;
         for (z, &p) in likelihoods.iter().enumerate() {
             // Subnormal likelihoods count as zero: normalising by them
             // overflows (1/p = ∞) and would turn the posterior into NaN.
-            if !(p >= f64::MIN_POSITIVE && p.is_finite()) {
+            if !(p >= f64::MIN_POSITIVE && p.is_finite()) || (p < floor && p < most_likely) {
                 continue;
             }
             let posterior = match filter::update(model, &next_visible, &predicted, action, z) {

@@ -41,6 +41,10 @@ pub const TRIAL_FRACTION: f64 = 0.5;
 pub struct PerseusParams {
     /// Steps of random exploration that collect the belief set (default 1,000).
     pub belief_steps: usize,
+    /// Beliefs added to the set after b₀ and the random ones (default none),
+    /// e.g. those a heuristic controller meets, where random exploration
+    /// seldom goes. Each must be a distribution over the model's states.
+    pub extra_beliefs: Vec<Vec<f64>>,
     /// Seed of the ChaCha8 stream for exploration and backup order (default 0).
     pub seed: u64,
     /// Iteration cap (default 100): the deterministic stop.
@@ -64,6 +68,7 @@ impl Default for PerseusParams {
     fn default() -> Self {
         Self {
             belief_steps: 1000,
+            extra_beliefs: Vec::new(),
             seed: 0,
             max_iterations: 100,
             target_gap: None,
@@ -209,11 +214,29 @@ pub fn solve_with_progress(
     let start = Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let (fib, _) = fast_informed_q(pomdp, &params.bounds)?;
+    let mut beliefs = collect(pomdp, params.belief_steps, &mut rng)?;
+    for (k, b) in params.extra_beliefs.iter().enumerate() {
+        let total: f64 = b.iter().sum();
+        if b.len() != pomdp.n_states()
+            || b.iter().any(|p| !(p.is_finite() && *p >= 0.0))
+            || (total - 1.0).abs() > 1e-6
+        {
+            return Err(PbviError::InvalidParameter {
+                name: "extra_beliefs",
+                reason: format!(
+                    "belief {k} is not a distribution over the {} states (length {}, sum {total})",
+                    pomdp.n_states(),
+                    b.len()
+                ),
+            });
+        }
+        beliefs.insert(Belief::new(b.clone()));
+    }
     let mut state = State {
         pomdp,
         lower: blind_lower_bound(pomdp, &params.bounds)?,
         upper: SawtoothBound::new(fib),
-        beliefs: collect(pomdp, params.belief_steps, &mut rng)?,
+        beliefs,
         upper_points: BeliefPoints::default(),
         lower_backups: 0,
         upper_backups: 0,

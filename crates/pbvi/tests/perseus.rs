@@ -255,3 +255,32 @@ fn the_absorbing_form_values_the_episode_like_the_undiscounted_model() {
         })
     ));
 }
+
+#[test]
+fn extra_beliefs_join_the_set_and_bad_ones_are_refused_by_name() {
+    let model = tiger(0.95);
+    let params = PerseusParams {
+        max_iterations: 3,
+        belief_steps: 0,
+        extra_beliefs: vec![vec![0.85, 0.15], vec![0.15, 0.85]],
+        ..Default::default()
+    };
+    let (_, info) = solve(&model, &params).unwrap();
+    // b₀ and the two extra beliefs (the upper-bound trials may add more).
+    assert!(info.history[0].n_beliefs >= 3, "{:?}", info.history[0]);
+    for bad in [vec![0.5], vec![0.7, 0.7], vec![f64::NAN, 1.0]] {
+        let params = PerseusParams {
+            extra_beliefs: vec![bad.clone()],
+            ..Default::default()
+        };
+        match solve(&model, &params) {
+            Err(pbvi::PbviError::InvalidParameter { name, .. }) => {
+                assert_eq!(name, "extra_beliefs", "{bad:?}")
+            }
+            other => panic!(
+                "{bad:?}: expected InvalidParameter, got {:?}",
+                other.map(|_| ())
+            ),
+        }
+    }
+}

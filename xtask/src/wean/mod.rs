@@ -2,6 +2,7 @@
 //! beliefs on the Wean Hall map) and Figures 16-17 (policies on the
 //! corridor), their CSVs, both models as `.pomdp` files, and `report.md`.
 
+mod baseline;
 mod figures;
 mod report;
 
@@ -53,6 +54,7 @@ struct Seeds {
     policy_beliefs: u64,
     policy_epca: u64,
     trials: u64,
+    perseus: u64,
 }
 
 impl Seeds {
@@ -63,6 +65,7 @@ impl Seeds {
             policy_beliefs: seed.wrapping_add(2),
             policy_epca: seed.wrapping_add(3),
             trials: seed.wrapping_add(4),
+            perseus: seed.wrapping_add(5),
         }
     }
 }
@@ -281,10 +284,11 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         },
     )?;
     let t = Instant::now();
-    let bar = progress::bar("policies", 3);
+    let bar = progress::bar("policies", 4);
     let eval_inputs = (
         &pbeliefs_fp,
         p.grid_points,
+        p.observation_floor,
         p.trials,
         p.horizon,
         seeds.trials,
@@ -336,6 +340,21 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 evaluate_corridor_heuristic(&corridor, "ml", p, seeds.trials)?,
                 evaluate_corridor_heuristic(&corridor, "qmdp", p, seeds.trials)?,
             ])
+        })?,
+    );
+    bar.set_message("perseus");
+    let b = &settings.baseline;
+    let fp = stages.fingerprint("perseus", &(&eval_inputs, b, seeds.perseus))?;
+    policy.extend(
+        stages.cached_policy(out, "perseus", &fp, &mut all_resumed, || {
+            let trials = (p.trials, p.horizon, seeds.trials);
+            Ok(vec![baseline::perseus(
+                &corridor,
+                b,
+                &training,
+                seeds.perseus,
+                trials,
+            )?])
         })?,
     );
     bar.finish_and_clear();

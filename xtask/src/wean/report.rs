@@ -133,11 +133,17 @@ fn figure12(w: &mut String, m: &Measured) {
 }
 
 fn row(w: &mut String, e: &CorridorEvaluation) {
+    let value = match (e.planned_value, e.upper_bound) {
+        (Some(lb), Some(ub)) => format!("LB {lb:.1}, UB {ub:.1}"),
+        (Some(v), None) => format!("{v:.1}"),
+        _ => String::new(),
+    };
     let _ = writeln!(
         w,
-        "| {} | {} | {:.1} | [{:.1}, {:.1}] | {:.1}% | {:.1}% | {:.1}% | {:.1} |",
+        "| {} | {} | {} | {:.1} | [{:.1}, {:.1}] | {:.1}% | {:.1}% | {:.1}% | {:.1} | {value} |",
         e.controller,
         e.bases.map(|b| b.to_string()).unwrap_or_default(),
+        e.trials.len(),
         e.mean_reward,
         e.ci95.0,
         e.ci95.1,
@@ -176,12 +182,32 @@ fn figures16_17(w: &mut String, m: &Measured) {
     );
     let _ = writeln!(
         w,
-        "| controller | bases | mean reward | 95% CI | at goal | wrong place | never declared | mean motions |\n|---|---|---|---|---|---|---|---|"
+        "| controller | bases | trials | mean reward | 95% CI | at goal | wrong place | never declared | mean motions | value at b₀ (planned; Perseus: bounds) |\n|---|---|---|---|---|---|---|---|---|---|"
     );
     for e in &m.policy {
         row(w, e);
     }
     let find = |name: &str| m.policy.iter().find(|e| e.controller == name);
+    if let Some(b) = find("perseus") {
+        let _ = writeln!(
+            w,
+            "\nPoint-based baseline (Perseus, issue 15) on the same model and trials: {}; \
+             budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}. With γ = 1 \
+             `at_goal` ends the episode for Perseus as it ends a trial, so its bounds and the \
+             achieved rewards measure the same return. Planning took {:.0} s, its trials {:.0} s.",
+            b.note.as_deref().unwrap_or(""),
+            m.settings.baseline.max_iterations,
+            m.settings.baseline.time_limit,
+            m.settings.baseline.belief_steps,
+            if m.settings.baseline.training_beliefs {
+                " and E-PCA's training beliefs"
+            } else {
+                ""
+            },
+            b.seconds.map_or(0.0, |s| s.0),
+            b.seconds.map_or(0.0, |s| s.1),
+        );
+    }
     let _ = writeln!(w, "\n| the paper says | measured |\n|---|---|");
     if let Some(ml) = find("ml") {
         let _ = writeln!(
@@ -234,13 +260,30 @@ fn figures16_17(w: &mut String, m: &Measured) {
                 t.reached_after_passing(nav.goal(), margin, far_end, 5)
             })
             .count();
+        let door = nav.nearest_position(p.lab_door[0], p.lab_door[1]);
+        let to_door = epca
+            .trials
+            .iter()
+            .filter(|t| t.reached_after_passing(nav.goal(), margin, door, 5))
+            .count();
+        let returned = epca
+            .trials
+            .iter()
+            .filter(|t| {
+                t.ending == Ending::Goal && t.reached_after_passing(nav.goal(), margin, door, 5)
+            })
+            .count();
         let n = epca.trials.len() as f64;
         let _ = writeln!(
             w,
             "| the E-PCA robot drives past the goal (to the lab door) to learn its orientation \
              before returning | {:.1}% of E-PCA trials pass the goal by at least 1 m; {:.1}% \
-             pass it and reach within 1 m of the corridor's far end |",
+             pass it and come within 1 m of the lab door (position {door}); {:.1}% do that and \
+             then declare at the goal; {:.1}% pass it and reach within 1 m of the corridor's \
+             far end |",
             100.0 * passed as f64 / n,
+            100.0 * to_door as f64 / n,
+            100.0 * returned as f64 / n,
             100.0 * to_end as f64 / n
         );
         let k = shown_trial(nav, epca);

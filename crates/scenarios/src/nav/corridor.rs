@@ -302,6 +302,11 @@ impl CorridorNavigation {
         )
     }
 
+    /// The position whose cell centre is nearest (x, y) metres.
+    pub fn nearest_position(&self, x: f64, y: f64) -> usize {
+        nearest(&self.layout.map, &self.layout.positions, x, y)
+    }
+
     /// The goal position.
     pub fn goal(&self) -> usize {
         self.layout.goal

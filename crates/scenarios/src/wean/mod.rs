@@ -11,4 +11,4 @@ pub use policy::{
     SupportMetric, collect_corridor_beliefs, corridor_mdp, evaluate_corridor_compressed,
     evaluate_corridor_heuristic, run_corridor_trials,
 };
-pub use settings::{WeanCompression, WeanExperiment, WeanPolicy, WeanQuick};
+pub use settings::{WeanBaseline, WeanCompression, WeanExperiment, WeanPolicy, WeanQuick};

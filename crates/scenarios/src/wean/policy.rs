@@ -218,6 +218,12 @@ pub struct CorridorEvaluation {
     /// The point-based baseline's upper bound at b₀.
     #[serde(default)]
     pub upper_bound: Option<f64>,
+    /// How the plan was made, in words (the baseline's budget and stop).
+    #[serde(default)]
+    pub note: Option<String>,
+    /// Wall-clock seconds of planning and of the trials.
+    #[serde(default)]
+    pub seconds: Option<(f64, f64)>,
 }
 
 impl CorridorEvaluation {
@@ -242,6 +248,8 @@ impl CorridorEvaluation {
             compression_failures: None,
             planned_value: None,
             upper_bound: None,
+            note: None,
+            seconds: None,
         }
     }
 
@@ -418,7 +426,8 @@ pub fn evaluate_corridor_compressed<C: Compressor + Clone + 'static>(
     settings: &WeanPolicy,
     seed: u64,
 ) -> Result<Vec<CorridorEvaluation>, ScenarioError> {
-    let mdp = BeliefMdp::new(nav.pomdp(), compressor)?;
+    let mdp = BeliefMdp::new(nav.pomdp(), compressor)?
+        .with_observation_floor(settings.observation_floor)?;
     let coordinates = compress_beliefs(compressor, training)?;
     let plan_params = PlanParams::new(SupportKind::Training, settings.grid_points).check()?;
     let mut averager = support_averager(&coordinates, mdp.initial_coordinates(), &plan_params)?;

@@ -39,6 +39,9 @@ pub struct WeanPolicy {
     pub bases: usize,
     /// At most this many support points.
     pub grid_points: usize,
+    /// Observations less likely than this share of the total are not
+    /// followed ([`belief_mdp::BeliefMdp::with_observation_floor`]).
+    pub observation_floor: f64,
     /// Trials per controller (the paper: 1,000).
     pub trials: usize,
     /// Trials of the Table-2 controllers: the first this many of the same
@@ -47,8 +50,27 @@ pub struct WeanPolicy {
     pub table2_trials: usize,
     /// Steps per trial at most (a trial ends at `at_goal`).
     pub horizon: usize,
+    /// The lab door (metres), for the report's count of trials that pass
+    /// the goal to it (Figure 16's behaviour).
+    pub lab_door: [f64; 2],
     /// E-PCA fitting.
     pub epca: EpcaSettings,
+}
+
+/// The point-based baseline (Perseus, crate `pbvi`) on the corridor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeanBaseline {
+    /// Iteration cap (the deterministic stop).
+    pub max_iterations: usize,
+    /// Wall-clock budget in seconds (a cap; the run stops after the first
+    /// iteration past it, so the result then depends on the machine).
+    pub time_limit: f64,
+    /// Random-exploration steps that collect its belief set.
+    pub belief_steps: usize,
+    /// Whether E-PCA's training beliefs join its belief set (random
+    /// exploration declares a third of the time and never nears the goal).
+    pub training_beliefs: bool,
 }
 
 /// What `--quick` changes.
@@ -71,6 +93,8 @@ pub struct WeanQuick {
     pub table2_trials: usize,
     /// Steps per trial at most.
     pub horizon: usize,
+    /// Perseus's iteration cap.
+    pub baseline_iterations: usize,
 }
 
 /// Everything `cargo xtask reproduce wean` reads.
@@ -85,6 +109,8 @@ pub struct WeanExperiment {
     pub corridor: CorridorConfig,
     /// Figures 16-17's experiment.
     pub policy: WeanPolicy,
+    /// The Perseus row of Figure 17's table.
+    pub baseline: WeanBaseline,
     /// The `--quick` overrides.
     pub quick: WeanQuick,
 }
@@ -110,6 +136,7 @@ impl WeanExperiment {
         s.policy.trials = q.trials;
         s.policy.table2_trials = q.table2_trials;
         s.policy.horizon = q.horizon;
+        s.baseline.max_iterations = q.baseline_iterations;
         s
     }
 
@@ -184,6 +211,23 @@ impl WeanExperiment {
         {
             return bad(
                 "[policy] horizon, collect_horizon and grid_points must be at least 1".into(),
+            );
+        }
+        if !(0.0..1.0).contains(&p.observation_floor) {
+            return bad(format!(
+                "[policy] observation_floor = {} must lie in [0, 1)",
+                p.observation_floor
+            ));
+        }
+        let b = &self.baseline;
+        if b.max_iterations == 0
+            || self.quick.baseline_iterations == 0
+            || !(b.time_limit.is_finite() && b.time_limit > 0.0)
+        {
+            return bad(
+                "[baseline] max_iterations (and [quick] baseline_iterations) must be >= 1 and \
+                 time_limit a positive number of seconds"
+                    .into(),
             );
         }
         if self.quick.compression_beliefs < 2 || self.quick.epca_iterations == 0 {

@@ -1,0 +1,59 @@
+//! The point-based baseline of issue 15 on the corridor: Perseus (crate
+//! `pbvi`) on the same model, its greedy policy (argmax α·b) run over the
+//! same seeded trials as every other controller. With γ = 1, `at_goal`
+//! resets the model and Perseus ends the episode there
+//! (`pbvi::ends_episode`), exactly as a corridor trial ends at `at_goal`, so
+//! its bounds at b₀ and the achieved mean reward measure the same thing.
+
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use belief_filter::BeliefSet;
+use pbvi::PerseusParams;
+use scenarios::nav::CorridorNavigation;
+use scenarios::wean::{CorridorEvaluation, WeanBaseline, run_corridor_trials};
+
+/// Solves the corridor with Perseus within the budget of `settings`
+/// (belief set: b₀, `belief_steps` random steps from stream `seed`, and
+/// `training` when `settings.training_beliefs`), then runs `trials` trials
+/// of at most `horizon` steps seeded by `trial_seed`. The row is named
+/// `perseus`; `planned_value` holds LB(b₀), `upper_bound` UB(b₀) and
+/// `note` the iterations, stop and size.
+pub fn perseus(
+    nav: &CorridorNavigation,
+    settings: &WeanBaseline,
+    training: &BeliefSet,
+    seed: u64,
+    (trials, horizon, trial_seed): (usize, usize, u64),
+) -> Result<CorridorEvaluation> {
+    let start = Instant::now();
+    let extra_beliefs = if settings.training_beliefs {
+        (0..training.len())
+            .map(|j| training.belief(j).to_vec())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let params = PerseusParams {
+        belief_steps: settings.belief_steps,
+        extra_beliefs,
+        seed,
+        max_iterations: settings.max_iterations,
+        time_limit: Some(Duration::from_secs_f64(settings.time_limit)),
+        ..Default::default()
+    };
+    let (solution, info) = pbvi::solve(nav.pomdp(), &params)?;
+    let plan_seconds = start.elapsed().as_secs_f64();
+    let policy = solution.policy();
+    let runs = run_corridor_trials(nav, || policy.clone(), trials, horizon, trial_seed)?;
+    let mut e = CorridorEvaluation::new("perseus", None, runs);
+    let last = info.last();
+    e.planned_value = Some(last.lower);
+    e.upper_bound = Some(last.upper);
+    e.note = Some(format!(
+        "{} iterations ({}), {} alpha vectors, {} belief points, {:.0} s",
+        last.iteration, info.stop, last.n_alpha, last.n_beliefs, last.seconds
+    ));
+    e.seconds = Some((plan_seconds, start.elapsed().as_secs_f64() - plan_seconds));
+    Ok(e)
+}
