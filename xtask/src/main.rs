@@ -6,6 +6,7 @@
 mod benchmarks;
 mod files;
 mod fuzz;
+mod people;
 mod plot;
 mod progress;
 mod stage;
@@ -72,7 +73,7 @@ struct ReproduceArgs {
     /// Settings file (default: fixtures/SCENARIO.toml in the workspace).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Map file, CARMEN or the project's text format (wean only; default:
+    /// Map file, CARMEN or the project's text format (wean and people; default:
     /// ../shared/data/maps/thickwean.map when present, else fixtures/wean-like.map).
     #[arg(long)]
     map: Option<PathBuf>,
@@ -101,6 +102,7 @@ fn main() -> Result<()> {
             let name = match args.scenario {
                 Scenario::Toy => "toy",
                 Scenario::Wean => "wean",
+                Scenario::People => "people",
                 other => bail!(
                     "`reproduce {}` is not implemented yet; only `toy` and `wean` are",
                     format!("{other:?}").to_lowercase()
@@ -110,6 +112,17 @@ fn main() -> Result<()> {
             let config = args
                 .config
                 .unwrap_or_else(|| root.join("fixtures").join(format!("{name}.toml")));
+            if args.scenario == Scenario::People {
+                return people::reproduce(&people::Options {
+                    out,
+                    config,
+                    map: args.map,
+                    root,
+                    seed: args.seed,
+                    quick: args.quick,
+                    fresh: args.fresh,
+                });
+            }
             if args.scenario == Scenario::Wean {
                 return wean::reproduce(&wean::Options {
                     out,

@@ -79,12 +79,12 @@ pub struct MapChoice {
 }
 
 /// The map named by `--map`, else the shared thickwean.map, else the fixture.
-fn choose_map(opts: &Options) -> Result<(MapChoice, OccupancyMap)> {
-    let shared = opts.root.join("../shared/data/maps/thickwean.map");
-    let (path, source) = match &opts.map {
+pub(crate) fn choose_map(root: &Path, map: Option<&PathBuf>) -> Result<(MapChoice, OccupancyMap)> {
+    let shared = root.join("../shared/data/maps/thickwean.map");
+    let (path, source) = match map {
         Some(p) => (p.clone(), "--map"),
         None if shared.exists() => (shared, "shared"),
-        None => (opts.root.join("fixtures/wean-like.map"), "fixture"),
+        None => (root.join("fixtures/wean-like.map"), "fixture"),
     };
     let bytes =
         fs::read(&path).with_context(|| format!("cannot read the map {}", path.display()))?;
@@ -141,7 +141,7 @@ pub struct Measured {
 /// Runs (or resumes) every stage and writes all outputs into `opts.out`.
 pub fn reproduce(opts: &Options) -> Result<()> {
     let start = Instant::now();
-    let (map_choice, map) = choose_map(opts)?;
+    let (map_choice, map) = choose_map(&opts.root, opts.map.as_ref())?;
     eprintln!(
         "wean: map {} ({}; {} x {} cells of {} m)",
         map_choice.path.display(),
@@ -386,7 +386,7 @@ fn column<M: FittedModel>(model: &M, j: usize) -> &[f64] {
 
 /// A PCA reconstruction made displayable as the KL of footnote 4 sees it:
 /// shifted non-negative, floored at 1e-12, renormalised.
-fn pca_for_display(r: &[f64]) -> Vec<f64> {
+pub(crate) fn pca_for_display(r: &[f64]) -> Vec<f64> {
     let min = r.iter().copied().fold(0.0, f64::min);
     let shifted: Vec<f64> = r.iter().map(|v| (v - min).max(1e-12)).collect();
     let total: f64 = shifted.iter().sum();

@@ -1,0 +1,565 @@
+//! `cargo xtask reproduce people`: the people-finding problem of section 7
+//! (Figures 19-22) and the fit times of section 8 (Figure 23): CSVs,
+//! figures and `report.md`. docs/people.md describes the problem.
+
+mod figures;
+mod report;
+
+use std::fs;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use belief_filter::{BeliefSet, Controller, GenerativeModel, filter};
+use belief_mdp::support::compress_beliefs;
+use belief_mdp::{BeliefMdp, EvaluationParams, VisibleBeliefMdp, trial_rng};
+use epca::{Compressor, ErrorRow, FittedModel};
+use scenarios::maps::OccupancyMap;
+use scenarios::people::{
+    Closest, Densest, MostLikely, PeopleExperiment, PeopleFinding, TimeToFind,
+    collect_people_beliefs, compressed_time_to_find, fully_observed_time, plan_people,
+    time_to_find,
+};
+use scenarios::toy::{error_row, fit_epca, fit_pca};
+use serde::{Deserialize, Serialize};
+
+use crate::files::{read_beliefs, write_atomic, write_beliefs, write_csv};
+use crate::progress;
+use crate::stage::{CodeFingerprint, Stages};
+use crate::wean::{MapChoice, choose_map, read_error_rows};
+
+/// What the command line asked for.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Output folder.
+    pub out: PathBuf,
+    /// The settings file.
+    pub config: PathBuf,
+    /// A map file (`None`: the shared thickwean.map if present, else the fixture).
+    pub map: Option<PathBuf>,
+    /// The workspace root.
+    pub root: PathBuf,
+    /// Master seed.
+    pub seed: u64,
+    /// CI size.
+    pub quick: bool,
+    /// Recompute every stage.
+    pub fresh: bool,
+}
+
+/// One row of `fit-time.csv`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FitTime {
+    /// `epca` or `pca`.
+    pub method: String,
+    /// Dimension of the beliefs fitted.
+    pub states: usize,
+    /// Bases fitted.
+    pub bases: usize,
+    /// Wall-clock seconds of the fit.
+    pub seconds: f64,
+}
+
+/// One step of a recorded trajectory (Figures 20-21).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Frame {
+    /// The robot pose.
+    pub pose: usize,
+    /// The person's true hidden state (`found` once found).
+    pub person: usize,
+    /// The belief the controller acted on.
+    pub belief: Vec<f64>,
+}
+
+/// Everything the figures and the report are drawn from.
+pub struct Measured {
+    /// Settings used (quick applied).
+    pub settings: PeopleExperiment,
+    /// `--quick`.
+    pub quick: bool,
+    /// Master seed.
+    pub seed: u64,
+    /// The map and its provenance.
+    pub map_choice: MapChoice,
+    /// The problem.
+    pub model: PeopleFinding,
+    /// The sample beliefs.
+    pub beliefs: BeliefSet,
+    /// `compression.csv`.
+    pub compression: Vec<ErrorRow>,
+    /// Figure 19: belief index, PCA and E-PCA reconstructions.
+    pub example: (usize, Vec<f64>, Vec<f64>),
+    /// `policy.csv`, in order.
+    pub policy: Vec<TimeToFind>,
+    /// `fit-time.csv`.
+    pub fit_times: Vec<FitTime>,
+    /// Figures 20 and 21: the MDP heuristic's and the E-PCA controller's trajectory.
+    pub trajectories: (Vec<Frame>, Vec<Frame>),
+    /// Support points and plan build seconds per compressed controller.
+    pub plans: Vec<(String, usize, f64)>,
+    /// (stage, seconds, resumed).
+    pub timings: Vec<(String, f64, bool)>,
+}
+
+/// Plan values and build statistics of a compressed controller.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct SavedPlan {
+    values: Vec<f64>,
+    points: usize,
+    build_seconds: f64,
+}
+
+/// Runs (or resumes) every stage and writes every output into `opts.out`.
+pub fn reproduce(opts: &Options) -> Result<()> {
+    let start = Instant::now();
+    let (map_choice, map) = choose_map(&opts.root, opts.map.as_ref())?;
+    eprintln!(
+        "people: map {} ({})",
+        map_choice.path.display(),
+        map_choice.source
+    );
+    let text = fs::read_to_string(&opts.config)
+        .with_context(|| format!("cannot read the settings file {}", opts.config.display()))?;
+    let full = PeopleExperiment::from_toml(&text)
+        .with_context(|| format!("in {}", opts.config.display()))?;
+    let settings = if opts.quick { full.quick() } else { full };
+    let out = &opts.out;
+    fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let stages = Stages::new(out, CodeFingerprint::of_running_binary()?, opts.fresh);
+    let mut timings = Vec::new();
+    let model = PeopleFinding::new(&map, settings.problem.clone())?;
+    plan_memory(&model, &settings)?;
+
+    // Stage 1: the sample beliefs.
+    let t = Instant::now();
+    let b = &settings.beliefs;
+    let beliefs_fp = stages.fingerprint(
+        "beliefs",
+        &(map_choice.hash, &settings.problem, b, opts.seed),
+    )?;
+    let beliefs_path = out.join("beliefs.csv");
+    let resumed = stages.is_done("beliefs", &beliefs_fp, std::slice::from_ref(&beliefs_path));
+    let beliefs = if resumed {
+        read_beliefs(&beliefs_path)?
+    } else {
+        let set = collect_people_beliefs(
+            &model,
+            b.samples,
+            b.horizon,
+            b.explore_probability,
+            opts.seed,
+        )?;
+        let names: Vec<String> = model
+            .layout()
+            .cells()
+            .iter()
+            .map(|(x, y)| format!("c{x}_{y}"))
+            .chain(std::iter::once("found".to_string()))
+            .collect();
+        write_beliefs(&beliefs_path, &set, &names)?;
+        stages.mark_done("beliefs", &beliefs_fp)?;
+        set
+    };
+    timings.push(("beliefs".into(), t.elapsed().as_secs_f64(), resumed));
+
+    // Stage 2: the controllers' compressors (refitted each run; seeded, deterministic).
+    let t = Instant::now();
+    let c = &settings.compression;
+    let epca_seed = opts.seed.wrapping_add(1);
+    let epca = fit_epca(&beliefs, c.epca_controller_bases, &c.epca, epca_seed, None)?;
+    let pca = fit_pca(&beliefs, c.pca_controller_bases.min(beliefs.len()))?;
+    timings.push((
+        "controller compressors".into(),
+        t.elapsed().as_secs_f64(),
+        false,
+    ));
+
+    // Stage 3: compression.csv.
+    let t = Instant::now();
+    let fit_fp = stages.fingerprint("compression", &(&beliefs_fp, c, epca_seed))?;
+    let csv = out.join("compression.csv");
+    let resumed = stages.is_done("compression", &fit_fp, std::slice::from_ref(&csv));
+    let compression = if resumed {
+        read_error_rows(&csv)?
+    } else {
+        let bar = progress::bar(
+            "compression",
+            (c.pca_bases.len() + c.epca_bases.len()) as u64,
+        );
+        let mut rows = Vec::new();
+        for &l in &c.pca_bases {
+            bar.set_message(format!("pca, {l} bases"));
+            rows.push(error_row(
+                "pca",
+                &fit_pca(&beliefs, l.min(beliefs.len()))?,
+                &beliefs,
+            )?);
+            bar.inc(1);
+        }
+        for &l in &c.epca_bases {
+            bar.set_message(format!("epca, {l} bases"));
+            rows.push(error_row(
+                "epca",
+                &fit_epca(&beliefs, l, &c.epca, epca_seed, None)?,
+                &beliefs,
+            )?);
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        write_csv(
+            &csv,
+            ErrorRow::CSV_HEADER,
+            rows.iter().map(ErrorRow::to_csv_line),
+        )?;
+        stages.mark_done("compression", &fit_fp)?;
+        rows
+    };
+    timings.push(("compression.csv".into(), t.elapsed().as_secs_f64(), resumed));
+    let index = beliefs.len() / 2;
+    let example = (
+        index,
+        crate::wean::pca_for_display(&pca.reconstruct(&training(&pca, index))?),
+        epca.reconstruct(&training(&epca, index))?,
+    );
+
+    // Stage 4: the controllers of Figure 22 on the same seeded trials.
+    let p = &settings.policy;
+    let trials_seed = opts.seed.wrapping_add(2);
+    let eval = EvaluationParams {
+        trials: p.trials,
+        horizon: p.horizon,
+        seed: trials_seed,
+    }
+    .check()?;
+    let eval_fp = (&beliefs_fp, p, trials_seed);
+    let mut policy = Vec::new();
+    let mut all_resumed = true;
+    let t = Instant::now();
+    let bar = progress::bar("heuristics", 4);
+    let fp = stages.fingerprint("heuristics", &eval_fp)?;
+    policy.extend(
+        stages.cached_policy(out, "heuristics", &fp, &mut all_resumed, || {
+            let mut rows = vec![fully_observed_time(&model, &eval)];
+            bar.inc(1);
+            rows.push(time_to_find(
+                &model,
+                "closest",
+                0,
+                || Closest::new(&model, p.closest_min_ratio),
+                &eval,
+            )?);
+            bar.inc(1);
+            rows.push(time_to_find(
+                &model,
+                "densest",
+                0,
+                || Densest::new(&model),
+                &eval,
+            )?);
+            bar.inc(1);
+            rows.push(time_to_find(
+                &model,
+                "mdp",
+                0,
+                || MostLikely::new(&model),
+                &eval,
+            )?);
+            bar.inc(1);
+            Ok(rows)
+        })?,
+    );
+    bar.finish_and_clear();
+    timings.push(("heuristics".into(), t.elapsed().as_secs_f64(), all_resumed));
+
+    let mut plans = Vec::new();
+    let mut epca_trajectory = Vec::new();
+    let traj_trial = 0;
+    macro_rules! compressed {
+        ($name:expr, $comp:expr, $fp:expr) => {{
+            let comp = $comp;
+            let name: &str = $name;
+            let mdp = BeliefMdp::new(&model, comp)?;
+            let train = compress_beliefs(comp, &beliefs)?;
+            let t = Instant::now();
+            let plan_fp = stages.fingerprint(
+                &format!("{name}-plan"),
+                &($fp, p.beliefs_per_pose, p.backups),
+            )?;
+            let mut resumed = true;
+            let mut support_holder = None;
+            let saved: SavedPlan = stages.cached_policy(
+                out,
+                &format!("{name}-plan"),
+                &plan_fp,
+                &mut resumed,
+                || {
+                    let n = model.layout().nodes().len() as u64 * (p.beliefs_per_pose as u64 + 1);
+                    let bar = progress::bar(&format!("{name} plan"), n);
+                    let (support, plan) =
+                        plan_people(&mdp, &train, p.beliefs_per_pose, p.backups, &|d| {
+                            bar.set_position(d as u64)
+                        })?;
+                    bar.finish_and_clear();
+                    let saved = SavedPlan {
+                        values: plan.solution.values.clone(),
+                        points: plan.solution.values.len(),
+                        build_seconds: plan.build_seconds,
+                    };
+                    support_holder = Some(support);
+                    Ok(saved)
+                },
+            )?;
+            timings.push((
+                format!("{name}: belief MDP build and value iteration"),
+                t.elapsed().as_secs_f64(),
+                resumed,
+            ));
+            plans.push((name.to_string(), saved.points, saved.build_seconds));
+            let support = match support_holder {
+                Some(s) => s,
+                None => scenarios::people::pose_support(
+                    &model,
+                    &train,
+                    mdp.initial_coordinates(),
+                    p.beliefs_per_pose,
+                )?,
+            };
+            anyhow::ensure!(
+                saved.values.len() == belief_mdp::Averager::n_points(&support),
+                "{name}: saved plan does not fit its support"
+            );
+            let vmdp = VisibleBeliefMdp::new(&mdp, &support)?;
+            let t = Instant::now();
+            let fp = stages.fingerprint(name, &(&plan_fp, &eval_fp))?;
+            let mut resumed = true;
+            let row = stages.cached_policy(out, name, &fp, &mut resumed, || {
+                let bar = progress::bar(name, 1);
+                let row = compressed_time_to_find(&vmdp, &saved.values, name, &eval)?;
+                bar.finish_and_clear();
+                Ok(row)
+            })?;
+            timings.push((
+                format!("{name}: {} trials", p.trials),
+                t.elapsed().as_secs_f64(),
+                resumed,
+            ));
+            policy.push(row);
+            if name == "epca" {
+                let mut k = belief_mdp::VisibleController::new(&vmdp, &saved.values)?;
+                epca_trajectory = record(&model, &mut k, trials_seed, traj_trial, p.horizon)?;
+            }
+        }};
+    }
+    compressed!("pca", &pca, (&beliefs_fp, c.pca_controller_bases));
+    compressed!(
+        "epca",
+        &epca,
+        (&beliefs_fp, c.epca_controller_bases, &c.epca, epca_seed)
+    );
+    write_csv(
+        &out.join("policy.csv"),
+        "controller,bases,trials,mean_time,std_time,ci95_low,ci95_high,found_rate",
+        policy.iter().map(|r| {
+            format!(
+                "{},{},{},{},{},{},{},{}",
+                r.controller,
+                r.bases,
+                r.trials,
+                r.mean_time,
+                r.std_time,
+                r.ci95.0,
+                r.ci95.1,
+                r.found_rate
+            )
+        }),
+    )?;
+    let ml_trajectory = record(
+        &model,
+        &mut MostLikely::new(&model),
+        trials_seed,
+        traj_trial,
+        p.horizon,
+    )?;
+
+    // Stage 5: Figure 23's fit times.
+    let t = Instant::now();
+    let f = &settings.fit_time;
+    let fp = stages.fingerprint("fit-time", &(&beliefs_fp, f, &c.epca, epca_seed))?;
+    let mut resumed = true;
+    let fit_times: Vec<FitTime> =
+        stages.cached_policy(out, "fit-time", &fp, &mut resumed, || {
+            fit_time_rows(&model, &beliefs, f, &c.epca, epca_seed)
+        })?;
+    write_csv(
+        &out.join("fit-time.csv"),
+        "method,states,bases,seconds",
+        fit_times
+            .iter()
+            .map(|r| format!("{},{},{},{}", r.method, r.states, r.bases, r.seconds)),
+    )?;
+    timings.push((
+        "fit times (Figure 23)".into(),
+        t.elapsed().as_secs_f64(),
+        resumed,
+    ));
+
+    let mut measured = Measured {
+        settings: settings.clone(),
+        quick: opts.quick,
+        seed: opts.seed,
+        map_choice,
+        model,
+        beliefs,
+        compression,
+        example,
+        policy,
+        fit_times,
+        trajectories: (ml_trajectory, epca_trajectory),
+        plans,
+        timings,
+    };
+    let t = Instant::now();
+    figures::draw_all(&measured, &map, out)?;
+    measured
+        .timings
+        .push(("figures".into(), t.elapsed().as_secs_f64(), false));
+    measured
+        .timings
+        .push(("total".into(), start.elapsed().as_secs_f64(), false));
+    write_atomic(&out.join("report.md"), report::render(&measured).as_bytes())?;
+    eprintln!(
+        "people: wrote {} in {:.1} s",
+        out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// The training coordinates of belief `j`.
+fn training<M: FittedModel>(model: &M, j: usize) -> Vec<f64> {
+    let l = model.n_bases();
+    model.training_coordinates()[j * l..(j + 1) * l].to_vec()
+}
+
+/// The plan is checked against the memory it needs before anything is
+/// allocated: the support points' transition rows (one successor per
+/// action, one weight each: 1-NN), the beliefs, and the fits' dense matrices.
+fn plan_memory(model: &PeopleFinding, s: &PeopleExperiment) -> Result<()> {
+    let n = model.n_cells() as u128 + 1;
+    let points = model.layout().nodes().len() as u128 * (s.policy.beliefs_per_pose as u128 + 1);
+    let samples = s.beliefs.samples as u128;
+    let tabular =
+        belief_mdp::estimated_bytes(n as usize, 4, 1, points as usize, 1, s.beliefs.samples);
+    let whole = 20_230u128.max(n);
+    let fits = 8 * samples * whole * 4 + 8 * whole * 48;
+    let total = tabular + fits;
+    const LIMIT: u128 = 16 << 30;
+    anyhow::ensure!(
+        total < LIMIT,
+        "the plan needs about {} MiB, more than the 16 GiB allowed",
+        total >> 20
+    );
+    eprintln!(
+        "people: {} person cells, {} poses, {} support points per compressed controller; about {} MiB planned",
+        n - 1,
+        model.layout().nodes().len(),
+        points,
+        total >> 20
+    );
+    Ok(())
+}
+
+/// One trial of `controller` with the evaluation's random numbers, every step recorded.
+fn record<K: Controller<usize>>(
+    model: &PeopleFinding,
+    controller: &mut K,
+    seed: u64,
+    trial: usize,
+    horizon: usize,
+) -> Result<Vec<Frame>> {
+    let mut rng = trial_rng(seed, trial);
+    let (mut pose, mut person) = model.sample_initial(&mut rng);
+    let mut belief = model.initial().1;
+    controller.reset();
+    let mut frames = Vec::new();
+    for _ in 0..horizon {
+        frames.push(Frame {
+            pose,
+            person,
+            belief: belief.clone(),
+        });
+        let action = controller.act(&pose, &belief, &mut rng);
+        let o = model.step(&pose, person, action, &mut rng);
+        if o.hidden == model.found() {
+            frames.push(Frame {
+                pose: o.visible,
+                person: model.found(),
+                belief: belief.clone(),
+            });
+            break;
+        }
+        let (v, b) = filter::step(model, &pose, &belief, action, o.observation)?;
+        pose = v;
+        belief = b;
+        person = o.hidden;
+    }
+    Ok(frames)
+}
+
+/// The beliefs laid on the whole person grid (every cell, 20,230 on Wean
+/// Hall), summed over k × k blocks, for each k; E-PCA and PCA timed on each.
+fn fit_time_rows(
+    model: &PeopleFinding,
+    beliefs: &BeliefSet,
+    f: &scenarios::people::FitTimeSettings,
+    epca: &scenarios::toy::EpcaSettings,
+    seed: u64,
+) -> Result<Vec<FitTime>> {
+    let grid = model.layout().grid();
+    let bar = progress::bar("fit times", 2 * f.blocks.len() as u64);
+    let mut rows = Vec::new();
+    for &k in &f.blocks {
+        let (w, h) = (grid.width() / k, grid.height() / k);
+        let mut set = BeliefSet::new(w * h);
+        let mut column = vec![0.0; w * h];
+        for j in 0..beliefs.len() {
+            column.fill(0.0);
+            for (s, &p) in beliefs.belief(j)[..model.n_cells()].iter().enumerate() {
+                let (x, y) = model.layout().cell(s);
+                if x / k < w && y / k < h {
+                    column[(y / k) * w + x / k] += p;
+                }
+            }
+            let total: f64 = column.iter().sum();
+            column.iter_mut().for_each(|v| *v /= total);
+            set.push(&column);
+        }
+        bar.set_message(format!("epca, {} states", w * h));
+        let t = Instant::now();
+        fit_epca(&set, f.epca_bases, epca, seed, None)?;
+        rows.push(FitTime {
+            method: "epca".into(),
+            states: w * h,
+            bases: f.epca_bases,
+            seconds: t.elapsed().as_secs_f64(),
+        });
+        bar.inc(1);
+        bar.set_message(format!("pca, {} states", w * h));
+        let t = Instant::now();
+        fit_pca(&set, f.pca_bases.min(set.len()))?;
+        rows.push(FitTime {
+            method: "pca".into(),
+            states: w * h,
+            bases: f.pca_bases.min(set.len()),
+            seconds: t.elapsed().as_secs_f64(),
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(rows)
+}
+
+/// The map drawn under the figures.
+pub(crate) fn person_map(model: &PeopleFinding) -> &OccupancyMap {
+    model.layout().grid()
+}
