@@ -6,6 +6,7 @@
 mod benchmarks;
 mod files;
 mod fuzz;
+mod longwood;
 mod plot;
 mod progress;
 mod stage;
@@ -101,6 +102,7 @@ fn main() -> Result<()> {
             let name = match args.scenario {
                 Scenario::Toy => "toy",
                 Scenario::Wean => "wean",
+                Scenario::Longwood => "longwood",
                 other => bail!(
                     "`reproduce {}` is not implemented yet; only `toy` and `wean` are",
                     format!("{other:?}").to_lowercase()
@@ -110,6 +112,17 @@ fn main() -> Result<()> {
             let config = args
                 .config
                 .unwrap_or_else(|| root.join("fixtures").join(format!("{name}.toml")));
+            if args.scenario == Scenario::Longwood {
+                return longwood::reproduce(&longwood::Options {
+                    out,
+                    config,
+                    map: args.map,
+                    root,
+                    seed: args.seed,
+                    quick: args.quick,
+                    fresh: args.fresh,
+                });
+            }
             if args.scenario == Scenario::Wean {
                 return wean::reproduce(&wean::Options {
                     out,
@@ -122,7 +135,7 @@ fn main() -> Result<()> {
                 });
             }
             if args.map.is_some() {
-                bail!("--map applies to `reproduce wean` only");
+                bail!("--map applies to `reproduce wean` and `reproduce longwood` only");
             }
             toy::reproduce(&toy::Options {
                 out,

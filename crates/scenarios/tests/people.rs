@@ -236,18 +236,63 @@ proptest! {
 fn bad_configurations_name_the_value() {
     let base = config(0.4);
     let cases: Vec<(PeopleConfig, &str)> = vec![
-        (PeopleConfig { false_negative: 1.0, ..base.clone() }, "false_negative"),
-        (PeopleConfig { sensor_range: -1.0, ..base.clone() }, "sensor_range"),
-        (PeopleConfig { person_substeps: 0, ..base.clone() }, "person_substeps"),
-        (PeopleConfig { person_move_probability: 1.5, ..base.clone() }, "person_move_probability"),
-        (PeopleConfig { robot_cells: ResampleParams::new(0.3), ..base.clone() }, "robot_cells"),
-        (PeopleConfig { start: [0.1, 0.1], ..base.clone() }, "start"),
-        (PeopleConfig { start: [99.0, 0.1], ..base.clone() }, "start"),
+        (
+            PeopleConfig {
+                false_negative: 1.0,
+                ..base.clone()
+            },
+            "false_negative",
+        ),
+        (
+            PeopleConfig {
+                sensor_range: -1.0,
+                ..base.clone()
+            },
+            "sensor_range",
+        ),
+        (
+            PeopleConfig {
+                person_substeps: 0,
+                ..base.clone()
+            },
+            "person_substeps",
+        ),
+        (
+            PeopleConfig {
+                person_move_probability: 1.5,
+                ..base.clone()
+            },
+            "person_move_probability",
+        ),
+        (
+            PeopleConfig {
+                robot_cells: ResampleParams::new(0.3),
+                ..base.clone()
+            },
+            "robot_cells",
+        ),
+        (
+            PeopleConfig {
+                start: [0.1, 0.1],
+                ..base.clone()
+            },
+            "start",
+        ),
+        (
+            PeopleConfig {
+                start: [99.0, 0.1],
+                ..base.clone()
+            },
+            "start",
+        ),
     ];
     for (c, name) in cases {
         let e = PeopleFinding::new(&small_map(), c).unwrap_err().to_string();
         assert!(e.contains(name), "{name}: {e}");
     }
     let e = PeopleConfig::from_toml("sensor_range = 3.0\nbogus = 1").unwrap_err();
-    assert!(e.to_string().contains("bogus") || e.to_string().contains("missing"), "{e}");
+    assert!(
+        e.to_string().contains("bogus") || e.to_string().contains("missing"),
+        "{e}"
+    );
 }

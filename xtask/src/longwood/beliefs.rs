@@ -126,7 +126,9 @@ pub fn figure4<M: FittedModel>(
             let (px, py) = map.cell_centre(x, y);
             centres
                 .iter()
-                .map(|&(cx, cy)| (-0.5 * ((px - cx).powi(2) + (py - cy).powi(2)) / sigma / sigma).exp())
+                .map(|&(cx, cy)| {
+                    (-0.5 * ((px - cx).powi(2) + (py - cy).powi(2)) / sigma / sigma).exp()
+                })
                 .sum::<f64>()
         })
         .collect();

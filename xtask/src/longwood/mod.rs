@@ -9,12 +9,12 @@ mod figures;
 mod report;
 
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use belief_filter::BeliefSet;
-use epca::{ErrorRow, FittedModel};
+use epca::{Compressor, ErrorRow, FittedModel};
 use pomdp_model::format::to_pomdp_string;
 use scenarios::longwood::{
     Distances, HeadedEvaluation, HeadedHeuristic, LongwoodExperiment, collect_headed_beliefs,
@@ -27,9 +27,9 @@ use scenarios::wean::collect_grid_beliefs;
 use serde::{Deserialize, Serialize};
 
 use crate::files::{write_atomic, write_csv};
-use crate::wean::{cached_beliefs, read_error_rows};
 use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
+use crate::wean::{cached_beliefs, read_error_rows};
 
 pub use beliefs::Figure4;
 
@@ -137,8 +137,6 @@ pub struct Measured {
     pub figure4: Figure4,
     /// The headed problem of Figures 2 and 18.
     pub headed: HeadedNavigation,
-    /// Its distances to walls and to the goal.
-    pub distances: Distances,
     /// Mean KL of the E-PCA compressor of the policy on its training beliefs.
     pub policy_kl: f64,
     /// The evaluations, in `policy.csv` order.
@@ -237,7 +235,11 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             pca_rows.push(error_row("pca", &model, &beliefs)?);
             bar.inc(1);
             bar.set_message(format!("epca, {l} bases"));
-            let warm = if c.epca.warm_start { previous.as_ref() } else { None };
+            let warm = if c.epca.warm_start {
+                previous.as_ref()
+            } else {
+                None
+            };
             let model = fit_epca(&beliefs, l, &c.epca, seeds.epca, warm)?;
             epca_rows.push(error_row("epca", &model, &beliefs)?);
             if l == example_bases {
@@ -324,17 +326,16 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     bar.inc(1);
     for (heuristic, inputs) in [
         (HeadedHeuristic::Mdp, 0.0),
-        (HeadedHeuristic::Amdp, p.amdp_entropy_weight + p.amdp_entropy_bins as f64),
+        (
+            HeadedHeuristic::Amdp,
+            p.amdp_entropy_weight + p.amdp_entropy_bins as f64,
+        ),
         (HeadedHeuristic::Entropy, p.entropy_threshold),
     ] {
         bar.set_message(heuristic.name());
         let fp = stages.fingerprint(heuristic.name(), &(&eval_inputs, inputs))?;
-        policy.push(stages.cached_policy(
-            out,
-            heuristic.name(),
-            &fp,
-            &mut all_resumed,
-            || {
+        policy.push(
+            stages.cached_policy(out, heuristic.name(), &fp, &mut all_resumed, || {
                 Ok(evaluate_headed_heuristic(
                     &headed,
                     &distances,
@@ -343,8 +344,8 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                     p,
                     seeds.trials,
                 )?)
-            },
-        )?);
+            })?,
+        );
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -370,13 +371,12 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         example,
         figure4,
         headed,
-        distances,
         policy_kl,
         policy,
         timings,
     };
     let t = Instant::now();
-    figures::draw_all(&measured, &epca_model, seeds.trials, out)?;
+    figures::draw_all(&measured, out)?;
     measured
         .timings
         .push(("figures".into(), t.elapsed().as_secs_f64(), false));

@@ -228,16 +228,16 @@ impl MapFigure {
                         .map_err(err)?;
                 }
             }
-            for (points, colour) in &p.paths {
-                let px: Vec<(i32, i32)> = points.iter().map(|&(x, y)| to_px(x, y)).collect();
-                root.draw(&PathElement::new(px, colour.stroke_width(3)))
-                    .map_err(err)?;
-            }
             for (points, colour) in &p.particles {
                 for &(x, y) in points {
                     root.draw(&Circle::new(to_px(x, y), 2, colour.filled()))
                         .map_err(err)?;
                 }
+            }
+            for (points, colour) in &p.paths {
+                let px: Vec<(i32, i32)> = points.iter().map(|&(x, y)| to_px(x, y)).collect();
+                root.draw(&PathElement::new(px, colour.stroke_width(3)))
+                    .map_err(err)?;
             }
             for m in &p.markers {
                 let at = to_px(m.x, m.y);

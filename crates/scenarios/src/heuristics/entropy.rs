@@ -29,6 +29,8 @@ pub struct EntropyController<'a> {
     threshold: f64,
     max_entropy: f64,
     initial_entropy: f64,
+    /// The actions it may choose while uncertain (`None`: all).
+    sensing: Option<Vec<usize>>,
 }
 
 impl Clone for EntropyController<'_> {
@@ -39,6 +41,7 @@ impl Clone for EntropyController<'_> {
             threshold: self.threshold,
             max_entropy: self.max_entropy,
             initial_entropy: self.initial_entropy,
+            sensing: self.sensing.clone(),
         }
     }
 }
@@ -62,7 +65,16 @@ impl<'a> EntropyController<'a> {
             threshold,
             max_entropy: (pomdp.n_states() as f64).ln().max(f64::MIN_POSITIVE),
             initial_entropy: entropy(&pomdp.initial().1),
+            sensing: None,
         })
+    }
+
+    /// Restricts the choice while uncertain to `actions`: a problem whose
+    /// declaration resets to a sharp b₀ (Longwood's `at_goal`) would
+    /// otherwise "reduce entropy" by declaring.
+    pub fn sensing_actions(mut self, actions: Vec<usize>) -> Self {
+        self.sensing = Some(actions);
+        self
     }
 
     /// E_z[H(b'_{a,z})] for action `a` at `belief`.
@@ -87,7 +99,8 @@ impl Controller<()> for EntropyController<'_> {
             return self.mdp.action(argmax(belief));
         }
         let mut best: Option<(usize, f64)> = None;
-        for a in 0..self.pomdp.n_actions() {
+        let all: Vec<usize> = (0..self.pomdp.n_actions()).collect();
+        for &a in self.sensing.as_ref().unwrap_or(&all) {
             // The filter accepts every belief the evaluation gives it; an
             // action it refuses is simply not a candidate.
             if let Ok(h) = self.expected_entropy(belief, a)

@@ -354,7 +354,8 @@ pub fn evaluate_headed_heuristic(
         )?,
         HeadedHeuristic::Entropy => {
             let proto =
-                EntropyController::new(nav.pomdp(), mdp.clone(), settings.entropy_threshold)?;
+                EntropyController::new(nav.pomdp(), mdp.clone(), settings.entropy_threshold)?
+                    .sensing_actions(vec![HEADED_FORWARD, TURN_LEFT, TURN_RIGHT]);
             run_headed_trials(nav, distances, || proto.clone(), t, h, seed)?
         }
         HeadedHeuristic::Amdp => {

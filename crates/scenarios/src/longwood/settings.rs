@@ -40,6 +40,8 @@ pub struct LongwoodPolicy {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LongwoodQuick {
+    /// Cell side (m) of the headed problem (a coarser grid: fewer states).
+    pub headed_resolution: f64,
     /// Beliefs of Figure 13.
     pub compression_beliefs: usize,
     /// Largest number of bases of Figure 13.
@@ -86,6 +88,7 @@ impl LongwoodExperiment {
     pub fn quick(&self) -> Self {
         let mut s = self.clone();
         let q = &self.quick;
+        s.headed.cells.resolution = q.headed_resolution;
         s.compression.beliefs = q.compression_beliefs;
         s.compression.max_bases = q.max_bases;
         s.compression.epca.max_iterations = q.epca_iterations;

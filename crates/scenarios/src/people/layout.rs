@@ -168,7 +168,9 @@ impl Layout {
             distances,
             home: Vec::new(),
         };
-        layout.home = (0..layout.cells.len()).map(|s| layout.home_of(s) as u32).collect();
+        layout.home = (0..layout.cells.len())
+            .map(|s| layout.home_of(s) as u32)
+            .collect();
         Ok(layout)
     }
 
@@ -359,10 +361,7 @@ fn visible_cells(
         for x in (fx - r).max(0)..=(fx + r).min(grid.width() as i64 - 1) {
             let s = number[y as usize * grid.width() + x as usize];
             let d2 = ((x - fx).pow(2) + (y - fy).pow(2)) as f64;
-            if s != NONE
-                && d2 <= r2
-                && line_of_sight(grid, from, cells[s as usize])
-            {
+            if s != NONE && d2 <= r2 && line_of_sight(grid, from, cells[s as usize]) {
                 out.push(s);
             }
         }
