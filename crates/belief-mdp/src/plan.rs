@@ -6,10 +6,11 @@ use std::time::Instant;
 use belief_filter::GenerativeModel;
 use epca::Compressor;
 use fvi::{
-    Averager, BuildParams, GridAverager, GridMode, KnnAverager, KnnWeighting, StopReason,
-    TabularMdp, ViParams, ViSolution, build_tabular, value_iteration,
+    ActionModel, Averager, BuildParams, ContinuousMdp, GridAverager, GridMode, KnnAverager,
+    KnnWeighting, StopReason, TabularMdp, ViParams, ViSolution, build_tabular, value_iteration,
 };
 
+use crate::belief_knn::BeliefSpace;
 use crate::params::{Checked, PlanParams};
 use crate::support::{self, BoundingBox, SupportKind};
 use crate::{BeliefKnn, BeliefMdp, BeliefMdpError};
@@ -204,6 +205,14 @@ pub fn estimated_bytes(
 /// builder (in parallel, deterministic) and runs value iteration (eq. 30)
 /// with the model's discount.
 ///
+/// With the belief metric ([`SupportAverager::Belief`]) a row starts from
+/// the support point's reconstructed belief r(b̃*_i) (eq. 28), and each exact
+/// posterior (eq. 34-36) goes to its nearest support beliefs directly,
+/// without being projected and reconstructed first: the compression enters
+/// through the support beliefs only, as in the [`crate::BeliefLookahead`]
+/// controller that acts on the plan (and the projections, the costly part
+/// of a build, are saved: Tag's build took 356 s with them).
+///
 /// # Errors
 /// The model or compressor failing at a support point, or fvi refusing
 /// the tabular MDP or the discount.
@@ -216,8 +225,44 @@ where
     M: GenerativeModel<Visible = ()>,
     C: Compressor,
 {
+    solve_observed(mdp, averager, params, &|| {})
+}
+
+/// [`solve`], calling `on_row` once per (support point, action) row built
+/// (`n_points · |A|` calls, from the builder's threads: a progress bar's
+/// tick); the plan is the same.
+///
+/// # Errors
+/// As [`solve`].
+pub fn solve_observed<M, C>(
+    mdp: &BeliefMdp<'_, M, C>,
+    averager: SupportAverager,
+    params: &Checked<PlanParams>,
+    on_row: &(dyn Fn() + Sync),
+) -> Result<Plan, BeliefMdpError>
+where
+    M: GenerativeModel<Visible = ()>,
+    C: Compressor,
+{
     let start = Instant::now();
-    let tabular = build_tabular(mdp, &averager, &BuildParams::default())?;
+    let tabular = match &averager {
+        SupportAverager::Belief(knn) => {
+            let rows = ObservedRows {
+                mdp,
+                on_row,
+                exact: true,
+            };
+            build_tabular(&rows, &BeliefSpace(knn), &BuildParams::default())?
+        }
+        _ => {
+            let rows = ObservedRows {
+                mdp,
+                on_row,
+                exact: false,
+            };
+            build_tabular(&rows, &averager, &BuildParams::default())?
+        }
+    };
     let build_seconds = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let params = ViParams::new(mdp.model().discount())
@@ -232,4 +277,54 @@ where
         build_seconds,
         solve_seconds,
     })
+}
+
+/// The belief MDP, reporting every row the builder asks for. With `exact`,
+/// points are beliefs and successors the exact posteriors
+/// ([`BeliefMdp::exact_transition`]); otherwise points and successors are
+/// compressed coordinates (eq. 28, 34-36, then eq. 26).
+struct ObservedRows<'a, 'b, 'm, M: GenerativeModel, C> {
+    mdp: &'a BeliefMdp<'m, M, C>,
+    on_row: &'b (dyn Fn() + Sync),
+    exact: bool,
+}
+
+impl<M, C> ContinuousMdp for ObservedRows<'_, '_, '_, M, C>
+where
+    M: GenerativeModel<Visible = ()>,
+    C: Compressor,
+{
+    type Error = BeliefMdpError;
+
+    fn dim(&self) -> usize {
+        if self.exact {
+            self.mdp.model().n_hidden()
+        } else {
+            self.mdp.dim()
+        }
+    }
+
+    fn n_actions(&self) -> usize {
+        ContinuousMdp::n_actions(self.mdp)
+    }
+
+    fn action_model(&self, x: &[f64], action: usize) -> Result<ActionModel, BeliefMdpError> {
+        let row = if self.exact {
+            self.mdp
+                .exact_transition(&(), x, action)
+                .map(|t| ActionModel {
+                    reward: t.reward,
+                    successors: t
+                        .successors
+                        .into_iter()
+                        .map(|s| (s.probability, s.coordinates))
+                        .collect(),
+                    terminal_probability: t.terminal_probability,
+                })
+        } else {
+            self.mdp.action_model(x, action)
+        };
+        (self.on_row)();
+        row
+    }
 }

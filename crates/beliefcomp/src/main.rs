@@ -9,9 +9,12 @@ mod checks;
 mod compress;
 mod convert;
 mod evaluate;
+mod memory;
 mod perseus;
+mod progress;
 mod saved_plan;
 mod solve;
+mod table;
 
 use std::process::ExitCode;
 
