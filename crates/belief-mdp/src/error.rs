@@ -68,6 +68,13 @@ pub enum BeliefMdpError {
         /// The observation simulated.
         observation: usize,
     },
+    /// A visible part that no group of a [`crate::VisibleSupport`] holds
+    /// (a transition or a controller reached a pose the plan has no points for).
+    #[error("no support points carry the visible part {visible}")]
+    UnknownVisible {
+        /// The visible part, as `Debug` prints it.
+        visible: String,
+    },
 }
 
 impl BeliefMdpError {

@@ -106,8 +106,9 @@ pub struct SolveArgs {
     #[arg(long, value_enum, default_value = "training")]
     pub support: SupportChoice,
     /// Distance of the k-nearest-neighbour averager (training / both
-    /// supports). Default: between beliefs up to 300 states (each query
-    /// costs |S| per support point), between coordinates above.
+    /// supports). Default: between beliefs up to 1,000 states (each support
+    /// point holds its reconstructed belief of |S| entries), between
+    /// coordinates above.
     #[arg(long, value_enum)]
     pub metric: Option<Metric>,
     /// The E-PCA ridge λ (eq. 26/27); it also pulls projections towards the
@@ -144,8 +145,8 @@ pub struct SolveArgs {
     /// Refuse settings whose estimated memory exceeds this many GiB.
     #[arg(long, default_value_t = crate::memory::DEFAULT_MAX_MEMORY_GB)]
     pub max_memory_gb: f64,
-    /// End every episode at a reset (as published Hallway numbers do)
-    /// instead of going on from b₀: the model's resets are sent to an
+    /// End every episode at a reset instead of going on as the file says
+    /// (through the reset row to b₀, observing): the model's resets are sent to an
     /// added absorbing zero-reward state (`episode-end`), for planning and
     /// evaluation alike. With γ = 1 episodes end at a reset anyway.
     #[arg(long)]
@@ -179,7 +180,9 @@ pub struct SolveArgs {
 }
 
 /// Above this many states the default metric is between coordinates.
-const BELIEF_METRIC_MAX_STATES: usize = 300;
+/// (Raised from 300 to 1,000 after Tag's 870 states measured -16.9 ± 0.7
+/// over 500 trials with beliefs, -18.0 ± 1.5 over 50 with coordinates.)
+const BELIEF_METRIC_MAX_STATES: usize = 1000;
 
 /// Runs `beliefcomp solve`.
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
@@ -202,6 +205,13 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     } else {
         model
     };
+    if model.n_states() < 2 {
+        bail!(
+            "{} has one state: every belief is the same point mass, so there is nothing to \
+             compress or plan",
+            args.file.display()
+        );
+    }
     // Before collecting: the sizes that do not depend on the bases chosen
     // (the grid's weights are counted for one basis, a lower bound).
     let known_bases = match args.compressor {

@@ -11,7 +11,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use scenarios::maps::{CellClass, OccupancyMap};
 
 use super::font::{FAMILY, ensure_registered};
-use super::{with_suffix, write_atomically};
+use super::with_suffix;
 
 const FREE: RGBColor = RGBColor(255, 255, 255);
 const OCCUPIED: RGBColor = RGBColor(40, 40, 40);
@@ -161,8 +161,8 @@ impl MapFigure {
             root.present()
                 .map_err(|e| anyhow::anyhow!("cannot draw the SVG: {e}"))?;
         }
-        write_atomically(&svg, |tmp| Ok(std::fs::write(tmp, &text)?))?;
-        write_atomically(&png, |tmp| {
+        crate::files::save_atomic(&svg, |tmp| Ok(std::fs::write(tmp, &text)?))?;
+        crate::files::save_atomic(&png, |tmp| {
             let root = BitMapBackend::new(tmp, size).into_drawing_area();
             self.draw(&root)?;
             root.present()
@@ -228,16 +228,16 @@ impl MapFigure {
                         .map_err(err)?;
                 }
             }
-            for (points, colour) in &p.paths {
-                let px: Vec<(i32, i32)> = points.iter().map(|&(x, y)| to_px(x, y)).collect();
-                root.draw(&PathElement::new(px, colour.stroke_width(3)))
-                    .map_err(err)?;
-            }
             for (points, colour) in &p.particles {
                 for &(x, y) in points {
                     root.draw(&Circle::new(to_px(x, y), 2, colour.filled()))
                         .map_err(err)?;
                 }
+            }
+            for (points, colour) in &p.paths {
+                let px: Vec<(i32, i32)> = points.iter().map(|&(x, y)| to_px(x, y)).collect();
+                root.draw(&PathElement::new(px, colour.stroke_width(3)))
+                    .map_err(err)?;
             }
             for m in &p.markers {
                 let at = to_px(m.x, m.y);
