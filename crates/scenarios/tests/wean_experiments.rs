@@ -1,12 +1,16 @@
 //! The Wean experiments at reduced size on the project's fixture map (so a
-//! fresh clone runs them): Figure 12's compression claim.
+//! fresh clone runs them): Figure 12's compression claim and Figure 17's
+//! E-PCA-beats-ML claim.
 
 use std::path::PathBuf;
 
 use scenarios::maps::read_map;
-use scenarios::nav::GridNavigation;
+use scenarios::nav::{CorridorNavigation, GridNavigation};
 use scenarios::toy::{error_row, fit_epca, fit_pca};
-use scenarios::wean::{WeanExperiment, collect_grid_beliefs};
+use scenarios::wean::{
+    OnlineController, SupportMetric, WeanExperiment, collect_corridor_beliefs,
+    collect_grid_beliefs, evaluate_corridor_compressed, evaluate_corridor_heuristic,
+};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -39,4 +43,47 @@ fn epca_with_5_bases_reconstructs_799_state_beliefs_within_kl_0_1_and_beats_pca(
         .mean_kl;
     assert!(epca_kl < 0.1, "E-PCA 5 bases: mean KL {epca_kl}");
     assert!(pca_kl > 5.0 * epca_kl, "PCA {pca_kl} vs E-PCA {epca_kl}");
+}
+
+/// Issue 11's test of Figure 17: on the corridor (the fixture map, the
+/// paper's rewards and 5 bases, a reduced support of 300 points, horizon
+/// 150), E-PCA's mean reward over 1,000 seeded trials lies above the
+/// maximum-likelihood heuristic's with disjoint 95% confidence intervals.
+#[test]
+fn on_the_corridor_epca_beats_ml_with_disjoint_95_percent_intervals_over_1000_trials() {
+    let mut settings = WeanExperiment::from_toml(
+        &std::fs::read_to_string(root().join("fixtures/wean.toml")).unwrap(),
+    )
+    .unwrap();
+    let p = &mut settings.policy;
+    p.beliefs = 500;
+    p.grid_points = 300;
+    p.trials = 1000;
+    p.horizon = 150;
+    let map = read_map(root().join("fixtures/wean-like.map")).unwrap();
+    let nav = CorridorNavigation::new(&map, settings.corridor.clone()).unwrap();
+    let training = collect_corridor_beliefs(&nav, &settings.policy, 21).unwrap();
+    let epca = fit_epca(&training, 5, &settings.policy.epca, 22, None).unwrap();
+    let e = evaluate_corridor_compressed(
+        &nav,
+        "epca",
+        &epca,
+        SupportMetric::Beliefs,
+        &training,
+        &[OnlineController::Lookahead],
+        &settings.policy,
+        23,
+    )
+    .unwrap()
+    .remove(0);
+    let ml = evaluate_corridor_heuristic(&nav, "ml", &settings.policy, 23).unwrap();
+    assert_eq!((e.trials.len(), ml.trials.len()), (1000, 1000));
+    assert!(
+        e.ci95.0 > ml.ci95.1,
+        "E-PCA {:.1} {:?} vs ML {:.1} {:?}",
+        e.mean_reward,
+        e.ci95,
+        ml.mean_reward,
+        ml.ci95
+    );
 }
