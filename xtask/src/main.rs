@@ -6,6 +6,8 @@
 mod benchmarks;
 mod files;
 mod fuzz;
+mod longwood;
+mod people;
 mod plot;
 mod progress;
 mod stage;
@@ -72,7 +74,7 @@ struct ReproduceArgs {
     /// Settings file (default: fixtures/SCENARIO.toml in the workspace).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Map file, CARMEN or the project's text format (wean only; default:
+    /// Map file, CARMEN or the project's text format (wean and people; default:
     /// ../shared/data/maps/thickwean.map when present, else fixtures/wean-like.map).
     #[arg(long)]
     map: Option<PathBuf>,
@@ -101,17 +103,27 @@ fn main() -> Result<()> {
             let name = match args.scenario {
                 Scenario::Toy => "toy",
                 Scenario::Wean => "wean",
-                other => bail!(
-                    "`reproduce {}` is not implemented yet; only `toy` and `wean` are",
-                    format!("{other:?}").to_lowercase()
-                ),
+                Scenario::Longwood => "longwood",
+                Scenario::People => "people",
             };
             let out = args.out.unwrap_or_else(|| root.join("results").join(name));
             let config = args
                 .config
                 .unwrap_or_else(|| root.join("fixtures").join(format!("{name}.toml")));
-            if args.scenario == Scenario::Wean {
-                return wean::reproduce(&wean::Options {
+            match args.scenario {
+                Scenario::Toy => {
+                    if args.map.is_some() {
+                        bail!("--map applies to the map scenarios (wean, longwood, people) only");
+                    }
+                    toy::reproduce(&toy::Options {
+                        out,
+                        config,
+                        seed: args.seed,
+                        quick: args.quick,
+                        fresh: args.fresh,
+                    })
+                }
+                Scenario::Wean => wean::reproduce(&wean::Options {
                     out,
                     config,
                     map: args.map,
@@ -119,18 +131,26 @@ fn main() -> Result<()> {
                     seed: args.seed,
                     quick: args.quick,
                     fresh: args.fresh,
-                });
+                }),
+                Scenario::Longwood => longwood::reproduce(&longwood::Options {
+                    out,
+                    config,
+                    map: args.map,
+                    root,
+                    seed: args.seed,
+                    quick: args.quick,
+                    fresh: args.fresh,
+                }),
+                Scenario::People => people::reproduce(&people::Options {
+                    out,
+                    config,
+                    map: args.map,
+                    root,
+                    seed: args.seed,
+                    quick: args.quick,
+                    fresh: args.fresh,
+                }),
             }
-            if args.map.is_some() {
-                bail!("--map applies to `reproduce wean` only");
-            }
-            toy::reproduce(&toy::Options {
-                out,
-                config,
-                seed: args.seed,
-                quick: args.quick,
-                fresh: args.fresh,
-            })
         }
     }
 }

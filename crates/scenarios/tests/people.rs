@@ -46,19 +46,24 @@ fn model(robot: f64) -> PeopleFinding {
     PeopleFinding::new(&small_map(), config(robot)).unwrap()
 }
 
-#[test]
-fn the_fixture_parses_and_builds_on_the_shared_map() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let text = std::fs::read_to_string(root.join("fixtures/people.toml")).unwrap();
-    let config = PeopleConfig::from_toml(&text).unwrap();
+fn map_for(root: &std::path::Path) -> OccupancyMap {
     let path = root.join("../shared/data/maps/thickwean.map");
     let path = if path.exists() {
         path
     } else {
         root.join("fixtures/wean-like.map")
     };
-    let map = scenarios::maps::read_map(&path).unwrap();
-    let m = PeopleFinding::new(&map, config).unwrap();
+    scenarios::maps::read_map(&path).unwrap()
+}
+
+#[test]
+fn the_fixture_parses_and_builds_on_the_shared_map() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("fixtures/people.toml")).unwrap();
+    let settings = scenarios::people::PeopleExperiment::from_toml(&text).unwrap();
+    let config = settings.problem.clone();
+    assert!(PeopleFinding::new(&map_for(&root), settings.quick().problem).is_ok());
+    let m = PeopleFinding::new(&map_for(&root), config).unwrap();
     assert!(m.n_cells() > 1000, "{} person cells", m.n_cells());
     assert!(m.layout().nodes().len() > 50);
     let unseen = (0..m.n_cells())
@@ -236,18 +241,63 @@ proptest! {
 fn bad_configurations_name_the_value() {
     let base = config(0.4);
     let cases: Vec<(PeopleConfig, &str)> = vec![
-        (PeopleConfig { false_negative: 1.0, ..base.clone() }, "false_negative"),
-        (PeopleConfig { sensor_range: -1.0, ..base.clone() }, "sensor_range"),
-        (PeopleConfig { person_substeps: 0, ..base.clone() }, "person_substeps"),
-        (PeopleConfig { person_move_probability: 1.5, ..base.clone() }, "person_move_probability"),
-        (PeopleConfig { robot_cells: ResampleParams::new(0.3), ..base.clone() }, "robot_cells"),
-        (PeopleConfig { start: [0.1, 0.1], ..base.clone() }, "start"),
-        (PeopleConfig { start: [99.0, 0.1], ..base.clone() }, "start"),
+        (
+            PeopleConfig {
+                false_negative: 1.0,
+                ..base.clone()
+            },
+            "false_negative",
+        ),
+        (
+            PeopleConfig {
+                sensor_range: -1.0,
+                ..base.clone()
+            },
+            "sensor_range",
+        ),
+        (
+            PeopleConfig {
+                person_substeps: 0,
+                ..base.clone()
+            },
+            "person_substeps",
+        ),
+        (
+            PeopleConfig {
+                person_move_probability: 1.5,
+                ..base.clone()
+            },
+            "person_move_probability",
+        ),
+        (
+            PeopleConfig {
+                robot_cells: ResampleParams::new(0.3),
+                ..base.clone()
+            },
+            "robot_cells",
+        ),
+        (
+            PeopleConfig {
+                start: [0.1, 0.1],
+                ..base.clone()
+            },
+            "start",
+        ),
+        (
+            PeopleConfig {
+                start: [99.0, 0.1],
+                ..base.clone()
+            },
+            "start",
+        ),
     ];
     for (c, name) in cases {
         let e = PeopleFinding::new(&small_map(), c).unwrap_err().to_string();
         assert!(e.contains(name), "{name}: {e}");
     }
     let e = PeopleConfig::from_toml("sensor_range = 3.0\nbogus = 1").unwrap_err();
-    assert!(e.to_string().contains("bogus") || e.to_string().contains("missing"), "{e}");
+    assert!(
+        e.to_string().contains("bogus") || e.to_string().contains("missing"),
+        "{e}"
+    );
 }

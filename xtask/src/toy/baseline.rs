@@ -80,7 +80,6 @@ pub fn perseus(
         support_points: None,
         initial_value: None,
         training_kl: None,
-        seconds: t.elapsed().as_secs_f64(),
         plan_seconds: Some(plan_seconds),
         perseus: Some(PerseusSummary {
             lower: last.lower,
