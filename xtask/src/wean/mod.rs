@@ -2,6 +2,7 @@
 //! beliefs on the Wean Hall map) and Figures 16-17 (policies on the
 //! corridor), their CSVs, both models as `.pomdp` files, and `report.md`.
 
+mod baseline;
 mod figures;
 mod report;
 
@@ -53,6 +54,7 @@ struct Seeds {
     policy_beliefs: u64,
     policy_epca: u64,
     trials: u64,
+    perseus: u64,
 }
 
 impl Seeds {
@@ -63,6 +65,7 @@ impl Seeds {
             policy_beliefs: seed.wrapping_add(2),
             policy_epca: seed.wrapping_add(3),
             trials: seed.wrapping_add(4),
+            perseus: seed.wrapping_add(5),
         }
     }
 }
@@ -79,12 +82,12 @@ pub struct MapChoice {
 }
 
 /// The map named by `--map`, else the shared thickwean.map, else the fixture.
-fn choose_map(opts: &Options) -> Result<(MapChoice, OccupancyMap)> {
-    let shared = opts.root.join("../shared/data/maps/thickwean.map");
-    let (path, source) = match &opts.map {
+pub(crate) fn choose_map(root: &Path, map: Option<&PathBuf>) -> Result<(MapChoice, OccupancyMap)> {
+    let shared = root.join("../shared/data/maps/thickwean.map");
+    let (path, source) = match map {
         Some(p) => (p.clone(), "--map"),
         None if shared.exists() => (shared, "shared"),
-        None => (opts.root.join("fixtures/wean-like.map"), "fixture"),
+        None => (root.join("fixtures/wean-like.map"), "fixture"),
     };
     let bytes =
         fs::read(&path).with_context(|| format!("cannot read the map {}", path.display()))?;
@@ -141,7 +144,7 @@ pub struct Measured {
 /// Runs (or resumes) every stage and writes all outputs into `opts.out`.
 pub fn reproduce(opts: &Options) -> Result<()> {
     let start = Instant::now();
-    let (map_choice, map) = choose_map(opts)?;
+    let (map_choice, map) = choose_map(&opts.root, opts.map.as_ref())?;
     eprintln!(
         "wean: map {} ({}; {} x {} cells of {} m)",
         map_choice.path.display(),
@@ -281,10 +284,11 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         },
     )?;
     let t = Instant::now();
-    let bar = progress::bar("policies", 3);
+    let bar = progress::bar("policies", 4);
     let eval_inputs = (
         &pbeliefs_fp,
         p.grid_points,
+        p.observation_floor,
         p.trials,
         p.horizon,
         seeds.trials,
@@ -336,6 +340,21 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 evaluate_corridor_heuristic(&corridor, "ml", p, seeds.trials)?,
                 evaluate_corridor_heuristic(&corridor, "qmdp", p, seeds.trials)?,
             ])
+        })?,
+    );
+    bar.set_message("perseus");
+    let b = &settings.baseline;
+    let fp = stages.fingerprint("perseus", &(&eval_inputs, b, seeds.perseus))?;
+    policy.extend(
+        stages.cached_policy(out, "perseus", &fp, &mut all_resumed, || {
+            let trials = (p.trials, p.horizon, seeds.trials);
+            Ok(vec![baseline::perseus(
+                &corridor,
+                b,
+                &training,
+                seeds.perseus,
+                trials,
+            )?])
         })?,
     );
     bar.finish_and_clear();
@@ -390,7 +409,7 @@ fn column<M: FittedModel>(model: &M, j: usize) -> &[f64] {
 
 /// A PCA reconstruction made displayable as the KL of footnote 4 sees it:
 /// shifted non-negative, floored at 1e-12, renormalised.
-fn pca_for_display(r: &[f64]) -> Vec<f64> {
+pub(crate) fn pca_for_display(r: &[f64]) -> Vec<f64> {
     let min = r.iter().copied().fold(0.0, f64::min);
     let shifted: Vec<f64> = r.iter().map(|v| (v - min).max(1e-12)).collect();
     let total: f64 = shifted.iter().sum();
