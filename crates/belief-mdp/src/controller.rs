@@ -2,12 +2,13 @@
 //! rule that values an action ([`ActionRule`]), and the lookahead rule
 //! ([`Lookahead`]): exact belief in, compressed lookahead out.
 
+use std::marker::PhantomData;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use belief_filter::{Controller, GenerativeModel};
 use epca::Compressor;
-use fvi::Averager;
+use fvi::{Averager, ContinuousMdp};
 use rand::RngCore;
 
 use crate::{BeliefMdp, BeliefMdpError};
@@ -96,47 +97,20 @@ pub(crate) fn check_plan<M: GenerativeModel, C: Compressor, A: Averager>(
     Ok(())
 }
 
-/// How a [`PlanController`] values the actions at the current belief: the
-/// one thing in which the lookahead controller ([`Lookahead`]) and Table 2's
-/// policy ([`CompressedModel`](crate::CompressedModel)) differ.
-pub trait ActionRule {
-    /// The value of `action` at the exact belief `belief`, whose compression
-    /// is `coordinates`, under the plan (`averager` with one value per
-    /// support point in `values`).
-    ///
-    /// # Errors
-    /// Whatever the belief MDP reports for this belief and action; the
-    /// controller counts the failure and skips the action.
-    fn action_value<M, C, A>(
-        &self,
-        plan: PlanRef<'_, '_, M, C, A>,
-        belief: &[f64],
-        coordinates: &[f64],
-        action: usize,
-    ) -> Result<f64, BeliefMdpError>
-    where
-        M: GenerativeModel<Visible = ()>,
-        C: Compressor,
-        A: Averager;
+/// Which rule a [`PlanController`] values the actions by: the one thing in
+/// which the lookahead controller ([`Lookahead`]) and Table 2's policy
+/// ([`CompressedModel`](crate::CompressedModel)) differ. Sealed: those two
+/// are the rules.
+pub trait ActionRule: sealed::Sealed + Clone + Default {
+    /// Whether this is Table 2's rule (the model at b̃) rather than the
+    /// lookahead on the exact belief.
+    const TABLE_2: bool;
 }
 
-/// The plan a [`PlanController`] acts on, as its [`ActionRule`] sees it.
-pub struct PlanRef<'a, 'm, M: GenerativeModel, C, A> {
-    /// The belief MDP the plan was solved on.
-    pub mdp: &'a BeliefMdp<'m, M, C>,
-    /// The averager over the support points.
-    pub averager: &'a A,
-    /// V at the support points, one per point of `averager`.
-    pub values: &'a [f64],
+pub(crate) mod sealed {
+    /// Keeps [`super::ActionRule`] to this crate's two rules.
+    pub trait Sealed {}
 }
-
-impl<M: GenerativeModel, C, A> Clone for PlanRef<'_, '_, M, C, A> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-
-impl<M: GenerativeModel, C, A> Copy for PlanRef<'_, '_, M, C, A> {}
 
 /// A controller that compresses the exact belief (which the caller keeps
 /// with the Bayes filter) every step, warm-started from the previous step's
@@ -156,17 +130,21 @@ impl<M: GenerativeModel, C, A> Copy for PlanRef<'_, '_, M, C, A> {}
 /// ([`PlanController::failures`], shared with every clone) so a caller can
 /// report it.
 pub struct PlanController<'a, 'm, M: GenerativeModel, C, A, R> {
-    plan: PlanRef<'a, 'm, M, C, A>,
-    rule: R,
+    mdp: &'a BeliefMdp<'m, M, C>,
+    averager: &'a A,
+    values: &'a [f64],
+    rule: PhantomData<R>,
     coordinates: Option<Vec<f64>>,
     failures: Arc<SharedFailures>,
 }
 
-impl<M: GenerativeModel, C, A, R: Clone> Clone for PlanController<'_, '_, M, C, A, R> {
+impl<M: GenerativeModel, C, A, R> Clone for PlanController<'_, '_, M, C, A, R> {
     fn clone(&self) -> Self {
         Self {
-            plan: self.plan,
-            rule: self.rule.clone(),
+            mdp: self.mdp,
+            averager: self.averager,
+            values: self.values,
+            rule: PhantomData,
             coordinates: self.coordinates.clone(),
             failures: Arc::clone(&self.failures),
         }
@@ -182,7 +160,7 @@ where
 {
     /// A controller acting greedily on `values` (one per support point of
     /// `averager`, whose points are coordinates of `mdp`'s compressor) by
-    /// the rule `R`'s default.
+    /// the rule `R`.
     ///
     /// # Errors
     /// [`BeliefMdpError::SizeMismatch`] when the averager's dimension is not the compressor's
@@ -191,31 +169,13 @@ where
         mdp: &'a BeliefMdp<'m, M, C>,
         averager: &'a A,
         values: &'a [f64],
-    ) -> Result<Self, BeliefMdpError>
-    where
-        R: Default,
-    {
-        Self::with_rule(mdp, averager, values, R::default())
-    }
-
-    /// [`PlanController::new`] with the rule given.
-    ///
-    /// # Errors
-    /// As [`PlanController::new`].
-    pub fn with_rule(
-        mdp: &'a BeliefMdp<'m, M, C>,
-        averager: &'a A,
-        values: &'a [f64],
-        rule: R,
     ) -> Result<Self, BeliefMdpError> {
         check_plan(mdp, averager, values)?;
         Ok(Self {
-            plan: PlanRef {
-                mdp,
-                averager,
-                values,
-            },
-            rule,
+            mdp,
+            averager,
+            values,
+            rule: PhantomData,
             coordinates: None,
             failures: Arc::default(),
         })
@@ -238,9 +198,35 @@ where
         belief: &[f64],
         coordinates: &[f64],
     ) -> Vec<Result<f64, BeliefMdpError>> {
-        (0..self.plan.mdp.model().n_actions())
-            .map(|a| self.rule.action_value(self.plan, belief, coordinates, a))
+        (0..self.mdp.model().n_actions())
+            .map(|a| match R::TABLE_2 {
+                true => self.model_value(coordinates, a),
+                false => self.lookahead_value(belief, coordinates, a),
+            })
             .collect()
+    }
+
+    /// [`Lookahead`]'s value of action `a` at `b` (compressed to `x`).
+    fn lookahead_value(&self, b: &[f64], x: &[f64], a: usize) -> Result<f64, BeliefMdpError> {
+        let t = self.mdp.transition(&(), b, Some(x), a)?;
+        let future: f64 = t
+            .successors
+            .iter()
+            .map(|s| s.probability * self.averager.interpolate(&s.coordinates, self.values))
+            .sum();
+        Ok(t.reward + self.mdp.model().discount() * future)
+    }
+
+    /// [`CompressedModel`](crate::CompressedModel)'s value of action `a` at
+    /// b̃ = `x`: `R̃(b̃,a) + γ Σ_j T̃(b̃,a,b̃*_j) V(b̃*_j)` (eq. 30 at a point
+    /// that need not be a support point).
+    fn model_value(&self, x: &[f64], a: usize) -> Result<f64, BeliefMdpError> {
+        let model = self.mdp.action_model(x, a)?;
+        let mut future = 0.0;
+        for (p, next) in &model.successors {
+            future += p * self.averager.interpolate(next, self.values);
+        }
+        Ok(model.reward + self.mdp.model().discount() * future)
     }
 }
 
@@ -252,14 +238,14 @@ where
     R: ActionRule,
 {
     fn act(&mut self, _visible: &(), belief: &[f64], _rng: &mut dyn RngCore) -> usize {
-        match self.plan.mdp.compress(belief, self.coordinates.as_deref()) {
+        match self.mdp.compress(belief, self.coordinates.as_deref()) {
             Ok(x) => self.coordinates = Some(x),
             Err(_) => self.failures.failed(),
         }
         let coordinates = self
             .coordinates
             .clone()
-            .unwrap_or_else(|| self.plan.mdp.initial_coordinates().to_vec());
+            .unwrap_or_else(|| self.mdp.initial_coordinates().to_vec());
         self.failures
             .best_action(self.values_of_actions(belief, &coordinates))
     }
@@ -285,29 +271,10 @@ where
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Lookahead;
 
+impl sealed::Sealed for Lookahead {}
+
 impl ActionRule for Lookahead {
-    fn action_value<M, C, A>(
-        &self,
-        plan: PlanRef<'_, '_, M, C, A>,
-        belief: &[f64],
-        coordinates: &[f64],
-        action: usize,
-    ) -> Result<f64, BeliefMdpError>
-    where
-        M: GenerativeModel<Visible = ()>,
-        C: Compressor,
-        A: Averager,
-    {
-        let t = plan
-            .mdp
-            .transition(&(), belief, Some(coordinates), action)?;
-        let future: f64 = t
-            .successors
-            .iter()
-            .map(|s| s.probability * plan.averager.interpolate(&s.coordinates, plan.values))
-            .sum();
-        Ok(t.reward + plan.mdp.model().discount() * future)
-    }
+    const TABLE_2: bool = false;
 }
 
 /// Acts on the exact belief by one-step lookahead on V: [`PlanController`]

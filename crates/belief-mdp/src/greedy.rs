@@ -2,10 +2,10 @@
 //! low-dimensional belief MDP that value iteration solved (Table 2).
 use belief_filter::GenerativeModel;
 use epca::Compressor;
-use fvi::{Averager, ContinuousMdp};
+use fvi::Averager;
 
 use crate::BeliefMdpError;
-use crate::controller::{ActionRule, PlanController, PlanRef};
+use crate::controller::{ActionRule, PlanController, sealed};
 
 /// The rule of Table 2's policy: the exact belief b (kept by the caller's
 /// Bayes filter) is compressed to b̃ (eq. 26, warm-started from the previous
@@ -24,28 +24,10 @@ use crate::controller::{ActionRule, PlanController, PlanRef};
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct CompressedModel;
 
+impl sealed::Sealed for CompressedModel {}
+
 impl ActionRule for CompressedModel {
-    /// `R̃(b̃,a) + γ Σ_j T̃(b̃,a,b̃*_j) V(b̃*_j)` at b̃ = `coordinates` (eq. 30
-    /// at a point that need not be a support point); `belief` is not used.
-    fn action_value<M, C, A>(
-        &self,
-        plan: PlanRef<'_, '_, M, C, A>,
-        _belief: &[f64],
-        coordinates: &[f64],
-        action: usize,
-    ) -> Result<f64, BeliefMdpError>
-    where
-        M: GenerativeModel<Visible = ()>,
-        C: Compressor,
-        A: Averager,
-    {
-        let model = plan.mdp.action_model(coordinates, action)?;
-        let mut future = 0.0;
-        for (p, next) in &model.successors {
-            future += p * plan.averager.interpolate(next, plan.values);
-        }
-        Ok(model.reward + plan.mdp.model().discount() * future)
-    }
+    const TABLE_2: bool = true;
 }
 
 /// Acts as the policy of Table 2 does: [`PlanController`] with the rule
@@ -54,11 +36,8 @@ impl ActionRule for CompressedModel {
 pub type CompressedModelController<'a, 'm, M, C, A> =
     PlanController<'a, 'm, M, C, A, CompressedModel>;
 
-impl<M, C, A> CompressedModelController<'_, '_, M, C, A>
-where
-    M: GenerativeModel<Visible = ()>,
-    C: Compressor,
-    A: Averager,
+impl<M: GenerativeModel<Visible = ()>, C: Compressor, A: Averager>
+    CompressedModelController<'_, '_, M, C, A>
 {
     /// `R̃(b̃,a) + γ Σ_j T̃(b̃,a,b̃*_j) V(b̃*_j)` for every action a (eq. 30
     /// at the point b̃, which need not be a support point).

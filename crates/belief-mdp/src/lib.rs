@@ -39,7 +39,7 @@ mod visible;
 
 pub use belief_knn::{BeliefKnn, BeliefLookahead};
 pub use controller::{
-    ActionRule, CompressedController, ControllerFailures, Lookahead, PlanController, PlanRef,
+    ActionRule, CompressedController, ControllerFailures, Lookahead, PlanController,
 };
 pub use error::BeliefMdpError;
 pub use evaluate::{Evaluation, Trial, evaluate, run_trial, trial_rng};

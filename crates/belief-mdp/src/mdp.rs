@@ -123,16 +123,22 @@ mod tests {
         assert!((q[0] - 0.5 * (-1.0 + 9.0) - 0.5 * (-1.0 + 10.0)).abs() < 1e-12);
     }
 
-    #[test]
-    fn a_problem_that_never_ends_is_reported_not_looped_forever() {
-        // Two states that stay put and pay +1 a step, undiscounted: no
-        // transition row equals b0, so nothing resets and values grow forever.
-        let m = Pomdp::builder(Space::numbered(2), Space::numbered(1), Space::numbered(1))
+    /// Two states that stay put and pay +1 a step, discounted by `gamma`.
+    fn stay_put(gamma: f64) -> Pomdp {
+        Pomdp::builder(Space::numbered(2), Space::numbered(1), Space::numbered(1))
+            .discount(gamma)
             .transition(0, CsrMatrix::identity(2))
             .rewards(vec![1.0, 1.0])
             .initial_belief(vec![0.5, 0.5])
             .build()
-            .unwrap();
+            .unwrap()
+    }
+
+    #[test]
+    fn a_problem_that_never_ends_is_reported_not_looped_forever() {
+        // Undiscounted: no transition row equals b0, so nothing resets and
+        // values grow forever.
+        let m = stay_put(1.0);
         let limits = ValueIteration {
             max_iterations: 50,
             tolerance: 1e-9,
@@ -150,13 +156,7 @@ mod tests {
     #[test]
     fn a_discounted_run_stopped_at_its_cap_does_not_speak_of_discount_1() {
         // Issue 16: "with discount 1 ..." was printed for γ = 0.95.
-        let m = Pomdp::builder(Space::numbered(2), Space::numbered(1), Space::numbered(1))
-            .discount(0.95)
-            .transition(0, CsrMatrix::identity(2))
-            .rewards(vec![1.0, 1.0])
-            .initial_belief(vec![0.5, 0.5])
-            .build()
-            .unwrap();
+        let m = stay_put(0.95);
         let limits = ValueIteration {
             max_iterations: 3,
             tolerance: 1e-12,

@@ -44,6 +44,22 @@ pub struct BeliefTransition<V> {
     pub successors: Vec<Successor<V>>,
 }
 
+/// fvi's view of a transition of a model without a visible part: the
+/// successors as (probability, compressed posterior).
+impl From<BeliefTransition<()>> for ActionModel {
+    fn from(t: BeliefTransition<()>) -> Self {
+        ActionModel {
+            reward: t.reward,
+            successors: t
+                .successors
+                .into_iter()
+                .map(|s| (s.probability, s.coordinates))
+                .collect(),
+            terminal_probability: t.terminal_probability,
+        }
+    }
+}
+
 /// The low-dimensional belief MDP of section 6: points are compressed
 /// beliefs b̃, rewards are eq. 32 on the reconstruction, and transitions are
 /// eq. 34-36 followed by compression.
@@ -442,15 +458,6 @@ where
     /// [`BeliefMdp::transition`] warm-started from b̃.
     fn action_model(&self, x: &[f64], action: usize) -> Result<ActionModel, BeliefMdpError> {
         let belief = self.reconstruct(x)?;
-        let t = self.transition(&(), &belief, Some(x), action)?;
-        Ok(ActionModel {
-            reward: t.reward,
-            successors: t
-                .successors
-                .into_iter()
-                .map(|s| (s.probability, s.coordinates))
-                .collect(),
-            terminal_probability: t.terminal_probability,
-        })
+        Ok(self.transition(&(), &belief, Some(x), action)?.into())
     }
 }

@@ -312,15 +312,7 @@ where
         let row = if self.exact {
             self.mdp
                 .exact_transition(&(), x, action)
-                .map(|t| ActionModel {
-                    reward: t.reward,
-                    successors: t
-                        .successors
-                        .into_iter()
-                        .map(|s| (s.probability, s.coordinates))
-                        .collect(),
-                    terminal_probability: t.terminal_probability,
-                })
+                .map(ActionModel::from)
         } else {
             self.mdp.action_model(x, action)
         };
