@@ -10,8 +10,10 @@ use anyhow::{Context, bail};
 /// A CSV of numbers, with the file line number of every row, and what was
 /// recognised around the numbers.
 pub struct Table {
-    rows: Vec<Vec<f64>>,
-    lines: Vec<usize>,
+    /// The numbers, one row per data line.
+    pub rows: Vec<Vec<f64>>,
+    /// The file line number of every row.
+    pub lines: Vec<usize>,
     /// The line number of a header row that was skipped.
     pub header: Option<usize>,
     /// Whether a leading label column was skipped.
