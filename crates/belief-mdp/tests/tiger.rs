@@ -58,6 +58,40 @@ fn opening_resets_to_the_initial_belief_or_ends_the_episode() {
 }
 
 #[test]
+fn the_observation_floor_drops_unlikely_observations_and_renormalises() {
+    let model = tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    // Certain of the left: p(hear left) = 0.85, p(hear right) = 0.15.
+    let mdp = BeliefMdp::new(&model, &c)
+        .unwrap()
+        .with_observation_floor(0.2)
+        .unwrap();
+    let m = mdp.action_model(&[1.0], LISTEN).unwrap();
+    assert_eq!(m.successors.len(), 1);
+    assert!((m.successors[0].0 - 1.0).abs() < 1e-12);
+    // Below the floor nothing is dropped; the most likely is always kept.
+    let mdp = BeliefMdp::new(&model, &c)
+        .unwrap()
+        .with_observation_floor(0.1)
+        .unwrap();
+    assert_eq!(mdp.action_model(&[1.0], LISTEN).unwrap().successors.len(), 2);
+    let mdp = BeliefMdp::new(&model, &c)
+        .unwrap()
+        .with_observation_floor(0.99)
+        .unwrap();
+    assert_eq!(mdp.action_model(&[0.5], LISTEN).unwrap().successors.len(), 2);
+    for bad in [-0.1, 1.0, f64::NAN] {
+        assert!(matches!(
+            BeliefMdp::new(&model, &c).unwrap().with_observation_floor(bad),
+            Err(BeliefMdpError::InvalidParameter {
+                name: "observation_floor",
+                ..
+            })
+        ));
+    }
+}
+
+#[test]
 fn zero_probability_observations_are_skipped() {
     // A sensor that is certain: from a certain belief only one observation can occur.
     let certain = CsrMatrix::identity(2);
