@@ -74,15 +74,23 @@ fn the_observation_floor_drops_unlikely_observations_and_renormalises() {
         .unwrap()
         .with_observation_floor(0.1)
         .unwrap();
-    assert_eq!(mdp.action_model(&[1.0], LISTEN).unwrap().successors.len(), 2);
+    assert_eq!(
+        mdp.action_model(&[1.0], LISTEN).unwrap().successors.len(),
+        2
+    );
     let mdp = BeliefMdp::new(&model, &c)
         .unwrap()
         .with_observation_floor(0.99)
         .unwrap();
-    assert_eq!(mdp.action_model(&[0.5], LISTEN).unwrap().successors.len(), 2);
+    assert_eq!(
+        mdp.action_model(&[0.5], LISTEN).unwrap().successors.len(),
+        2
+    );
     for bad in [-0.1, 1.0, f64::NAN] {
         assert!(matches!(
-            BeliefMdp::new(&model, &c).unwrap().with_observation_floor(bad),
+            BeliefMdp::new(&model, &c)
+                .unwrap()
+                .with_observation_floor(bad),
             Err(BeliefMdpError::InvalidParameter {
                 name: "observation_floor",
                 ..
