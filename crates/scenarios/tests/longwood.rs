@@ -186,3 +186,52 @@ fn epca_at_6_bases_reaches_mean_kl_below_0_1_on_reduced_longwood_beliefs() {
         assert!(kl < 0.1, "{name}: mean KL {kl}");
     }
 }
+
+#[test]
+fn bad_headed_settings_are_errors_naming_the_value() {
+    let map = read_map(root().join("fixtures/longwood-like.map")).unwrap();
+    let mut c = settings().headed;
+    c.forward.advance = 0.9;
+    let e = HeadedNavigation::new(&map, c).unwrap_err().to_string();
+    assert!(e.contains("headed.forward"), "{e}");
+    let mut c = settings().headed;
+    c.goal = [200.0, 5.0];
+    let e = HeadedNavigation::new(&map, c).unwrap_err().to_string();
+    assert!(e.contains("headed.goal"), "{e}");
+    let mut c = settings().headed;
+    c.starts[0].x = 0.05;
+    c.start_sigma = 0.0;
+    let e = HeadedNavigation::new(&map, c).unwrap_err().to_string();
+    assert!(e.contains("headed.starts"), "{e}");
+    let text = std::fs::read_to_string(root().join("fixtures/longwood.toml"))
+        .unwrap()
+        .replace("bases = 6 ", "bases = 0 ");
+    let e = LongwoodExperiment::from_toml(&text)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("[policy] bases"), "{e}");
+}
+
+#[test]
+fn the_initial_belief_has_two_modes_at_the_bottom_right() {
+    for (name, map) in maps() {
+        let nav = HeadedNavigation::new(&map, settings().headed).unwrap();
+        let b0 = nav.pomdp().initial_belief();
+        for start in &nav.config().starts {
+            let mass: f64 = (0..b0.len())
+                .filter(|&s| {
+                    let (x, y) = nav.cell_of(s);
+                    let (cx, cy) = nav.map().cell_centre(x, y);
+                    (cx - start.x).hypot(cy - start.y) <= 1.5
+                })
+                .map(|s| b0[s])
+                .sum();
+            assert!(
+                (mass - 0.5).abs() < 0.01,
+                "{name}: mode at ({}, {}) holds {mass}",
+                start.x,
+                start.y
+            );
+        }
+    }
+}

@@ -182,25 +182,44 @@ fn figure18(w: &mut String, m: &Measured) {
         find(m, name).map_or("not run".to_string(), |e| format!("{:.2}", f(e)))
     };
     let goal_rate = |e: &HeadedEvaluation| 100.0 * e.share(Ending::Goal);
+    // Whether `a`'s statistic is below (`less`) or above `b`'s in this run.
+    let verdict = |a: &str, b: &str, f: &dyn Fn(&HeadedEvaluation) -> f64, less: bool| match (
+        find(m, a),
+        find(m, b),
+    ) {
+        (Some(x), Some(y)) if (f(x) < f(y)) == less && f(x) != f(y) => "holds here",
+        (Some(_), Some(_)) => "**does not hold here**",
+        _ => "not run",
+    };
+    let disjoint = match (find(m, "epca"), find(m, "mdp")) {
+        (Some(x), Some(y)) if x.ci95.0 > y.ci95.1 => "holds here (disjoint CIs)",
+        (Some(x), Some(y)) if x.mean_reward > y.mean_reward => "higher mean, **CIs overlap**",
+        (Some(_), Some(_)) => "**does not hold here**",
+        _ => "not run",
+    };
     let _ = writeln!(
         w,
-        "\n| paper's claim | measured |\n|---|---|\n\
-         | E-PCA follows a \"coastal\" trajectory (stays near walls) | mean distance to the \
-         nearest wall: E-PCA {} m, MDP {} m, AMDP {} m, entropy {} m |\n\
+        "\n| paper's claim | measured | verdict |\n|---|---|---|\n\
+         | E-PCA follows a \"coastal\" trajectory (nearer walls than the conventional planner) \
+         | mean distance to the nearest wall: E-PCA {} m, MDP {} m, AMDP {} m, entropy {} m | {} |\n\
          | E-PCA reaches the goal more accurately than the AMDP | final distance to the goal: \
-         E-PCA {} m, AMDP {} m |\n\
-         | the conventional planner fails more often | at the goal: E-PCA {}%, MDP {}% |\n\
-         | E-PCA beats the conventional planner | mean reward: E-PCA {}, MDP {} (CIs in the table) |\n",
+         E-PCA {} m, AMDP {} m | {} |\n\
+         | the conventional planner fails more often | at the goal: E-PCA {}%, MDP {}% | {} |\n\
+         | E-PCA beats the conventional planner | mean reward: E-PCA {}, MDP {} | {} |\n",
         num("epca", &|e| e.mean_wall_distance()),
         num("mdp", &|e| e.mean_wall_distance()),
         num("amdp", &|e| e.mean_wall_distance()),
         num("entropy", &|e| e.mean_wall_distance()),
+        verdict("epca", "mdp", &|e| e.mean_wall_distance(), true),
         num("epca", &|e| e.mean_goal_distance()),
         num("amdp", &|e| e.mean_goal_distance()),
+        verdict("epca", "amdp", &|e| e.mean_goal_distance(), true),
         num("epca", &goal_rate),
         num("mdp", &goal_rate),
+        verdict("epca", "mdp", &goal_rate, false),
         num("epca", &|e| e.mean_reward),
         num("mdp", &|e| e.mean_reward),
+        disjoint,
     );
     let _ = writeln!(
         w,
