@@ -221,6 +221,15 @@ fn figure18(w: &mut String, m: &Measured) {
         num("mdp", &|e| e.mean_reward),
         disjoint,
     );
+    if let Some(e) = find(m, "epca") {
+        let _ = writeln!(
+            w,
+            "E-PCA declared at the goal in {:.1}% of its trials: the path comparisons above \
+             mean something only for a policy that gets there (one that stays near its start \
+             can be \"near walls\" and \"closer\" than another failure).\n",
+            100.0 * e.share(Ending::Goal)
+        );
+    }
     let _ = writeln!(
         w,
         "The paper's first claim about Figure 18(c), that the E-PCA policy first turns \
