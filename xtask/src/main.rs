@@ -7,6 +7,7 @@ mod benchmarks;
 mod files;
 mod fuzz;
 mod longwood;
+mod people;
 mod plot;
 mod progress;
 mod stage;
@@ -73,7 +74,7 @@ struct ReproduceArgs {
     /// Settings file (default: fixtures/SCENARIO.toml in the workspace).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Map file, CARMEN or the project's text format (wean only; default:
+    /// Map file, CARMEN or the project's text format (wean and people; default:
     /// ../shared/data/maps/thickwean.map when present, else fixtures/wean-like.map).
     #[arg(long)]
     map: Option<PathBuf>,
@@ -103,17 +104,26 @@ fn main() -> Result<()> {
                 Scenario::Toy => "toy",
                 Scenario::Wean => "wean",
                 Scenario::Longwood => "longwood",
-                other => bail!(
-                    "`reproduce {}` is not implemented yet; only `toy` and `wean` are",
-                    format!("{other:?}").to_lowercase()
-                ),
+                Scenario::People => "people",
             };
             let out = args.out.unwrap_or_else(|| root.join("results").join(name));
             let config = args
                 .config
                 .unwrap_or_else(|| root.join("fixtures").join(format!("{name}.toml")));
-            if args.scenario == Scenario::Longwood {
-                return longwood::reproduce(&longwood::Options {
+            match args.scenario {
+                Scenario::Toy => {
+                    if args.map.is_some() {
+                        bail!("--map applies to the map scenarios (wean, longwood, people) only");
+                    }
+                    toy::reproduce(&toy::Options {
+                        out,
+                        config,
+                        seed: args.seed,
+                        quick: args.quick,
+                        fresh: args.fresh,
+                    })
+                }
+                Scenario::Wean => wean::reproduce(&wean::Options {
                     out,
                     config,
                     map: args.map,
@@ -121,10 +131,8 @@ fn main() -> Result<()> {
                     seed: args.seed,
                     quick: args.quick,
                     fresh: args.fresh,
-                });
-            }
-            if args.scenario == Scenario::Wean {
-                return wean::reproduce(&wean::Options {
+                }),
+                Scenario::Longwood => longwood::reproduce(&longwood::Options {
                     out,
                     config,
                     map: args.map,
@@ -132,18 +140,17 @@ fn main() -> Result<()> {
                     seed: args.seed,
                     quick: args.quick,
                     fresh: args.fresh,
-                });
+                }),
+                Scenario::People => people::reproduce(&people::Options {
+                    out,
+                    config,
+                    map: args.map,
+                    root,
+                    seed: args.seed,
+                    quick: args.quick,
+                    fresh: args.fresh,
+                }),
             }
-            if args.map.is_some() {
-                bail!("--map applies to `reproduce wean` and `reproduce longwood` only");
-            }
-            toy::reproduce(&toy::Options {
-                out,
-                config,
-                seed: args.seed,
-                quick: args.quick,
-                fresh: args.fresh,
-            })
         }
     }
 }
