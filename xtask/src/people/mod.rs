@@ -12,13 +12,13 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use belief_filter::{BeliefSet, Controller, GenerativeModel, filter};
 use belief_mdp::support::compress_beliefs;
-use belief_mdp::{BeliefMdp, EvaluationParams, VisibleBeliefMdp, trial_rng};
+use belief_mdp::{EvaluationParams, VisibleBeliefMdp, trial_rng};
 use epca::{Compressor, ErrorRow, FittedModel};
 use scenarios::maps::OccupancyMap;
 use scenarios::people::{
     Closest, Densest, MostLikely, PeopleExperiment, PeopleFinding, TimeToFind,
-    collect_people_beliefs, compressed_time_to_find, fully_observed_time, plan_people,
-    time_to_find,
+    collect_people_beliefs, compressed_time_to_find, fully_observed_time, people_belief_mdp,
+    plan_people, time_to_find,
 };
 use scenarios::toy::{error_row, fit_epca, fit_pca};
 use serde::{Deserialize, Serialize};
@@ -278,7 +278,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         ($name:expr, $comp:expr, $fp:expr) => {{
             let comp = $comp;
             let name: &str = $name;
-            let mdp = BeliefMdp::new(&model, comp)?;
+            let mdp = people_belief_mdp(&model, comp)?;
             let train = compress_beliefs(comp, &beliefs)?;
             let t = Instant::now();
             let plan_fp = stages.fingerprint(

@@ -73,6 +73,22 @@ pub fn collect_people_beliefs(
     Ok(collect_episodes(model, &mut collector, &params, &mut rng)?.0)
 }
 
+/// The belief MDP of the people problem through `compressor`, with `found`
+/// absorbing: predicted mass there ends the episode (terminal, worth 0), so
+/// the point mass at `found`, which no training belief resembles, is never
+/// compressed.
+///
+/// # Errors
+/// As [`BeliefMdp::new`].
+pub fn people_belief_mdp<'a, C: Compressor>(
+    model: &'a PeopleFinding,
+    compressor: &'a C,
+) -> Result<BeliefMdp<'a, PeopleFinding, C>, ScenarioError> {
+    let mut absorbing = vec![false; model.n_cells() + 1];
+    absorbing[model.found()] = true;
+    Ok(BeliefMdp::new(model, compressor)?.with_absorbing(absorbing)?)
+}
+
 /// The support of a compressed controller: at every robot pose, the same
 /// `per_pose` compressed training beliefs (evenly spread over the distinct
 /// ones) plus the compressed initial belief, 1-nearest-neighbour within

@@ -18,7 +18,7 @@ mod settings;
 pub use config::PeopleConfig;
 pub use experiment::{
     SemiRandom, TimeToFind, collect_people_beliefs, compressed_time_to_find, fully_observed_time,
-    plan_people, pose_support, time_to_find,
+    people_belief_mdp, plan_people, pose_support, time_to_find,
 };
 pub use heuristics::{Closest, Densest, MostLikely, fully_observed_trial};
 pub use layout::{Layout, RobotNode, line_of_sight};
