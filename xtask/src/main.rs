@@ -6,6 +6,7 @@
 mod benchmarks;
 mod files;
 mod fuzz;
+mod longwood;
 mod people;
 mod plot;
 mod progress;
@@ -102,18 +103,27 @@ fn main() -> Result<()> {
             let name = match args.scenario {
                 Scenario::Toy => "toy",
                 Scenario::Wean => "wean",
+                Scenario::Longwood => "longwood",
                 Scenario::People => "people",
-                other => bail!(
-                    "`reproduce {}` is not implemented yet; only `toy` and `wean` are",
-                    format!("{other:?}").to_lowercase()
-                ),
             };
             let out = args.out.unwrap_or_else(|| root.join("results").join(name));
             let config = args
                 .config
                 .unwrap_or_else(|| root.join("fixtures").join(format!("{name}.toml")));
-            if args.scenario == Scenario::People {
-                return people::reproduce(&people::Options {
+            match args.scenario {
+                Scenario::Toy => {
+                    if args.map.is_some() {
+                        bail!("--map applies to the map scenarios (wean, longwood, people) only");
+                    }
+                    toy::reproduce(&toy::Options {
+                        out,
+                        config,
+                        seed: args.seed,
+                        quick: args.quick,
+                        fresh: args.fresh,
+                    })
+                }
+                Scenario::Wean => wean::reproduce(&wean::Options {
                     out,
                     config,
                     map: args.map,
@@ -121,10 +131,8 @@ fn main() -> Result<()> {
                     seed: args.seed,
                     quick: args.quick,
                     fresh: args.fresh,
-                });
-            }
-            if args.scenario == Scenario::Wean {
-                return wean::reproduce(&wean::Options {
+                }),
+                Scenario::Longwood => longwood::reproduce(&longwood::Options {
                     out,
                     config,
                     map: args.map,
@@ -132,18 +140,17 @@ fn main() -> Result<()> {
                     seed: args.seed,
                     quick: args.quick,
                     fresh: args.fresh,
-                });
+                }),
+                Scenario::People => people::reproduce(&people::Options {
+                    out,
+                    config,
+                    map: args.map,
+                    root,
+                    seed: args.seed,
+                    quick: args.quick,
+                    fresh: args.fresh,
+                }),
             }
-            if args.map.is_some() {
-                bail!("--map applies to `reproduce wean` only");
-            }
-            toy::reproduce(&toy::Options {
-                out,
-                config,
-                seed: args.seed,
-                quick: args.quick,
-                fresh: args.fresh,
-            })
         }
     }
 }
