@@ -28,9 +28,16 @@ fn temporary(path: &Path) -> Result<NamedTempFile> {
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    tempfile::Builder::new()
-        .prefix(TEMP_PREFIX)
-        .suffix(&suffix)
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(TEMP_PREFIX).suffix(&suffix);
+    // tempfile creates 0600 files by default; results are ordinary files, so
+    // ask for 0666 and let the umask decide (0644 with the usual 022).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(fs::Permissions::from_mode(0o666));
+    }
+    builder
         .tempfile_in(parent)
         .with_context(|| format!("cannot create a temporary file in {}", parent.display()))
 }
@@ -177,6 +184,28 @@ pub fn read_beliefs(path: &Path) -> Result<BeliefSet> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Results are readable by others as any file the user writes (the
+    /// umask decides), not 0600 as tempfile's own default would leave them.
+    #[cfg(unix)]
+    #[test]
+    fn atomic_writes_are_not_private_files() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = std::env::temp_dir().join(format!("xtask-perm-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        let path = dir.join("out.txt");
+        write_atomic(&path, b"x").unwrap();
+        let mode = fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        // fs::write creates with 0666 & !umask: the mode a user expects.
+        let plain = dir.join("plain.txt");
+        fs::write(&plain, b"x").unwrap();
+        let plain_mode = fs::metadata(&plain).unwrap().permissions().mode() & 0o777;
+        assert_eq!(
+            mode, plain_mode,
+            "atomic write {mode:o} vs fs::write {plain_mode:o}"
+        );
+        fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn beliefs_round_trip_exactly_and_writes_leave_no_temporary_files() {
