@@ -33,24 +33,8 @@ use crate::wean::{cached_beliefs, read_error_rows};
 
 pub use beliefs::Figure4;
 
-/// What the command line asked for.
-#[derive(Debug, Clone)]
-pub struct Options {
-    /// Output folder.
-    pub out: PathBuf,
-    /// The settings file.
-    pub config: PathBuf,
-    /// A map file (`None`: the shared longwood.map if present, else the fixture).
-    pub map: Option<PathBuf>,
-    /// The workspace root (for the default maps).
-    pub root: PathBuf,
-    /// Master seed.
-    pub seed: u64,
-    /// CI size.
-    pub quick: bool,
-    /// Recompute every stage.
-    pub fresh: bool,
-}
+/// What the command line asked for: the same options as every map scenario.
+pub use crate::wean::Options;
 
 /// The seeds of the random stages, all derived from the master seed.
 #[derive(Debug, Clone, Copy, Serialize)]

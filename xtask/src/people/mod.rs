@@ -6,7 +6,6 @@ mod figures;
 mod report;
 
 use std::fs;
-use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -28,24 +27,8 @@ use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
 use crate::wean::{MapChoice, choose_map, read_error_rows};
 
-/// What the command line asked for.
-#[derive(Debug, Clone)]
-pub struct Options {
-    /// Output folder.
-    pub out: PathBuf,
-    /// The settings file.
-    pub config: PathBuf,
-    /// A map file (`None`: the shared thickwean.map if present, else the fixture).
-    pub map: Option<PathBuf>,
-    /// The workspace root.
-    pub root: PathBuf,
-    /// Master seed.
-    pub seed: u64,
-    /// CI size.
-    pub quick: bool,
-    /// Recompute every stage.
-    pub fresh: bool,
-}
+/// What the command line asked for: the same options as every map scenario.
+pub use crate::wean::Options;
 
 /// One row of `fit-time.csv`.
 #[derive(Debug, Clone, Serialize, Deserialize)]

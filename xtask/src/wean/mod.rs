@@ -27,14 +27,15 @@ use crate::files::{read_beliefs, write_atomic, write_beliefs, write_csv};
 use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
 
-/// What the command line asked for.
+/// What the command line asked for (shared by every map scenario: wean,
+/// longwood, people).
 #[derive(Debug, Clone)]
 pub struct Options {
     /// Output folder.
     pub out: PathBuf,
     /// The settings file.
     pub config: PathBuf,
-    /// A map file (`None`: the shared thickwean.map if present, else the fixture).
+    /// A map file (`None`: the scenario's shared map if present, else its fixture).
     pub map: Option<PathBuf>,
     /// The workspace root (for the default maps).
     pub root: PathBuf,
