@@ -26,17 +26,27 @@
 //! 4. Rebuild (T̃*, R̃*) over the enlarged set and re-solve.
 //!
 //! Rounds stop early when no cell is split.
+//!
+//! [`refine_visible`] does the same with a visible part
+//! ([`VisibleSupport`]): a cell is the set of (v, b̃) whose nearest support
+//! point is in v's group, its split point the mean of the b̃ seen in it
+//! joins that group, and the episodes are played by [`VisibleController`].
+//! An episode also ends when the hidden state enters one of the belief
+//! MDP's absorbing states (whose mass is terminal in T̃*).
 
 use std::collections::BTreeMap;
 
 use belief_filter::{Controller, FilterError, GenerativeModel, filter};
 use epca::Compressor;
-use fvi::Averager;
+use fvi::{Averager, KnnAverager, TabularMdp};
 use rayon::prelude::*;
 
 use crate::params::{Checked, PlanParams, RefineParams};
 use crate::plan::{Plan, SupportAverager, solve};
-use crate::{BeliefMdp, BeliefMdpError, CompressedController, trial_rng};
+use crate::{
+    BeliefMdp, BeliefMdpError, CompressedController, VisibleBeliefMdp, VisibleController,
+    VisiblePlan, VisibleSupport, solve_visible, trial_rng,
+};
 
 /// What one refinement round found.
 #[derive(Debug, Clone, PartialEq)]
@@ -100,8 +110,10 @@ where
     };
     let mut rounds = Vec::new();
     for round in 0..params.rounds {
-        let records = simulate(mdp, &plan, params, round)?;
-        let (judged, max_disagreement, new_points) = disagreements(&plan, &records, params);
+        let prototype = CompressedController::new(mdp, &plan.averager, plan.values())?;
+        let records = simulate(mdp, &prototype, &plain_point(mdp), params, round)?;
+        let (judged, max_disagreement, new_points) =
+            disagreements(&plan.averager, &plan.tabular, &records, params);
         let points_before = plan.averager.n_points();
         let added = new_points.len();
         if added > 0 {
@@ -125,6 +137,105 @@ where
         }
     }
     Ok((plan, rounds))
+}
+
+/// A refined support with a visible part and its plan (see
+/// [`refine_visible`]).
+pub type VisibleRefinement<V> = (
+    VisibleSupport<V, KnnAverager>,
+    VisiblePlan,
+    Vec<RefineRound>,
+);
+
+/// [`refine`] with a visible part (see the module documentation): each new
+/// point joins the group of the cell it splits, each group keeps its
+/// k-NN's k and weighting, and (T̃*, R̃*) is rebuilt over the enlarged
+/// support (`progress(done)` after each support point of a rebuild).
+/// Support points are only ever added.
+///
+/// # Errors
+/// The errors of [`solve_visible`] when rebuilding, of the simulated
+/// episodes (as [`crate::run_trial`]), [`BeliefMdpError::UnknownVisible`]
+/// when an episode reaches a visible part without a group, and
+/// [`BeliefMdpError::SizeMismatch`] when `plan` does not fit `support`.
+pub fn refine_visible<M, C>(
+    mdp: &BeliefMdp<'_, M, C>,
+    support: VisibleSupport<M::Visible, KnnAverager>,
+    plan: VisiblePlan,
+    plan_params: &Checked<PlanParams>,
+    params: &Checked<RefineParams>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<VisibleRefinement<M::Visible>, BeliefMdpError>
+where
+    M: GenerativeModel,
+    M::Visible: Send + Sync,
+    C: Compressor,
+{
+    let (mut support, mut plan) = (support, plan);
+    let (visible0, _) = mdp.model().initial();
+    let mut rounds = Vec::new();
+    for round in 0..params.rounds {
+        let (judged, max_disagreement, new_points) = {
+            let vmdp = VisibleBeliefMdp::new(mdp, &support)?;
+            let prototype = VisibleController::new(&vmdp, &plan.solution.values)?;
+            let point = |k: &VisibleController<'_, '_, '_, M, C, KnnAverager>, v: &M::Visible| {
+                let x = k.coordinates().unwrap_or_else(|| mdp.initial_coordinates());
+                support.encode(v, x)
+            };
+            let records = simulate(mdp, &prototype, &point, params, round)?;
+            disagreements(&support, &plan.tabular, &records, params)
+        };
+        let points_before = support.n_points();
+        let added = new_points.len();
+        if added > 0 {
+            support = with_points(&support, &new_points)?;
+            plan = solve_visible(
+                &VisibleBeliefMdp::new(mdp, &support)?,
+                plan_params,
+                progress,
+            )?;
+        }
+        let x0 = support.encode(&visible0, mdp.initial_coordinates())?;
+        rounds.push(RefineRound {
+            points_before,
+            judged,
+            max_disagreement,
+            added,
+            value_initial: support.interpolate(&x0, &plan.solution.values),
+        });
+        if added == 0 {
+            break;
+        }
+    }
+    Ok((support, plan, rounds))
+}
+
+/// `support` with the encoded points `[g, b̃…]` added to their groups.
+fn with_points<V>(
+    support: &VisibleSupport<V, KnnAverager>,
+    new_points: &[Vec<f64>],
+) -> Result<VisibleSupport<V, KnnAverager>, BeliefMdpError>
+where
+    V: Clone + PartialEq + std::fmt::Debug + Sync,
+{
+    let groups = support
+        .visibles()
+        .iter()
+        .enumerate()
+        .map(|(g, v)| {
+            let old = support.averager(g);
+            let mut points: Vec<&[f64]> = (0..old.n_points()).map(|i| old.point(i)).collect();
+            points.extend(
+                new_points
+                    .iter()
+                    .filter(|p| p[0] == g as f64)
+                    .map(|p| &p[1..]),
+            );
+            let k = old.k().min(points.len());
+            Ok((v.clone(), KnnAverager::new(&points, k, old.weighting())?))
+        })
+        .collect::<Result<Vec<_>, BeliefMdpError>>()?;
+    VisibleSupport::new(groups)
 }
 
 /// The averager of `averager`'s kind over `points`: the belief metric stays
@@ -152,92 +263,119 @@ fn knn(points: &[Vec<f64>], params: &PlanParams) -> Result<SupportAverager, Beli
     )?))
 }
 
-/// Runs the episodes of one round in parallel and returns their records in
-/// episode order.
-fn simulate<M, C>(
-    mdp: &BeliefMdp<'_, M, C>,
-    plan: &Plan,
-    params: &Checked<RefineParams>,
-    round: usize,
-) -> Result<Vec<Record>, BeliefMdpError>
-where
-    M: GenerativeModel<Visible = ()>,
-    C: Compressor,
-{
-    let prototype = CompressedController::new(mdp, &plan.averager, plan.values())?;
-    let seed = params.seed ^ (round as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    let per_episode: Vec<Vec<Record>> = (0..params.episodes)
-        .into_par_iter()
-        .map(|e| episode(mdp, prototype.clone(), params.horizon, seed, e))
-        .collect::<Result<_, _>>()?;
-    Ok(per_episode.into_iter().flatten().collect())
-}
-
-fn episode<M, C, A>(
-    mdp: &BeliefMdp<'_, M, C>,
-    mut controller: CompressedController<'_, '_, M, C, A>,
-    horizon: usize,
-    seed: u64,
-    index: usize,
-) -> Result<Vec<Record>, BeliefMdpError>
+/// The support point a plain controller acted on: its coordinates (b̃₀
+/// before its first compression).
+fn plain_point<'a, M, C, A>(
+    mdp: &'a BeliefMdp<'_, M, C>,
+) -> impl Fn(&CompressedController<'_, '_, M, C, A>, &()) -> Result<Vec<f64>, BeliefMdpError> + Sync + 'a
 where
     M: GenerativeModel<Visible = ()>,
     C: Compressor,
     A: Averager,
 {
+    |k, ()| {
+        Ok(k.coordinates()
+            .map_or_else(|| mdp.initial_coordinates().to_vec(), <[f64]>::to_vec))
+    }
+}
+
+/// Runs the episodes of one round in parallel (clones of `prototype`) and
+/// returns their records in episode order; `point` reads the support point
+/// a controller acted on at a visible part (an error ends the round).
+fn simulate<M, C, K, P>(
+    mdp: &BeliefMdp<'_, M, C>,
+    prototype: &K,
+    point: &P,
+    params: &Checked<RefineParams>,
+    round: usize,
+) -> Result<Vec<Record>, BeliefMdpError>
+where
+    M: GenerativeModel,
+    C: Compressor,
+    K: Controller<M::Visible> + Clone + Send + Sync,
+    P: Fn(&K, &M::Visible) -> Result<Vec<f64>, BeliefMdpError> + Sync,
+{
+    let seed = params.seed ^ (round as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let per_episode: Vec<Vec<Record>> = (0..params.episodes)
+        .into_par_iter()
+        .map(|e| episode(mdp, prototype.clone(), point, params.horizon, seed, e))
+        .collect::<Result<_, _>>()?;
+    Ok(per_episode.into_iter().flatten().collect())
+}
+
+/// One episode: every step's support point and action, and what followed
+/// (the point acted on next, or the end). A step whose successor was never
+/// acted on (the last of a truncated episode) is not recorded.
+fn episode<M, C, K, P>(
+    mdp: &BeliefMdp<'_, M, C>,
+    mut controller: K,
+    point: &P,
+    horizon: usize,
+    seed: u64,
+    index: usize,
+) -> Result<Vec<Record>, BeliefMdpError>
+where
+    M: GenerativeModel,
+    C: Compressor,
+    K: Controller<M::Visible>,
+    P: Fn(&K, &M::Visible) -> Result<Vec<f64>, BeliefMdpError>,
+{
     let model = mdp.model();
     let mut rng = trial_rng(seed, index);
-    let (_, mut hidden) = model.sample_initial(&mut rng);
+    let (mut visible, mut hidden) = model.sample_initial(&mut rng);
     let mut belief = model.initial().1;
     controller.reset();
     let mut records: Vec<Record> = Vec::new();
+    let mut pending: Option<(Vec<f64>, usize)> = None;
     for step in 0..horizon {
-        let action = controller.act(&(), &belief, &mut rng);
-        let x = controller
-            .coordinates()
-            .map_or_else(|| mdp.initial_coordinates().to_vec(), <[f64]>::to_vec);
-        let outcome = model.step(&(), hidden, action, &mut rng);
+        let action = controller.act(&visible, &belief, &mut rng);
+        let x = point(&controller, &visible)?;
+        if let Some((px, pa)) = pending.take() {
+            records.push((px, pa, Next::Point(x.clone())));
+        }
+        let outcome = model.step(&visible, hidden, action, &mut rng);
+        let absorbed = mdp.absorbing().get(outcome.hidden) == Some(&true);
+        if absorbed || (outcome.reset && model.discount() >= 1.0) {
+            records.push((x, action, Next::End));
+            break;
+        }
+        pending = Some((x, action));
         if outcome.reset {
-            if model.discount() >= 1.0 {
-                records.push((x, action, Next::End));
-                break;
-            }
-            records.push((x, action, Next::Point(mdp.initial_coordinates().to_vec())));
-            hidden = model.sample_initial(&mut rng).1;
+            // γ < 1: the reset leads to b̃₀, which the next step acts on.
+            (visible, hidden) = model.sample_initial(&mut rng);
             belief = model.initial().1;
             controller.reset();
             continue;
         }
-        belief = match filter::step(model, &(), &belief, action, outcome.observation) {
-            Ok(((), b)) => b,
-            Err(FilterError::ImpossibleObservation {
-                action,
-                observation,
-            }) => {
-                return Err(BeliefMdpError::ImpossibleObservation {
-                    trial: index,
-                    step,
+        (visible, belief) =
+            match filter::step(model, &visible, &belief, action, outcome.observation) {
+                Ok(next) => next,
+                Err(FilterError::ImpossibleObservation {
                     action,
                     observation,
-                });
-            }
-            Err(e) => return Err(e.into()),
-        };
+                }) => {
+                    return Err(BeliefMdpError::ImpossibleObservation {
+                        trial: index,
+                        step,
+                        action,
+                        observation,
+                    });
+                }
+                Err(e) => return Err(e.into()),
+            };
         hidden = outcome.hidden;
-        let next = mdp.compress(&belief, Some(&x))?;
-        records.push((x, action, Next::Point(next)));
     }
     Ok(records)
 }
 
 /// Step 2-3 of a round: the number of judged (cell, action) pairs, the
 /// largest disagreement and the new points.
-fn disagreements(
-    plan: &Plan,
+fn disagreements<A: Averager>(
+    averager: &A,
+    tabular: &TabularMdp,
     records: &[Record],
     params: &Checked<RefineParams>,
 ) -> (usize, f64, Vec<Vec<f64>>) {
-    let averager = &plan.averager;
     let mut cells: BTreeMap<(usize, usize), CellStats> = BTreeMap::new();
     let mut weights = Vec::new();
     for (x, a, next) in records {
@@ -267,8 +405,8 @@ fn disagreements(
         }
         judged += 1;
         let n = cell.visits as f64;
-        let mut predicted: BTreeMap<usize, f64> = plan.tabular.transitions(i, a).collect();
-        let mut tv = (cell.ended / n - plan.tabular.terminal_probability(i, a)).abs();
+        let mut predicted: BTreeMap<usize, f64> = tabular.transitions(i, a).collect();
+        let mut tv = (cell.ended / n - tabular.terminal_probability(i, a)).abs();
         for (j, &w) in &cell.seen {
             tv += (w / n - predicted.remove(j).unwrap_or(0.0)).abs();
         }

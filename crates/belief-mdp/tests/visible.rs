@@ -325,3 +325,71 @@ fn with_no_visible_part_the_values_are_the_plain_planners() {
         assert_eq!(p.to_bits(), v.to_bits(), "point {i}: {p} vs {v}");
     }
 }
+
+#[test]
+fn refinement_with_a_visible_part_only_adds_points_and_moves_v_to_the_exact_value() {
+    use belief_mdp::RefineParams;
+    use belief_mdp::refine::refine_visible;
+    let params = PlanParams {
+        tolerance: 1e-12,
+        ..PlanParams::new(SupportKind::Training, 100)
+    }
+    .check()
+    .unwrap();
+    let c2 = IdentityCompressor::new(2).unwrap();
+    let mixed = BeliefMdp::new(&Mixed, &c2).unwrap();
+    // A coarse support: "h unknown" and "h = 0" at every pose, no "h = 1":
+    // the posterior "h = 1" that pose 2 shows half the time falls into the
+    // cell of "h unknown", so the model expects to see h = 0 there again
+    // and again and overvalues the start. (The opposite support, without
+    // "h = 0", undervalues looking: its policy never looks, so its
+    // episodes never disagree with it and nothing is split.)
+    let coarse: Vec<Vec<f64>> = BELIEFS[..2]
+        .iter()
+        .map(|b| mixed.compress(b, None).unwrap())
+        .collect();
+    let groups = (0..POSES)
+        .map(|v| {
+            let knn = KnnAverager::new(&coarse, 1, KnnWeighting::Uniform).unwrap();
+            (v, knn)
+        })
+        .collect();
+    let support = VisibleSupport::new(groups).unwrap();
+    let vmdp = VisibleBeliefMdp::new(&mixed, &support).unwrap();
+    let plan = solve_visible(&vmdp, &params, &|_| {}).unwrap();
+    let x0 = support.encode(&1, mixed.initial_coordinates()).unwrap();
+    let v_before = support.interpolate(&x0, &plan.solution.values);
+    let before: Vec<Vec<f64>> = (0..support.n_points())
+        .map(|i| support.point(i).to_vec())
+        .collect();
+    let refine = RefineParams::new(4, 60, 3).check().unwrap();
+    let (refined, refined_plan, rounds) =
+        refine_visible(&mixed, support, plan, &params, &refine, &|_| {}).unwrap();
+    assert!(rounds[0].added > 0, "{rounds:?}");
+    assert_eq!(
+        refined.n_points(),
+        before.len() + rounds.iter().map(|r| r.added).sum::<usize>()
+    );
+    // Never removed: every old point is still a support point.
+    let after: Vec<Vec<f64>> = (0..refined.n_points())
+        .map(|i| refined.point(i).to_vec())
+        .collect();
+    assert!(before.iter().all(|p| after.contains(p)));
+    assert_eq!(refined_plan.solution.values.len(), refined.n_points());
+    // V at the start moves towards its value on the support of every
+    // reachable belief (exact here: the first test).
+    let v_after = refined.interpolate(&x0, &refined_plan.solution.values);
+    let full = VisibleSupport::new((0..POSES).map(|v| (v, group(&mixed))).collect()).unwrap();
+    let exact_plan = solve_visible(
+        &VisibleBeliefMdp::new(&mixed, &full).unwrap(),
+        &params,
+        &|_| {},
+    )
+    .unwrap();
+    let exact = full.interpolate(&x0, &exact_plan.solution.values);
+    assert!(
+        (v_after - exact).abs() < (v_before - exact).abs(),
+        "{v_before} -> {v_after} (exact {exact}): {rounds:?}"
+    );
+    assert_eq!(rounds.last().unwrap().value_initial, v_after);
+}
