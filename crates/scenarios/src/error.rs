@@ -38,3 +38,19 @@ pub enum ScenarioError {
     #[error(transparent)]
     Fvi(#[from] fvi::FviError),
 }
+
+/// Parses TOML text into a configuration; a misfit is [`ScenarioError::Parse`].
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ScenarioError> {
+    toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))
+}
+
+/// `Ok` when `value` is a probability; else [`ScenarioError::Config`] naming `name`.
+pub(crate) fn check_probability(name: &str, value: f64) -> Result<(), ScenarioError> {
+    if (0.0..=1.0).contains(&value) {
+        Ok(())
+    } else {
+        Err(ScenarioError::Config(format!(
+            "{name} = {value} must lie in [0, 1]"
+        )))
+    }
+}

@@ -13,4 +13,5 @@ pub mod von_mises;
 pub mod wean;
 
 pub use error::ScenarioError;
+use error::{check_probability, parse_toml};
 pub use toy::{Toy, ToyConfig, ToyExperiment};

@@ -36,7 +36,7 @@ impl PeopleConfig {
     /// [`ScenarioError::Parse`] for TOML that does not fit, [`ScenarioError::Config`] naming
     /// the value for a value that cannot describe a problem.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let config: Self = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let config: Self = crate::parse_toml(text)?;
         config.check()?;
         Ok(config)
     }
@@ -63,12 +63,7 @@ impl PeopleConfig {
                 self.person_substeps
             ));
         }
-        if !(0.0..=1.0).contains(&self.person_move_probability) {
-            return bad(format!(
-                "person_move_probability = {} must lie in [0, 1]",
-                self.person_move_probability
-            ));
-        }
+        crate::check_probability("person_move_probability", self.person_move_probability)?;
         if !(self.sensor_range.is_finite() && self.sensor_range > 0.0 && self.sensor_range <= 50.0)
         {
             return bad(format!(

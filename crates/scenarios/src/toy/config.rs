@@ -42,7 +42,7 @@ pub struct ToyConfig {
 impl ToyConfig {
     /// Parses a `ToyConfig` from TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let config: Self = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let config: Self = crate::parse_toml(text)?;
         config.check()?;
         Ok(config)
     }

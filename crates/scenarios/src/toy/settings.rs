@@ -187,8 +187,7 @@ pub struct ToyExperiment {
 impl ToyExperiment {
     /// Parses and checks the experiment settings from TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let settings: Self =
-            toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let settings: Self = crate::parse_toml(text)?;
         settings.check()?;
         Ok(settings)
     }
@@ -237,12 +236,10 @@ impl ToyExperiment {
                     c.beliefs
                 ));
             }
-            if !(0.0..=1.0).contains(&c.explore_probability) {
-                return bad(format!(
-                    "[{name}.collection] explore_probability = {} must lie in [0, 1]",
-                    c.explore_probability
-                ));
-            }
+            crate::check_probability(
+                &format!("[{name}.collection] explore_probability"),
+                c.explore_probability,
+            )?;
         }
         for (name, e) in [
             ("compression", &self.compression.epca),
@@ -323,12 +320,7 @@ impl ToyExperiment {
                 p.amdp_entropy_weight
             ));
         }
-        if !(0.0..=1.0).contains(&p.entropy_threshold) {
-            return bad(format!(
-                "[policy] entropy_threshold = {} must lie in [0, 1]",
-                p.entropy_threshold
-            ));
-        }
+        crate::check_probability("[policy] entropy_threshold", p.entropy_threshold)?;
         if self.quick.compression_beliefs < 2 || self.quick.epca_iterations == 0 {
             return bad("[quick] compression_beliefs must be >= 2 and epca_iterations >= 1".into());
         }
