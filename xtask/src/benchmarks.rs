@@ -229,17 +229,18 @@ fn render(rows: &[Row], skipped: &[&str], data: &Path) -> String {
          γ^H ≤ 1e-4: 180 steps for γ = 0.95); with γ < 1 a trial goes on through the file's \
          resets (the reset row leads to b₀ and the observation that follows is filtered). \
          Bounds are upper bounds on any policy's value at \
-         b₀ (pbvi's bounds module). Run time is the wall-clock time of the whole `solve` run \
+         b₀ (pbvi's bounds module). \"planned vs return\" says whether the planned V(b̃₀) lies \
+         above (optimistic), below (pessimistic) or inside the return's 95% interval. Run time is the wall-clock time of the whole `solve` run \
          on a shared machine (see the load below), so it is an upper bound.\n",
         data.display()
     );
     let _ = writeln!(
         md,
-        "| file | \\|S\\| | options | trials | bases | support points | planned V(b̃₀) | FIB bound | QMDP bound | return (95% CI) | target | met | failures | run time (s) |"
+        "| file | \\|S\\| | options | trials | bases | support points | planned V(b̃₀) | FIB bound | QMDP bound | return (95% CI) | planned vs return | target | met | failures | run time (s) |"
     );
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for row in rows {
         let j = &row.json;
@@ -263,7 +264,7 @@ fn render(rows: &[Row], skipped: &[&str], data: &Path) -> String {
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} ({}) | {:.4} | {:.4} | {:.4} | {:.4} ± {:.4} | {} | {} | {} / {} fallbacks | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} ({}) | {:.4} | {:.4} | {:.4} | {:.4} ± {:.4} | {} | {} | {} | {} / {} fallbacks | {:.1} |",
             row.case.file,
             j["states"],
             if row.case.extra.is_empty() {
@@ -280,6 +281,7 @@ fn render(rows: &[Row], skipped: &[&str], data: &Path) -> String {
             num(j, "qmdp_bound"),
             mean,
             half,
+            agreement(j),
             target,
             met,
             j["controller_failures"],
@@ -296,13 +298,35 @@ fn render(rows: &[Row], skipped: &[&str], data: &Path) -> String {
     md
 }
 
+/// Where the planned V(b̃₀) lies against the achieved return's 95% interval.
+fn agreement(json: &serde_json::Value) -> &'static str {
+    match (
+        json["planned_above_achieved"].as_bool(),
+        json["planned_below_achieved"].as_bool(),
+    ) {
+        (Some(true), _) => "optimistic",
+        (_, Some(true)) => "pessimistic",
+        (Some(false), Some(false)) => "inside",
+        _ => "?",
+    }
+}
+
 fn machine() -> String {
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     let load = std::fs::read_to_string("/proc/loadavg")
         .ok()
         .and_then(|s| s.split_whitespace().next().map(String::from))
         .unwrap_or_else(|| "unknown".into());
-    format!("{cores} cores, 1-minute load average {load} when the table was written")
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    format!("{model}, {cores} cores, 1-minute load average {load} when the table was written")
 }
 
 /// The default output file.

@@ -18,6 +18,26 @@ use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 /// mostly with masses far below any that matter.
 const QUERY_FLOOR: f64 = 1e-12;
 
+/// Support masses below this count as this in [`BeliefDistance::CrossEntropy`]
+/// (log 10⁻³⁰⁰ ≈ −691: a support belief that misses a state of the query
+/// is far from it, yet finitely so).
+const LOG_FLOOR: f64 = 1e-300;
+
+/// How [`BeliefKnn`] measures a query belief b against a support belief r_i.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BeliefDistance {
+    /// The Euclidean distance ‖b − r_i‖₂.
+    #[default]
+    Euclidean,
+    /// The cross-entropy −Σ_s b(s) log r_i(s), i.e. KL(b ‖ r_i) up to b's own
+    /// entropy (the loss of the normalised E-PCA fit, footnote 5). It is
+    /// asymmetric: a support belief more certain than b (little mass where b
+    /// has some) is far, one less certain is near, so a posterior takes the
+    /// value of a support belief that covers it rather than of a more
+    /// certain one (whose value, V being convex, tends to be higher).
+    CrossEntropy,
+}
+
 type Reconstruct = dyn Fn(&[f64]) -> Result<Vec<f64>, BeliefMdpError> + Send + Sync;
 
 /// k-nearest-neighbour averager over support points B̃* whose distance is
@@ -45,6 +65,9 @@ pub struct BeliefKnn {
     points: Vec<Vec<f64>>,
     beliefs: Vec<Vec<f64>>,
     norms: Vec<f64>,
+    /// log max(r_i(s), [`LOG_FLOOR`]), for [`BeliefDistance::CrossEntropy`] only.
+    logs: Vec<Vec<f64>>,
+    distance: BeliefDistance,
     k: usize,
     reconstruct: Arc<Reconstruct>,
 }
@@ -55,13 +78,17 @@ impl fmt::Debug for BeliefKnn {
             .field("dim", &self.dim)
             .field("n_points", &self.points.len())
             .field("k", &self.k)
+            .field("distance", &self.distance)
             .finish()
     }
 }
 
 impl PartialEq for BeliefKnn {
     fn eq(&self, other: &Self) -> bool {
-        self.k == other.k && self.points == other.points && self.beliefs == other.beliefs
+        self.k == other.k
+            && self.distance == other.distance
+            && self.points == other.points
+            && self.beliefs == other.beliefs
     }
 }
 
@@ -85,7 +112,29 @@ impl BeliefKnn {
     /// # Errors
     /// As [`BeliefKnn::new`].
     pub fn with_points(&self, points: Vec<Vec<f64>>, k: usize) -> Result<Self, BeliefMdpError> {
-        Self::over(self.dim, points, k, Arc::clone(&self.reconstruct))
+        Ok(
+            Self::over(self.dim, points, k, Arc::clone(&self.reconstruct))?
+                .with_distance(self.distance),
+        )
+    }
+
+    /// The same averager measuring with `distance` (default Euclidean).
+    pub fn with_distance(mut self, distance: BeliefDistance) -> Self {
+        self.logs = match distance {
+            BeliefDistance::Euclidean => Vec::new(),
+            BeliefDistance::CrossEntropy => self
+                .beliefs
+                .iter()
+                .map(|b| b.iter().map(|&p| p.max(LOG_FLOOR).ln()).collect())
+                .collect(),
+        };
+        self.distance = distance;
+        self
+    }
+
+    /// How distances are measured.
+    pub fn distance(&self) -> BeliefDistance {
+        self.distance
     }
 
     fn over(
@@ -120,6 +169,8 @@ impl BeliefKnn {
             points,
             beliefs,
             norms,
+            logs: Vec::new(),
+            distance: BeliefDistance::Euclidean,
             k,
             reconstruct,
         })
@@ -158,7 +209,6 @@ impl BeliefKnn {
 
     /// The k nearest support points to `belief`, nearest first.
     fn nearest(&self, belief: &[f64]) -> Vec<usize> {
-        let own = dot(belief, belief);
         // Posteriors are sparse: the dot products run over their non-zeros only.
         let support: Vec<(usize, f64)> = belief
             .iter()
@@ -166,13 +216,23 @@ impl BeliefKnn {
             .filter(|(_, p)| **p != 0.0)
             .map(|(s, &p)| (s, p))
             .collect();
-        let mut scored: Vec<(f64, usize)> = self
-            .beliefs
-            .iter()
-            .zip(&self.norms)
-            .enumerate()
-            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(&support, b), i))
-            .collect();
+        let mut scored: Vec<(f64, usize)> = match self.distance {
+            BeliefDistance::Euclidean => {
+                let own = dot(belief, belief);
+                self.beliefs
+                    .iter()
+                    .zip(&self.norms)
+                    .enumerate()
+                    .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(&support, b), i))
+                    .collect()
+            }
+            BeliefDistance::CrossEntropy => self
+                .logs
+                .iter()
+                .enumerate()
+                .map(|(i, logs)| (-sparse_dot(&support, logs), i))
+                .collect(),
+        };
         let order = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
         if self.k < scored.len() {
             scored.select_nth_unstable_by(self.k - 1, order);

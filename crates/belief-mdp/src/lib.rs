@@ -37,7 +37,7 @@ pub mod refine;
 pub mod support;
 mod visible;
 
-pub use belief_knn::{BeliefKnn, BeliefLookahead};
+pub use belief_knn::{BeliefDistance, BeliefKnn, BeliefLookahead};
 pub use controller::{
     ActionRule, CompressedController, ControllerFailures, Lookahead, PlanController,
 };

@@ -94,6 +94,48 @@ impl ValueCheck {
     }
 }
 
+/// The planned V(b̃₀) set against the achieved return: the check that
+/// catches an optimistic plan the bounds cannot (tiger-grid's plan promised
+/// 2.56, above Perseus's upper bound 2.52 but below the fast informed bound
+/// 2.73, while its controller achieved 1.74 ± 0.33).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanAgreement {
+    /// The planned V(b̃₀).
+    pub planned: f64,
+    /// The achieved return's 95% interval.
+    pub ci95: (f64, f64),
+}
+
+impl PlanAgreement {
+    /// Whether the plan promises more than the upper end of the interval.
+    pub fn planned_above(&self) -> bool {
+        self.planned > self.ci95.1
+    }
+
+    /// Whether the plan promises less than the lower end of the interval.
+    pub fn planned_below(&self) -> bool {
+        self.planned < self.ci95.0
+    }
+
+    /// The notice to print when the plan and the trials disagree.
+    pub fn explanation(&self) -> Option<String> {
+        let (lo, hi) = self.ci95;
+        if self.planned_above() {
+            Some(format!(
+                "notice: the planned V(b0) = {:.4} lies above the achieved return's 95% interval                  [{lo:.4}, {hi:.4}]: the compressed belief MDP is optimistic (its successors take                  the values of support beliefs more certain than they are), or the controller                  loses what the plan assumed. The planned value is not a prediction of the                  return, even when it is below the upper bounds; the achieved return is the result.",
+                self.planned
+            ))
+        } else if self.planned_below() {
+            Some(format!(
+                "notice: the planned V(b0) = {:.4} lies below the achieved return's 95% interval                  [{lo:.4}, {hi:.4}]: the compressed belief MDP is pessimistic and the online                  controller (exact beliefs, exact rewards) does better than the plan predicts.",
+                self.planned
+            ))
+        } else {
+            None
+        }
+    }
+}
+
 /// Failures the run survived, which a result must admit to.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Health {
@@ -229,6 +271,31 @@ mod tests {
         assert!(!ok.planned_above && ok.explanations().is_empty());
         let broken = ValueCheck::new(10.0, (30.0, 40.0), &tiger_like());
         assert!(broken.achieved_above);
+    }
+
+    #[test]
+    fn a_plan_outside_the_achieved_interval_is_reported() {
+        let optimistic = PlanAgreement {
+            planned: 2.56,
+            ci95: (1.41, 2.07),
+        };
+        assert!(optimistic.planned_above() && !optimistic.planned_below());
+        let text = optimistic.explanation().expect("a notice");
+        assert!(
+            text.contains("2.5600") && text.contains("optimistic"),
+            "{text}"
+        );
+        let pessimistic = PlanAgreement {
+            planned: -20.0,
+            ci95: (17.0, 20.0),
+        };
+        assert!(pessimistic.planned_below());
+        assert!(pessimistic.explanation().unwrap().contains("pessimistic"));
+        let agreed = PlanAgreement {
+            planned: 19.37,
+            ci95: (17.0, 20.0),
+        };
+        assert_eq!(agreed.explanation(), None);
     }
 
     #[test]

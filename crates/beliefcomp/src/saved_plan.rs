@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::{Context, bail};
-use belief_mdp::{BeliefKnn, SupportAverager};
+use belief_mdp::{BeliefDistance, BeliefKnn, SupportAverager};
 use epca::{EpcaModel, Exponential, PcaModel};
 use fvi::{GridAverager, GridMode, KnnAverager, KnnWeighting};
 use serde::{Deserialize, Serialize};
@@ -42,6 +42,10 @@ pub enum SavedAverager {
         points: Vec<Vec<f64>>,
         /// Neighbours.
         k: usize,
+        /// Whether the distance is the cross-entropy (`--metric kl`) rather
+        /// than Euclidean (absent in older plans: Euclidean).
+        #[serde(default)]
+        cross_entropy: bool,
     },
 }
 
@@ -95,6 +99,7 @@ impl SavedAverager {
             SupportAverager::Belief(b) => Self::Belief {
                 points: averager.points(),
                 k: b.k(),
+                cross_entropy: b.distance() == BeliefDistance::CrossEntropy,
             },
         }
     }
@@ -114,8 +119,19 @@ impl SavedAverager {
             Self::Knn { points, k } => {
                 SupportAverager::Knn(KnnAverager::new(points, *k, KnnWeighting::Uniform)?)
             }
-            Self::Belief { points, k } => {
-                SupportAverager::Belief(BeliefKnn::new(compressor, points.clone(), *k)?)
+            Self::Belief {
+                points,
+                k,
+                cross_entropy,
+            } => {
+                let distance = if *cross_entropy {
+                    BeliefDistance::CrossEntropy
+                } else {
+                    BeliefDistance::Euclidean
+                };
+                SupportAverager::Belief(
+                    BeliefKnn::new(compressor, points.clone(), *k)?.with_distance(distance),
+                )
             }
         })
     }

@@ -9,7 +9,7 @@ use belief_filter::{BeliefSet, CollectInfo, CollectParams};
 use belief_mdp::refine::refine;
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
-    BeliefKnn, BeliefLookahead, BeliefMdp, Checked, CompressedController,
+    BeliefDistance, BeliefKnn, BeliefLookahead, BeliefMdp, Checked, CompressedController,
     CompressedModelController, ControllerFailures, Evaluation, EvaluationParams,
     IdentityCompressor, PlanParams, RefineParams, SupportAverager, absorbing_states,
     collect_covering_observed, default_collect_horizon, estimated_bytes, evaluate, solve_observed,
@@ -18,7 +18,7 @@ use belief_mdp::{
 use epca::{Compressor, Distributions, Epca, Pca};
 
 use crate::bases;
-use crate::checks::{Bounds, Health, ValueCheck};
+use crate::checks::{Bounds, Health, PlanAgreement, ValueCheck};
 use crate::progress::{Progress, TrialTicker};
 use crate::saved_plan::{self, SaveCompressor, SavedAverager, SavedPlan};
 use fvi::{Averager, GridMode};
@@ -73,6 +73,11 @@ pub enum Metric {
     /// Between the reconstructed beliefs (eq. 28): the nearest support point
     /// is the one the full-belief plan would choose.
     Belief,
+    /// The cross-entropy −Σ_s b(s) log r_i(s) of the reconstructed support
+    /// belief r_i relative to the successor b (KL(b ‖ r_i) up to b's
+    /// entropy): a successor goes to a support belief that covers it, not
+    /// to a more certain one.
+    Kl,
     /// Between the compressed coordinates (the paper's averager; for E-PCA
     /// these are log-probabilities, dominated by near-impossible states).
     Coordinates,
@@ -319,7 +324,10 @@ fn averager_name(averager: &SupportAverager) -> &'static str {
     match averager {
         SupportAverager::Grid(_) => "grid",
         SupportAverager::Knn(_) => "knn (coordinates)",
-        SupportAverager::Belief(_) => "knn (beliefs)",
+        SupportAverager::Belief(b) => match b.distance() {
+            BeliefDistance::Euclidean => "knn (beliefs)",
+            BeliefDistance::CrossEntropy => "knn (beliefs, cross-entropy)",
+        },
     }
 }
 
@@ -448,10 +456,19 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             Metric::Coordinates
         });
     let mut averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
-    if let (SupportAverager::Knn(knn), Metric::Belief) = (&averager, metric) {
-        let points = averager.points();
-        let k = knn.k();
-        averager = SupportAverager::Belief(BeliefKnn::new(compressor, points, k)?);
+    if let SupportAverager::Knn(knn) = &averager {
+        let distance = match metric {
+            Metric::Belief => Some(BeliefDistance::Euclidean),
+            Metric::Kl => Some(BeliefDistance::CrossEntropy),
+            Metric::Coordinates => None,
+        };
+        if let Some(distance) = distance {
+            let points = averager.points();
+            let k = knn.k();
+            averager = SupportAverager::Belief(
+                BeliefKnn::new(compressor, points, k)?.with_distance(distance),
+            );
+        }
     }
     if let SupportAverager::Grid(grid) = &averager
         && grid.n_points() < args.points
@@ -535,6 +552,10 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let check = bounds
         .as_ref()
         .map(|b| ValueCheck::new(value_initial, eval.ci95, b));
+    let agreement = PlanAgreement {
+        planned: value_initial,
+        ci95: eval.ci95,
+    };
     let vi = &plan.solution.info;
     let info = &collected.info;
     let collect_seconds = collected.seconds;
@@ -585,6 +606,8 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "fib_bound": bound(|b| b.fib),
             "planned_above_bound": check.as_ref().map(|c| c.planned_above),
             "achieved_above_bound": check.as_ref().map(|c| c.achieved_above),
+            "planned_above_achieved": agreement.planned_above(),
+            "planned_below_achieved": agreement.planned_below(),
             "mean_reward": finite_or_null(eval.mean),
             "std_reward": finite_or_null(eval.std_dev),
             "ci95_low": finite_or_null(eval.ci95.0),
@@ -672,6 +695,9 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         for line in check.explanations() {
             eprintln!("{line}");
         }
+    }
+    if let Some(line) = agreement.explanation() {
+        eprintln!("{line}");
     }
     health.enforce(args.strict)
 }
