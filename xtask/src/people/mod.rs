@@ -17,7 +17,7 @@ use scenarios::maps::OccupancyMap;
 use scenarios::people::{
     Closest, Densest, MostLikely, PeopleExperiment, PeopleFinding, TimeToFind,
     collect_people_beliefs, compressed_time_to_find, fully_observed_time, people_belief_mdp,
-    plan_people, time_to_find,
+    plan_people, refine_people, support_from_points, time_to_find,
 };
 use scenarios::toy::{error_row, fit_epca, fit_pca};
 use serde::{Deserialize, Serialize};
@@ -80,8 +80,21 @@ pub struct Measured {
     pub trajectories: (Vec<Frame>, Vec<Frame>),
     /// Support points and plan build seconds per compressed controller.
     pub plans: Vec<(String, usize, f64)>,
+    /// Refined E-PCA's rounds: points before, judged pairs, largest
+    /// disagreement, points added, V(b̃₀) after.
+    pub refine_rounds: Vec<(usize, usize, f64, usize, f64)>,
     /// (stage, seconds, resumed).
     pub timings: Vec<(String, f64, bool)>,
+}
+
+/// The Refined E-PCA plan: its support (encoded points), values, rounds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct SavedRefined {
+    values: Vec<f64>,
+    points: Vec<Vec<f64>>,
+    /// Per round: points before, judged pairs, largest disagreement, added, V(b̃₀).
+    rounds: Vec<(usize, usize, f64, usize, f64)>,
+    build_seconds: f64,
 }
 
 /// Plan values and build statistics of a compressed controller.
@@ -270,6 +283,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             )?;
             let mut resumed = true;
             let mut support_holder = None;
+            let mut plan_holder = None;
             let saved: SavedPlan = stages.cached_policy(
                 out,
                 &format!("{name}-plan"),
@@ -289,6 +303,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                         build_seconds: plan.build_seconds,
                     };
                     support_holder = Some(support);
+                    plan_holder = Some(plan);
                     Ok(saved)
                 },
             )?;
@@ -331,14 +346,96 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 let mut k = belief_mdp::VisibleController::new(&vmdp, &saved.values)?;
                 epca_trajectory = record(&model, &mut k, trials_seed, traj_trial, p.horizon)?;
             }
+            (support, plan_holder, train, plan_fp)
         }};
     }
     compressed!("pca", &pca, (&beliefs_fp, c.pca_controller_bases));
-    compressed!(
+    let (epca_support, epca_plan, epca_train, epca_fp) = compressed!(
         "epca",
         &epca,
         (&beliefs_fp, c.epca_controller_bases, &c.epca, epca_seed)
     );
+
+    // Refined E-PCA: the E-PCA support refined by transition disagreement.
+    let t = Instant::now();
+    let mdp = people_belief_mdp(&model, &epca)?;
+    let refine_seed = opts.seed.wrapping_add(3);
+    let refine_fp = stages.fingerprint(
+        "refined-plan",
+        &(&epca_fp, &p.refine, refine_seed, p.backups),
+    )?;
+    let mut resumed = true;
+    let refined: SavedRefined =
+        stages.cached_policy(out, "refined-plan", &refine_fp, &mut resumed, || {
+            let plan = match epca_plan {
+                Some(plan) => plan,
+                None => {
+                    let bar = progress::bar("epca plan (for refinement)", 1);
+                    let (_, plan) =
+                        plan_people(&mdp, &epca_train, p.beliefs_per_pose, p.backups, &|_| {})?;
+                    bar.finish_and_clear();
+                    plan
+                }
+            };
+            let bar = progress::bar("refinement rounds", p.refine.rounds as u64);
+            let (support, plan, rounds) = refine_people(
+                &mdp,
+                epca_support,
+                plan,
+                p.backups,
+                &p.refine.params(refine_seed)?,
+                &|_| {},
+            )?;
+            bar.finish_and_clear();
+            let n = belief_mdp::Averager::n_points(&support);
+            Ok(SavedRefined {
+                values: plan.solution.values.clone(),
+                points: (0..n)
+                    .map(|i| belief_mdp::Averager::point(&support, i).to_vec())
+                    .collect(),
+                rounds: rounds
+                    .iter()
+                    .map(|r| {
+                        (
+                            r.points_before,
+                            r.judged,
+                            r.max_disagreement,
+                            r.added,
+                            r.value_initial,
+                        )
+                    })
+                    .collect(),
+                build_seconds: plan.build_seconds,
+            })
+        })?;
+    timings.push((
+        "refined epca: refinement, belief MDP rebuilds and value iteration".into(),
+        t.elapsed().as_secs_f64(),
+        resumed,
+    ));
+    plans.push((
+        "refined epca".to_string(),
+        refined.values.len(),
+        refined.build_seconds,
+    ));
+    let support = support_from_points(&model, &refined.points)?;
+    let vmdp = VisibleBeliefMdp::new(&mdp, &support)?;
+    let t = Instant::now();
+    let fp = stages.fingerprint("refined", &(&refine_fp, &eval_fp))?;
+    let mut resumed = true;
+    let row = stages.cached_policy(out, "refined", &fp, &mut resumed, || {
+        let bar = progress::bar("refined epca", 1);
+        let row = compressed_time_to_find(&vmdp, &refined.values, "refined epca", &eval)?;
+        bar.finish_and_clear();
+        Ok(row)
+    })?;
+    timings.push((
+        format!("refined epca: {} trials", p.trials),
+        t.elapsed().as_secs_f64(),
+        resumed,
+    ));
+    policy.push(row);
+    let refine_rounds = refined.rounds.clone();
     write_csv(
         &out.join("policy.csv"),
         "controller,bases,trials,mean_time,std_time,ci95_low,ci95_high,found_rate",
@@ -399,6 +496,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         fit_times,
         trajectories: (ml_trajectory, epca_trajectory),
         plans,
+        refine_rounds,
         timings,
     };
     let t = Instant::now();

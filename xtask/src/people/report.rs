@@ -148,11 +148,65 @@ pub fn render(m: &Measured) -> String {
             pca.failures, e.failures
         );
     }
+    if let (Some(e), Some(refined), Some(mdp)) = (row("epca"), row("refined epca"), row("mdp")) {
+        let _ = writeln!(
+            r,
+            "- Paper: refinement improves on the fixed discretisation substantially. Measured: Refined E-PCA {:.1} [{:.1}, {:.1}] \
+             vs E-PCA {:.1} [{:.1}, {:.1}] ({}); vs the MDP heuristic {:.1}: the CIs {}. Refined E-PCA's failures: {}.",
+            refined.mean_time,
+            refined.ci95.0,
+            refined.ci95.1,
+            e.mean_time,
+            e.ci95.0,
+            e.ci95.1,
+            if refined.ci95.1 < e.ci95.0 {
+                "disjoint CIs, refinement better"
+            } else if e.ci95.1 < refined.ci95.0 {
+                "disjoint CIs, refinement worse"
+            } else {
+                "the CIs overlap"
+            },
+            mdp.mean_time,
+            if refined.ci95.1 < mdp.ci95.0 {
+                "are disjoint, Refined E-PCA better"
+            } else if mdp.ci95.1 < refined.ci95.0 {
+                "are disjoint, the MDP heuristic better"
+            } else {
+                "overlap"
+            },
+            refined.failures
+        );
+    }
     let _ = writeln!(
         r,
-        "- Paper: refinement improves on the fixed discretisation substantially. **Not reproduced: Refined E-PCA is not built** \
-         (belief-mdp's refinement works for `Visible = ()` only so far).\n"
+        "- Point-based baseline (Perseus, issue 15): **not run on this model**. As a flat POMDP it has {} × {} = {} product \
+         states (person cells and `found`, times robot poses); `pbvi` keeps dense alpha vectors, and the sparse ones this size \
+         needs are not written, so there is no near-optimal value beside E-PCA's here.",
+        m.model.n_cells() + 1,
+        m.model.layout().nodes().len(),
+        (m.model.n_cells() + 1) * m.model.layout().nodes().len()
     );
+    let rf = &s.policy.refine;
+    let _ = writeln!(
+        r,
+        "\nRefinement (`belief_mdp::refine::refine_visible`): per round {} episodes of at most {} steps with the current \
+         policy; a (support point, action) pair with at least {} visits whose simulated next-point distribution differs from \
+         T̃* by more than {} (total variation) is split (the mean of the beliefs seen in it joins its pose); at most {} new \
+         points per round, at most {} rounds, each followed by a rebuild.\n",
+        rf.episodes, rf.horizon, rf.min_visits, rf.threshold, rf.max_new_points, rf.rounds
+    );
+    let _ = writeln!(
+        r,
+        "| round | points before | judged pairs | largest disagreement | added | V(b̃₀) after |\n|---|---|---|---|---|---|"
+    );
+    for (i, (before, judged, tv, added, v0)) in m.refine_rounds.iter().enumerate() {
+        let _ = writeln!(
+            r,
+            "| {} | {before} | {judged} | {tv:.3} | {added} | {v0:.1} |",
+            i + 1
+        );
+    }
+    let _ = writeln!(r);
     let _ = writeln!(
         r,
         "Planning: support points are, at every robot pose, the same {} compressed training beliefs plus b̃₀, 1-nearest-neighbour \

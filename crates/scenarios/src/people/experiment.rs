@@ -3,10 +3,11 @@
 //! time to find of every controller of Figure 22.
 
 use belief_filter::{BeliefSet, CollectParams, Controller, collect_episodes};
+use belief_mdp::refine::{VisibleRefinement, refine_visible};
 use belief_mdp::support::deduplicate;
 use belief_mdp::{
-    BeliefMdp, Checked, EvaluationParams, PlanParams, VisibleBeliefMdp, VisibleController,
-    VisiblePlan, VisibleSupport, evaluate, solve_visible,
+    BeliefMdp, Checked, EvaluationParams, PlanParams, RefineParams, VisibleBeliefMdp,
+    VisibleController, VisiblePlan, VisibleSupport, evaluate, solve_visible,
 };
 use epca::Compressor;
 use fvi::{KnnAverager, KnnWeighting};
@@ -136,15 +137,66 @@ pub fn plan_people<C: Compressor>(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<(VisibleSupport<usize, KnnAverager>, VisiblePlan), ScenarioError> {
     let support = pose_support(mdp.model(), training, mdp.initial_coordinates(), per_pose)?;
-    let params = PlanParams {
+    let params = people_plan_params(backups)?;
+    let vmdp = VisibleBeliefMdp::new(mdp, &support)?;
+    let plan = solve_visible(&vmdp, &params, progress)?;
+    Ok((support, plan))
+}
+
+/// The plan parameters of the compressed controllers: at most `backups`
+/// backups from V = 0 (see [`plan_people`]).
+fn people_plan_params(backups: usize) -> Result<Checked<PlanParams>, ScenarioError> {
+    Ok(PlanParams {
         max_iterations: backups,
         tolerance: 1e-6,
         ..PlanParams::new(belief_mdp::support::SupportKind::Training, 1)
     }
-    .check()?;
-    let vmdp = VisibleBeliefMdp::new(mdp, &support)?;
-    let plan = solve_visible(&vmdp, &params, progress)?;
-    Ok((support, plan))
+    .check()?)
+}
+
+/// The Refined E-PCA controller (section 7): the support and plan of
+/// [`plan_people`] refined by transition disagreement
+/// ([`refine_visible`]), new points joining the pose they were seen at.
+/// Returns the refined support, its plan and one report per round.
+///
+/// # Errors
+/// Refinement or planning failures.
+pub fn refine_people<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    support: VisibleSupport<usize, KnnAverager>,
+    plan: VisiblePlan,
+    backups: usize,
+    refine: &Checked<RefineParams>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<VisibleRefinement<usize>, ScenarioError> {
+    let params = people_plan_params(backups)?;
+    Ok(refine_visible(
+        mdp, support, plan, &params, refine, progress,
+    )?)
+}
+
+/// A 1-nearest-neighbour support from encoded points `[pose group, b̃…]`
+/// (as [`belief_mdp::Averager::point`] gives them), one group per robot
+/// pose in pose order: how a saved refined support is read back.
+///
+/// # Errors
+/// A pose without points, a point of the wrong group or length, or fvi
+/// refusing the points.
+pub fn support_from_points(
+    model: &PeopleFinding,
+    points: &[Vec<f64>],
+) -> Result<VisibleSupport<usize, KnnAverager>, ScenarioError> {
+    let groups = (0..model.layout().nodes().len())
+        .map(|pose| {
+            let mine: Vec<&[f64]> = points
+                .iter()
+                .filter(|p| p.first() == Some(&(pose as f64)))
+                .map(|p| &p[1..])
+                .collect();
+            Ok((pose, KnnAverager::new(&mine, 1, KnnWeighting::Uniform)?))
+        })
+        .collect::<Result<Vec<_>, fvi::FviError>>()?;
+    Ok(VisibleSupport::new(groups)?)
 }
 
 /// One row of `policy.csv`: a controller's time to find.

@@ -18,12 +18,12 @@ mod settings;
 pub use config::PeopleConfig;
 pub use experiment::{
     SemiRandom, TimeToFind, collect_people_beliefs, compressed_time_to_find, fully_observed_time,
-    people_belief_mdp, plan_people, pose_support, time_to_find,
+    people_belief_mdp, plan_people, pose_support, refine_people, support_from_points, time_to_find,
 };
 pub use heuristics::{Closest, Densest, MostLikely, fully_observed_trial};
 pub use layout::{Layout, RobotNode, line_of_sight};
 pub use model::{ACTION_NAMES, NOT_SEEN, PeopleFinding, SEEN};
 pub use settings::{
     BeliefSettings, CompressionSettings, FitTimeSettings, PeopleExperiment, PolicySettings,
-    QuickSettings,
+    QuickSettings, RefineSettings,
 };
