@@ -1,20 +1,32 @@
 //! `fit`: 500 distributions of 20,230 states (sparse blobs on a 238 × 85
-//! grid), l = 6, a fixed number of sweeps; batched path for 50 sweeps and
-//! both paths for 5 sweeps, so the ratio per sweep can be read off.
+//! grid), l = 6, a fixed number of sweeps; batched path for 1, 5 and 50
+//! sweeps and both paths for 5 sweeps, so the cost of one sweep can be read
+//! off ((5 sweeps − 1 sweep) / 4).
+//!
+//! `floor`: the least one Newton sweep can cost here — the two GEMMs a
+//! sweep needs at their shapes (Kᵀ M, q × |S| by |S| × n, and M K_b,
+//! |S| × n by n × q, q = l(l+1)/2 + l + 1 = 28) on faer's own parallel
+//! kernels, plus one vectorised exp per entry of the |S| × n matrix, on the
+//! same rayon threads.
 
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use epca::{Distributions, Epca};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use rayon::prelude::*;
 
 mod grid;
+
+const BASES: usize = 6;
 
 fn bench_fit(c: &mut Criterion) {
     let data = grid::blobs(500, 1);
     let d = grid::WIDTH * grid::HEIGHT;
     let dist = Distributions::new(&data, d).expect("valid blobs");
     let params = |sweeps| {
-        Epca::params(6)
+        Epca::params(BASES)
             .max_iterations(sweeps)
             .tolerance(0.0)
             .refine_steps(0)
@@ -24,16 +36,19 @@ fn bench_fit(c: &mut Criterion) {
     };
     let mut group = c.benchmark_group("fit");
     group.sample_size(10).warm_up_time(Duration::from_secs(1));
+    for sweeps in [1, 5] {
+        let p = params(sweeps);
+        group.measurement_time(Duration::from_secs(5));
+        group.bench_function(format!("batched_{sweeps}_sweeps"), |b| {
+            b.iter(|| p.fit(dist).expect("fit"))
+        });
+    }
     let p50 = params(50);
     group.measurement_time(Duration::from_secs(40));
     group.bench_function("batched_50_sweeps", |b| {
         b.iter(|| p50.fit(dist).expect("fit"))
     });
     let p5 = params(5);
-    group.measurement_time(Duration::from_secs(5));
-    group.bench_function("batched_5_sweeps", |b| {
-        b.iter(|| p5.fit(dist).expect("fit"))
-    });
     group.measurement_time(Duration::from_secs(60));
     group.bench_function("straightforward_5_sweeps", |b| {
         b.iter(|| p5.fit_unbatched(dist, |_| {}).expect("fit"))
@@ -41,5 +56,50 @@ fn bench_fit(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_fit);
+fn bench_floor(c: &mut Criterion) {
+    let data = grid::blobs(500, 1);
+    let d = grid::WIDTH * grid::HEIGHT;
+    let n = data.len() / d;
+    let q = BASES * (BASES + 1) / 2 + BASES + 1;
+    let k: Vec<f64> = (0..d * q)
+        .map(|i| ((i % 97) as f64 - 48.0) * 1e-2)
+        .collect();
+    let kb: Vec<f64> = (0..n * q)
+        .map(|i| ((i % 89) as f64 - 44.0) * 1e-2)
+        .collect();
+    let mut means = data;
+    let mut gh = vec![0.0; q * n];
+    let mut gu = vec![0.0; d * q];
+    let mut group = c.benchmark_group("floor");
+    group.sample_size(20);
+    group.bench_function("one_sweep_500x20230_l6", |b| {
+        b.iter(|| {
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut gh, q, n),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&k, d, q).transpose(),
+                MatRef::from_column_major_slice(&means, d, n),
+                1.0,
+                Par::rayon(0),
+            );
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut gu, d, q),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&means, d, n),
+                MatRef::from_column_major_slice(&kb, n, q),
+                1.0,
+                Par::rayon(0),
+            );
+            // exp of every entry in place. Repeated, the values saturate
+            // at the kernel's clamp (e^708, never subnormal); neither
+            // kernel's cost depends on the values.
+            means.par_chunks_mut(d).for_each(|col| {
+                epca::exp_in_place(col);
+            });
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_floor, bench_fit);
 criterion_main!(benches);

@@ -22,6 +22,10 @@ use crate::problem::{Problem, State, backtrack, dot, half_ridge};
 const COL_BLOCK: usize = 32;
 /// Rows per block in the U step.
 const ROW_BLOCK: usize = 128;
+/// Rows per chunk of a column block's passes over U and the means: a chunk
+/// of K (ROW_CHUNK × q) and of the block's means (ROW_CHUNK × COL_BLOCK)
+/// together take about half of a 1 MiB L2.
+const ROW_CHUNK: usize = 1024;
 
 /// Settings shared by both half-steps.
 #[derive(Clone, Copy)]
@@ -31,27 +35,78 @@ pub(crate) struct Sweep {
     pub normalized: bool,
 }
 
-/// C = Aᵀ B for column-major A (rows × ac) and B (rows × bc), sequentially.
-fn at_b(a: &[f64], rows: usize, ac: usize, b: &[f64], bc: usize) -> Vec<f64> {
-    let mut out = vec![0.0; ac * bc];
-    matmul(
-        MatMut::from_column_major_slice_mut(&mut out, ac, bc),
-        Accum::Replace,
-        MatRef::from_column_major_slice(a, rows, ac).transpose(),
-        MatRef::from_column_major_slice(b, rows, bc),
-        1.0,
-        Par::Seq,
-    );
-    out
+/// The row chunks of a column of `d` entries: (first row, rows).
+fn row_chunks(d: usize) -> impl Iterator<Item = (usize, usize)> {
+    (0..d)
+        .step_by(ROW_CHUNK)
+        .map(move |r0| (r0, ROW_CHUNK.min(d - r0)))
 }
 
-/// f(U x[..l] + x[l]) for one column into `out`; returns Σ F(θ).
-fn column_means<F: Family>(u: &[f64], l: usize, x: &[f64], out: &mut [f64]) -> f64 {
-    F::affine_means(u, &x[..=l], out, None)
+/// Σ F(θ) of one column, θ = U x[..l] + x[l], computed chunk by chunk in
+/// the order of [`row_chunks`]. The means go to `out`: the whole column
+/// (`d` entries, stored means) or a scratch of `ROW_CHUNK.min(d)` entries
+/// reused for every chunk (streamed means); the result is the same bits.
+fn column_potential<F: Family>(u: &[f64], d: usize, x: &[f64], out: &mut [f64]) -> f64 {
+    let whole = out.len() == d;
+    row_chunks(d)
+        .map(|(r0, rows)| {
+            let dst = if whole {
+                &mut out[r0..r0 + rows]
+            } else {
+                &mut out[..rows]
+            };
+            F::affine_means(&u[r0..], d, x, dst, None)
+        })
+        .sum()
 }
 
-/// Evaluates the whole state: means = f(U B̃ + 1cᵀ) and the penalised
-/// objective (without the constant Σ F*). Also returns column sums of the means.
+/// Σ f(θ) of a column whose means [`column_potential`] just wrote to `col`
+/// (recomputed chunk by chunk when `col` is a scratch).
+fn column_sum<F: Family>(u: &[f64], d: usize, x: &[f64], col: &mut [f64]) -> f64 {
+    if col.len() == d {
+        return col.iter().sum();
+    }
+    row_chunks(d)
+        .map(|(r0, rows)| {
+            F::affine_means(&u[r0..], d, x, &mut col[..rows], None);
+            col[..rows].iter().sum::<f64>()
+        })
+        .sum()
+}
+
+/// [b̃_j; c_j] for column j.
+fn augmented(bt: &[f64], offsets: &[f64], l: usize, j: usize) -> Vec<f64> {
+    let mut x = bt[j * l..(j + 1) * l].to_vec();
+    x.push(offsets[j]);
+    x
+}
+
+/// Runs `f(j, out)` for every column j in parallel and collects the results
+/// in column order; `out` is column j of the stored means, or a scratch of
+/// `ROW_CHUNK.min(d)` entries when the means are streamed (`means` empty).
+fn for_columns<R: Send>(
+    means: &mut [f64],
+    d: usize,
+    n: usize,
+    f: impl Fn(usize, &mut [f64]) -> R + Sync + Send,
+) -> Vec<R> {
+    if means.is_empty() {
+        (0..n)
+            .into_par_iter()
+            .map_init(|| vec![0.0; ROW_CHUNK.min(d)], |scratch, j| f(j, scratch))
+            .collect()
+    } else {
+        means
+            .par_chunks_mut(d)
+            .enumerate()
+            .map(|(j, col)| f(j, col))
+            .collect()
+    }
+}
+
+/// Evaluates the whole state: means = f(U B̃ + 1cᵀ) (when stored) and the
+/// penalised objective (without the constant Σ F*). Also returns column sums
+/// of the means.
 pub(crate) fn evaluate<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (f64, Vec<f64>) {
     let (d, l) = (p.d, s.l);
     let utb = p.ut_b(&st.u, l);
@@ -61,22 +116,17 @@ pub(crate) fn evaluate<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (f64
         offsets,
         means,
     } = st;
-    let per_col: Vec<(f64, f64)> = means
-        .par_chunks_mut(d)
-        .enumerate()
-        .map(|(j, col)| {
-            let mut x = bt[j * l..(j + 1) * l].to_vec();
-            x.push(offsets[j]);
-            let pot = column_means::<F>(u, l, &x, col);
-            let sum = if F::POTENTIAL_IS_MEAN {
-                pot
-            } else {
-                col.iter().sum()
-            };
-            let obj = pot - dot(&utb[j * l..(j + 1) * l], &x[..l]) - p.col_mass[j] * x[l];
-            (obj, sum)
-        })
-        .collect();
+    let per_col: Vec<(f64, f64)> = for_columns(means, d, p.n, |j, col| {
+        let x = augmented(bt, offsets, l, j);
+        let pot = column_potential::<F>(u, d, &x, col);
+        let sum = if F::POTENTIAL_IS_MEAN {
+            pot
+        } else {
+            column_sum::<F>(u, d, &x, col)
+        };
+        let obj = pot - dot(&utb[j * l..(j + 1) * l], &x[..l]) - p.col_mass[j] * x[l];
+        (obj, sum)
+    });
     let total = per_col.iter().map(|v| v.0).sum::<f64>()
         + half_ridge(&st.u, s.ridge)
         + half_ridge(&st.bt, s.ridge);
@@ -103,46 +153,135 @@ pub(crate) fn b_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (usize
         means,
     } = st;
     let u: &[f64] = u;
+    let mut blocks: Vec<Option<&mut [f64]>> = if means.is_empty() {
+        (0..p.n.div_ceil(COL_BLOCK)).map(|_| None).collect()
+    } else {
+        means.chunks_mut(d * COL_BLOCK).map(Some).collect()
+    };
     bt.par_chunks_mut(l * COL_BLOCK)
         .zip(offsets.par_chunks_mut(COL_BLOCK))
-        .zip(means.par_chunks_mut(d * COL_BLOCK))
+        .zip(blocks.par_iter_mut())
         .enumerate()
         .map(|(blk, ((bt_c, off_c), m_c))| {
-            b_block::<F>(p, s, blk * COL_BLOCK, u, &kmat, &utb, bt_c, off_c, m_c)
+            let cols = ColumnBlock {
+                j0: blk * COL_BLOCK,
+                bt: bt_c,
+                offsets: off_c,
+                means: m_c.as_deref_mut(),
+            };
+            b_block::<F>(p, s, u, &kmat, &utb, cols)
         })
         .collect::<Vec<_>>()
         .into_iter()
         .fold((0, 0.0), |(b, v), (bb, vv)| (b + bb, v + vv))
 }
 
-#[allow(clippy::too_many_arguments)]
+/// One block of columns of the B̃ step: its coordinates, offsets and, when
+/// stored, its means (d × cc, column-major).
+struct ColumnBlock<'a> {
+    j0: usize,
+    bt: &'a mut [f64],
+    offsets: &'a mut [f64],
+    means: Option<&'a mut [f64]>,
+}
+
+/// Gradient and Hessian parts of one column block, accumulated over the row
+/// chunks: `gh` = Kᵀ D (q × cc), `gm` = [U | 1]ᵀ M when D ≠ M, and the
+/// potentials Σ_i F(θ_ij).
+struct BlockProducts {
+    gh: Vec<f64>,
+    gm: Option<Vec<f64>>,
+    pots: Vec<f64>,
+}
+
+/// Kᵀ D and friends for a column block, one row chunk at a time; streamed
+/// means are computed per chunk into `scratch` and consumed while in cache.
+fn block_products<F: Family>(
+    d: usize,
+    l: usize,
+    u: &[f64],
+    kmat: &[f64],
+    cols: &ColumnBlock<'_>,
+    scratch: &mut [f64],
+) -> BlockProducts {
+    let ps = packed_len(l);
+    let q = ps + l + 1;
+    let cc = cols.offsets.len();
+    let mut out = BlockProducts {
+        gh: vec![0.0; q * cc],
+        gm: (!F::VARIANCE_IS_MEAN).then(|| vec![0.0; (l + 1) * cc]),
+        pots: vec![0.0; cc],
+    };
+    let mut weights = if F::VARIANCE_IS_MEAN {
+        Vec::new()
+    } else {
+        vec![0.0; ROW_CHUNK.min(d) * cc]
+    };
+    for (r0, rows) in row_chunks(d) {
+        let m = match &cols.means {
+            Some(m) => MatRef::from_column_major_slice_with_stride(&m[r0..], rows, cc, d),
+            None => {
+                for jj in 0..cc {
+                    let x = augmented(cols.bt, cols.offsets, l, jj);
+                    let dst = &mut scratch[jj * rows..(jj + 1) * rows];
+                    F::affine_means(&u[r0..], d, &x, dst, None);
+                }
+                MatRef::from_column_major_slice(&scratch[..rows * cc], rows, cc)
+            }
+        };
+        let k = MatRef::from_column_major_slice_with_stride(&kmat[r0..], rows, q, d);
+        let gh = MatMut::from_column_major_slice_mut(&mut out.gh, q, cc);
+        if let Some(gm) = out.gm.as_mut() {
+            for jj in 0..cc {
+                for ii in 0..rows {
+                    let mu = m[(ii, jj)];
+                    weights[jj * rows + ii] = F::variance(mu);
+                    out.pots[jj] += F::potential(mu);
+                }
+            }
+            let v = MatRef::from_column_major_slice(&weights[..rows * cc], rows, cc);
+            matmul(gh, Accum::Add, k.transpose(), v, 1.0, Par::Seq);
+            let gm = MatMut::from_column_major_slice_mut(gm, l + 1, cc);
+            let uaug = k.subcols(ps, l + 1);
+            matmul(gm, Accum::Add, uaug.transpose(), m, 1.0, Par::Seq);
+        } else {
+            matmul(gh, Accum::Add, k.transpose(), m, 1.0, Par::Seq);
+        }
+    }
+    if F::POTENTIAL_IS_MEAN {
+        // F = f: the potential is the sum of the means, the last row of
+        // [U | 1]ᵀ M.
+        for jj in 0..cc {
+            out.pots[jj] = match &out.gm {
+                Some(gm) => gm[jj * (l + 1) + l],
+                None => out.gh[jj * q + q - 1],
+            };
+        }
+    }
+    out
+}
+
 fn b_block<F: Family>(
     p: &Problem,
     s: Sweep,
-    j0: usize,
     u: &[f64],
     kmat: &[f64],
     utb: &[f64],
-    bt_c: &mut [f64],
-    off_c: &mut [f64],
-    m_c: &mut [f64],
+    mut cols: ColumnBlock<'_>,
 ) -> (usize, f64) {
     let (d, l) = (p.d, s.l);
     let ps = packed_len(l);
     let q = ps + l + 1;
-    let cc = off_c.len();
+    let cc = cols.offsets.len();
+    let j0 = cols.j0;
     let k = l + usize::from(s.normalized);
-    let uaug = &kmat[d * ps..];
-    // Hessian parts from weights D, linear parts from means.
-    let (gh, gm) = if F::VARIANCE_IS_MEAN {
-        (at_b(kmat, d, q, m_c, cc), None)
+    let mut scratch = if cols.means.is_none() {
+        vec![0.0; ROW_CHUNK.min(d) * cc]
     } else {
-        let v: Vec<f64> = m_c.iter().map(|&m| F::variance(m)).collect();
-        (
-            at_b(kmat, d, q, &v, cc),
-            Some(at_b(uaug, d, l + 1, m_c, cc)),
-        )
+        Vec::new()
     };
+    let products = block_products::<F>(d, l, u, kmat, &cols, &mut scratch);
+    let gh = &products.gh;
     let mut olds = vec![0.0; (l + 1) * cc];
     let mut deltas = vec![0.0; (l + 1) * cc];
     let mut baselines = vec![0.0; cc];
@@ -150,18 +289,17 @@ fn b_block<F: Family>(
     for jj in 0..cc {
         let j = j0 + jj;
         let ghj = &gh[jj * q..(jj + 1) * q];
-        let gmj = match &gm {
+        let gmj = match &products.gm {
             None => &ghj[ps..],
             Some(g) => &g[jj * (l + 1)..(jj + 1) * (l + 1)],
         };
         let x_old = &mut olds[jj * (l + 1)..(jj + 1) * (l + 1)];
-        x_old[..l].copy_from_slice(&bt_c[jj * l..(jj + 1) * l]);
-        x_old[l] = off_c[jj];
+        x_old[..l].copy_from_slice(&cols.bt[jj * l..(jj + 1) * l]);
+        x_old[l] = cols.offsets[jj];
         let utb_j = &utb[j * l..(j + 1) * l];
         let mass = p.col_mass[j];
-        let pot = F::potential_sum(&m_c[jj * d..(jj + 1) * d], gmj[l]);
-        baselines[jj] =
-            pot - dot(utb_j, &x_old[..l]) - mass * x_old[l] + half_ridge(&x_old[..l], s.ridge);
+        baselines[jj] = products.pots[jj] - dot(utb_j, &x_old[..l]) - mass * x_old[l]
+            + half_ridge(&x_old[..l], s.ridge);
         // Newton system of eq. 26 (plus the offset row for footnote 5).
         unpack_into(&ghj[..ps], l, &mut h, k);
         let mut g = vec![0.0; k];
@@ -180,42 +318,38 @@ fn b_block<F: Family>(
         if let Some(step) = newton_direction(&h, k, &g) {
             deltas[jj * (l + 1)..jj * (l + 1) + k].copy_from_slice(&step);
         }
-        for a in 0..l {
-            bt_c[jj * l + a] = x_old[a] + deltas[jj * (l + 1) + a];
-        }
-        off_c[jj] = x_old[l] + deltas[jj * (l + 1) + l];
     }
-    // Full steps for the whole block (one fused pass per column).
-    let mut xaug = vec![0.0; (l + 1) * cc];
-    for jj in 0..cc {
-        xaug[jj * (l + 1)..jj * (l + 1) + l].copy_from_slice(&bt_c[jj * l..(jj + 1) * l]);
-        xaug[jj * (l + 1) + l] = off_c[jj];
-    }
+    // Full steps, then the guard, column by column.
     let mut backtracked = 0;
     let mut total = 0.0;
+    let mut x = vec![0.0; l + 1];
     for jj in 0..cc {
         let j = j0 + jj;
         let utb_j = &utb[j * l..(j + 1) * l];
         let mass = p.col_mass[j];
-        let col = &mut m_c[jj * d..(jj + 1) * d];
+        let col: &mut [f64] = match cols.means.as_deref_mut() {
+            Some(m) => &mut m[jj * d..(jj + 1) * d],
+            None => &mut scratch[..ROW_CHUNK.min(d)],
+        };
         let objective = |x: &[f64], pot: f64| {
             pot - dot(utb_j, &x[..l]) - mass * x[l] + half_ridge(&x[..l], s.ridge)
         };
-        let x = &mut xaug[jj * (l + 1)..(jj + 1) * (l + 1)];
-        let value = objective(x, column_means::<F>(u, l, x, col));
-        if value <= baselines[jj] {
-            total += value;
-            continue;
-        }
-        backtracked += 1;
         let x_old = &olds[jj * (l + 1)..(jj + 1) * (l + 1)];
         let delta = &deltas[jj * (l + 1)..(jj + 1) * (l + 1)];
-        let (value, _) = backtrack(x, x_old, delta, 1, baselines[jj], |x| {
-            objective(x, column_means::<F>(u, l, x, col))
-        });
+        for ((xa, &o), &da) in x.iter_mut().zip(x_old).zip(delta) {
+            *xa = o + da;
+        }
+        let mut value = objective(&x, column_potential::<F>(u, d, &x, col));
+        if value > baselines[jj] {
+            backtracked += 1;
+            value = backtrack(&mut x, x_old, delta, 1, baselines[jj], |x| {
+                objective(x, column_potential::<F>(u, d, x, col))
+            })
+            .0;
+        }
         total += value;
-        bt_c[jj * l..(jj + 1) * l].copy_from_slice(&x[..l]);
-        off_c[jj] = x[l];
+        cols.bt[jj * l..(jj + 1) * l].copy_from_slice(&x[..l]);
+        cols.offsets[jj] = x[l];
     }
     (backtracked, total)
 }
@@ -261,13 +395,37 @@ pub(crate) fn u_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> UStep 
         xaug[j * (l + 1) + l] = st.offsets[j];
     }
     let bbt = p.b_bt_aug(&st.bt, &st.offsets, l);
-    let u_old = &st.u;
-    let view = MatMut::from_column_major_slice_mut(&mut st.means, d, n);
-    let blocks: Vec<RowBlock> = view
-        .par_row_chunks_mut(ROW_BLOCK)
-        .enumerate()
-        .map(|(blk, m)| u_block::<F>(p, s, blk * ROW_BLOCK, u_old, &kb, &xaug, &bbt, m))
-        .collect();
+    let inputs = RowInputs {
+        u: &st.u,
+        kb: &kb,
+        xaug: &xaug,
+        bbt: &bbt,
+    };
+    let blocks: Vec<RowBlock> = if st.means.is_empty() {
+        // Streamed: the block's means (rc × n, in L2) from U and B̃.
+        (0..d.div_ceil(ROW_BLOCK))
+            .into_par_iter()
+            .map_init(
+                || vec![0.0; ROW_BLOCK.min(d) * n],
+                |buf, blk| {
+                    let i0 = blk * ROW_BLOCK;
+                    let rc = ROW_BLOCK.min(d - i0);
+                    let mut m = MatMut::from_column_major_slice_mut(&mut buf[..rc * n], rc, n);
+                    for j in 0..n {
+                        let x = &xaug[j * (l + 1)..(j + 1) * (l + 1)];
+                        F::affine_means(&st.u[i0..], d, x, col_segment(&mut m, j), None);
+                    }
+                    u_block::<F>(p, s, i0, &inputs, m)
+                },
+            )
+            .collect()
+    } else {
+        MatMut::from_column_major_slice_mut(&mut st.means, d, n)
+            .par_row_chunks_mut(ROW_BLOCK)
+            .enumerate()
+            .map(|(blk, m)| u_block::<F>(p, s, blk * ROW_BLOCK, &inputs, m))
+            .collect()
+    };
     let mut out = UStep {
         row_total: 0.0,
         col_sums: vec![0.0; if s.normalized { n } else { 0 }],
@@ -300,18 +458,25 @@ fn col_segment<'m>(
         .as_slice_mut()
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What every row block of the U step reads: the old U (d × l), Kb =
+/// [kron(B̃ᵀ) | B̃ᵀ | 1] (n × q), [B̃; cᵀ] ((l+1) × n) and B [B̃ᵀ | c] (d × (l+1), row-major).
+struct RowInputs<'a> {
+    u: &'a [f64],
+    kb: &'a [f64],
+    xaug: &'a [f64],
+    bbt: &'a [f64],
+}
+
+/// One row block of the U step, `m` its means (rc × n) at the old U.
 fn u_block<F: Family>(
     p: &Problem,
     s: Sweep,
     i0: usize,
-    u: &[f64],
-    kb: &[f64],
-    xaug: &[f64],
-    bbt: &[f64],
+    inputs: &RowInputs<'_>,
     mut m: MatMut<'_, f64, usize, usize, isize, isize>,
 ) -> RowBlock {
     let (d, n, l) = (p.d, p.n, s.l);
+    let RowInputs { u, kb, xaug, bbt } = *inputs;
     let ps = packed_len(l);
     let q = ps + l + 1;
     let rc = m.nrows();
@@ -389,7 +554,7 @@ fn u_block<F: Family>(
     let mut trial = vec![0.0; rc];
     for j in 0..n {
         let x = &xaug[j * (l + 1)..(j + 1) * (l + 1)];
-        F::affine_means(&ublock, x, col_segment(&mut m, j), Some(&mut trial));
+        F::affine_means(&ublock, rc, x, col_segment(&mut m, j), Some(&mut trial));
     }
     let mut objectives = vec![0.0; rc];
     let mut backtracked = 0;
@@ -412,9 +577,12 @@ fn u_block<F: Family>(
             1,
             baselines[ii],
             |x| {
+                // θ_j = c_j + Σ_a x_a b̃_aj, fused in the order of
+                // `affine_means`, so a row's means are the same bits as
+                // when they are computed column by column.
                 for (j, t) in theta.iter_mut().enumerate() {
                     let col = &xaug[j * (l + 1)..(j + 1) * (l + 1)];
-                    *t = dot(x, &col[..l]) + col[l];
+                    *t = (0..l).fold(col[l], |acc, a| x[a].mul_add(col[a], acc));
                 }
                 let pot = F::means_in_place(&mut theta);
                 for (j, &t) in theta.iter().enumerate() {
@@ -445,26 +613,42 @@ fn u_block<F: Family>(
 /// change of the objective (≤ 0).
 pub(crate) fn offset_step<F: Family>(p: &Problem, st: &mut State, col_sums: &[f64]) -> f64 {
     let d = p.d;
-    let changes: Vec<f64> = st
-        .means
-        .par_chunks_mut(d)
-        .zip(st.offsets.par_iter_mut())
-        .enumerate()
-        .map(|(j, (col, c))| {
-            let mass = p.col_mass[j];
+    let l = st.u.len() / d;
+    let stored = !st.means.is_empty();
+    let State {
+        u,
+        bt,
+        offsets,
+        means,
+    } = st;
+    let results: Vec<(f64, f64)> = for_columns(means, d, p.n, |j, col| {
+        let mass = p.col_mass[j];
+        let delta = F::offset_shift(mass, col_sums[j], d);
+        if !delta.is_finite() {
+            return (0.0, 0.0);
+        }
+        let potential_change = if stored {
             let old_pot = F::potential_sum(col, col_sums[j]);
-            let delta = F::offset_shift(mass, col_sums[j], d);
-            if !delta.is_finite() {
-                return 0.0;
-            }
             let mut sum = 0.0;
             for v in col.iter_mut() {
                 *v = F::shift_mean(*v, delta);
                 sum += *v;
             }
-            *c += delta;
-            F::potential_sum(col, sum) - old_pot - mass * delta
-        })
-        .collect();
-    changes.iter().sum()
+            F::potential_sum(col, sum) - old_pot
+        } else {
+            let mut x = augmented(bt, offsets, l, j);
+            let old_pot = if F::POTENTIAL_IS_MEAN {
+                col_sums[j]
+            } else {
+                column_potential::<F>(u, d, &x, col)
+            };
+            x[l] += delta;
+            column_potential::<F>(u, d, &x, col) - old_pot
+        };
+        (potential_change - mass * delta, delta)
+    });
+    for (c, r) in offsets.iter_mut().zip(&results) {
+        *c += r.1;
+    }
+    results.iter().map(|r| r.0).sum()
 }

@@ -55,6 +55,18 @@ pub enum EpcaError {
         value: f64,
     },
 
+    /// A sparse column names a row out of range, or rows out of increasing order.
+    #[error(
+        "column {column} has an entry at row {row}, out of range (rows 0..{n_rows}) or not after the previous entry's row"
+    )]
+    RowIndex {
+        /// The row index given.
+        row: usize,
+        /// Column (distribution) index, from 0.
+        column: usize,
+        /// Number of rows of the matrix.
+        n_rows: usize,
+    },
     /// A column of the data sums to zero, so it is no distribution.
     #[error("column {column} sums to zero; every distribution needs some positive mass")]
     ZeroColumn {

@@ -67,9 +67,16 @@ pub(crate) mod kernels {
         }
 
         /// `out ← f(basis · x[..l] + x[l])` for augmented coordinates `x`
-        /// (l coefficients, then the offset; basis: `out.len() × l`,
-        /// column-major); returns Σ F(θ) and, when given, adds F(θ_i) to `acc[i]`.
-        fn affine_means(basis: &[f64], x: &[f64], out: &mut [f64], acc: Option<&mut [f64]>) -> f64
+        /// (l coefficients, then the offset; basis: `out.len()` rows,
+        /// column-major, column a starting at `a * stride`); returns Σ F(θ)
+        /// and, when given, adds F(θ_i) to `acc[i]`.
+        fn affine_means(
+            basis: &[f64],
+            stride: usize,
+            x: &[f64],
+            out: &mut [f64],
+            acc: Option<&mut [f64]>,
+        ) -> f64
         where
             Self: Family,
         {
@@ -77,8 +84,8 @@ pub(crate) mod kernels {
             let rows = out.len();
             out.fill(offset[0]);
             for (a, &c) in coeffs.iter().enumerate() {
-                for (o, &u) in out.iter_mut().zip(&basis[a * rows..(a + 1) * rows]) {
-                    *o += u * c;
+                for (o, &u) in out.iter_mut().zip(&basis[a * stride..a * stride + rows]) {
+                    *o = u.mul_add(c, *o);
                 }
             }
             let total = Self::means_in_place(out);
@@ -154,8 +161,14 @@ impl Kernels for Exponential {
     }
 
     /// The vectorised affine exponential.
-    fn affine_means(basis: &[f64], x: &[f64], out: &mut [f64], acc: Option<&mut [f64]>) -> f64 {
-        vexp::affine_exp(basis, x, out, acc)
+    fn affine_means(
+        basis: &[f64],
+        stride: usize,
+        x: &[f64],
+        out: &mut [f64],
+        acc: Option<&mut [f64]>,
+    ) -> f64 {
+        vexp::affine_exp(basis, stride, x, out, acc)
     }
 
     /// δ = ln(Σ b / Σ e^θ).

@@ -11,7 +11,7 @@ use crate::model::EpcaData;
 use crate::params::{EpcaValidParams, FitInfo, IterationReport, StopReason};
 use crate::problem::{Problem, State, half_ridge};
 use crate::unbatched;
-use crate::{Distributions, EpcaError, EpcaModel};
+use crate::{Distributions, EpcaError, EpcaModel, SparseDistributions};
 
 /// Which implementation of a sweep to run.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -39,7 +39,28 @@ impl<F: Family> EpcaValidParams<F> {
         data: Distributions<'_>,
         observer: impl FnMut(&IterationReport),
     ) -> Result<EpcaModel<F>, EpcaError> {
-        run(self, data, observer, Path::Batched, None)
+        run(self, Problem::new::<F>(data), observer, Path::Batched, None)
+    }
+
+    /// Like [`EpcaValidParams::fit_with_observer`], for data given by its
+    /// non-zero entries: nothing of size |S| × n is allocated when the means
+    /// matrix is larger than [`EpcaValidParams::max_stored_means`] (it is
+    /// then streamed block by block), so a million states fit in memory.
+    ///
+    /// # Errors
+    /// As [`EpcaValidParams::fit`].
+    pub fn fit_sparse(
+        &self,
+        data: &SparseDistributions,
+        observer: impl FnMut(&IterationReport),
+    ) -> Result<EpcaModel<F>, EpcaError> {
+        run(
+            self,
+            Problem::from_sparse::<F>(data),
+            observer,
+            Path::Batched,
+            None,
+        )
     }
 
     /// Like [`EpcaValidParams::fit`], with the first start warm: the bases
@@ -86,7 +107,13 @@ impl<F: Family> EpcaValidParams<F> {
                 });
             }
         }
-        run(self, data, |_| {}, Path::Batched, Some(previous))
+        run(
+            self,
+            Problem::new::<F>(data),
+            |_| {},
+            Path::Batched,
+            Some(previous),
+        )
     }
 
     /// The straightforward implementation: one column of B̃ or row of U at a
@@ -100,17 +127,24 @@ impl<F: Family> EpcaValidParams<F> {
         data: Distributions<'_>,
         observer: impl FnMut(&IterationReport),
     ) -> Result<EpcaModel<F>, EpcaError> {
-        run(self, data, observer, Path::Unbatched, None)
+        run(
+            self,
+            Problem::new::<F>(data),
+            observer,
+            Path::Unbatched,
+            None,
+        )
     }
 }
 
+/// A random start; `store_means` allocates the |S| × n means matrix.
 fn initial_state(
     rng: &mut ChaCha8Rng,
     d: usize,
     n: usize,
     l: usize,
     scale: f64,
-    batched: bool,
+    store_means: bool,
 ) -> State {
     let normal = Normal::new(0.0, scale).expect("scale was checked to be finite and > 0");
     let u = (0..d * l).map(|_| normal.sample(rng)).collect();
@@ -119,7 +153,7 @@ fn initial_state(
         u,
         bt,
         offsets: vec![0.0; n],
-        means: if batched {
+        means: if store_means {
             vec![0.0; d * n]
         } else {
             Vec::new()
@@ -230,7 +264,7 @@ fn unbatched_total<F: Family>(p: &Problem, st: &State, s: Sweep) -> f64 {
     let mut total = 0.0;
     for j in 0..p.n {
         let bt_j = &st.bt[j * l..(j + 1) * l];
-        for (i, &b) in p.data.column(j).iter().enumerate() {
+        for (i, &b) in unbatched::dense(p).column(j).iter().enumerate() {
             let theta = st.offsets[j]
                 + bt_j
                     .iter()
@@ -263,12 +297,12 @@ fn extend_start<F: Family>(
 
 fn run<F: Family>(
     params: &EpcaValidParams<F>,
-    data: Distributions<'_>,
+    p: Problem<'_>,
     mut observer: impl FnMut(&IterationReport),
     path: Path,
     warm: Option<&EpcaModel<F>>,
 ) -> Result<EpcaModel<F>, EpcaError> {
-    let (d, n, l) = (data.n_rows(), data.n_cols(), params.n_bases());
+    let (d, n, l) = (p.d, p.n, params.n_bases());
     if l > d {
         return Err(EpcaError::TooManyBases {
             requested: l,
@@ -276,19 +310,15 @@ fn run<F: Family>(
             why: "no more bases than the dimension of the distributions",
         });
     }
-    let p = Problem::new::<F>(data);
+    let store_means = path == Path::Batched
+        && d.checked_mul(n)
+            .and_then(|e| e.checked_mul(size_of::<f64>()))
+            .is_some_and(|bytes| bytes <= params.max_stored_means());
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed());
     let mut best: Option<(State, Vec<f64>, f64, f64, StopReason, usize)> = None;
     let mut finals = Vec::with_capacity(params.restarts());
     for restart in 0..params.restarts() {
-        let st = initial_state(
-            &mut rng,
-            d,
-            n,
-            l,
-            params.init_scale(),
-            path == Path::Batched,
-        );
+        let st = initial_state(&mut rng, d, n, l, params.init_scale(), store_means);
         let st = match warm {
             Some(previous) if restart == 0 => extend_start(st, previous, d, n, l),
             _ => st,

@@ -58,6 +58,8 @@ mod pca;
 mod problem;
 mod recon;
 mod selection;
+mod sparse;
+mod synthetic;
 mod unbatched;
 mod vexp;
 
@@ -72,10 +74,14 @@ pub use fitted::FittedModel;
 pub use io::{FORMAT_VERSION, MAGIC};
 pub use model::EpcaModel;
 pub use params::{
-    DEFAULT_RIDGE, Epca, EpcaParams, EpcaValidParams, FitInfo, IterationReport, StopReason,
+    DEFAULT_MAX_STORED_MEANS, DEFAULT_RIDGE, Epca, EpcaParams, EpcaValidParams, FitInfo,
+    IterationReport, StopReason,
 };
 pub use pca::{Pca, PcaModel};
 pub use recon::RECONSTRUCTION_FLOOR;
 pub use selection::{
     ErrorRow, ReconstructionErrors, SelectionEntry, Summary, error_table, reconstruction_errors,
 };
+pub use sparse::SparseDistributions;
+pub use synthetic::grid_blobs;
+pub use vexp::exp_in_place;

@@ -123,7 +123,13 @@ impl<F: Family> EpcaModel<F> {
 
     /// θ = U x[..l] + x[l] into `means`, then f(θ); returns Σ F(θ).
     fn means_at(&self, x: &[f64], means: &mut [f64]) -> f64 {
-        F::affine_means(&self.data.basis, &x[..=self.data.n_bases], means, None)
+        F::affine_means(
+            &self.data.basis,
+            self.data.dim,
+            &x[..=self.data.n_bases],
+            means,
+            None,
+        )
     }
 
     /// A starting point for projecting `b` without a warm start: the

@@ -50,8 +50,12 @@ pub struct EpcaParams<F: Family> {
     init_scale: f64,
     normalized: bool,
     refine_steps: usize,
+    max_stored_means: usize,
     family: PhantomData<F>,
 }
+
+/// Default of [`EpcaParams::max_stored_means`]: 1 GiB.
+pub const DEFAULT_MAX_STORED_MEANS: usize = 1 << 30;
 
 impl<F: Family> EpcaParams<F> {
     fn new(n_bases: usize) -> Self {
@@ -66,6 +70,7 @@ impl<F: Family> EpcaParams<F> {
             init_scale: 0.1,
             normalized: false,
             refine_steps: 20,
+            max_stored_means: DEFAULT_MAX_STORED_MEANS,
             family: PhantomData,
         }
     }
@@ -125,6 +130,19 @@ impl<F: Family> EpcaParams<F> {
     /// with [`crate::Compressor::project`] (default 20; 0 disables).
     pub fn refine_steps(mut self, n: usize) -> Self {
         self.refine_steps = n;
+        self
+    }
+
+    /// The largest the |S| × n matrix of means f(U B̃) may be, in bytes, to
+    /// be kept between half-steps (default [`DEFAULT_MAX_STORED_MEANS`]).
+    /// Above it the means are never stored whole: each half-step recomputes
+    /// them block by block from U and B̃ (two exponentials per entry per
+    /// half-step instead of one per half-step), so memory stays O((|S| + n) l).
+    /// The steps are the same; results differ by rounding only for the
+    /// normalised link (stored means are shifted, streamed ones recomputed),
+    /// and not at all otherwise (tested).
+    pub fn max_stored_means(mut self, bytes: usize) -> Self {
+        self.max_stored_means = bytes;
         self
     }
 
@@ -216,6 +234,10 @@ impl<F: Family> EpcaValidParams<F> {
     /// Extra B̃ steps after the sweeps.
     pub fn refine_steps(&self) -> usize {
         self.0.refine_steps
+    }
+    /// Largest stored means matrix, in bytes.
+    pub fn max_stored_means(&self) -> usize {
+        self.0.max_stored_means
     }
 }
 

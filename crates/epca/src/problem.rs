@@ -3,12 +3,14 @@
 
 use rayon::prelude::*;
 
-use crate::Distributions;
 use crate::family::Family;
+use crate::{Distributions, SparseDistributions};
 
-/// The data B of a fit, plus the state (U, B̃, offsets, f(U B̃ + 1cᵀ)).
+/// The data B of a fit, sparse by column and by row, with the masses and
+/// Σ F*(b); `dense` is the caller's dense matrix when there is one (the
+/// straightforward path needs it).
 pub(crate) struct Problem<'a> {
-    pub data: Distributions<'a>,
+    pub dense: Option<Distributions<'a>>,
     pub d: usize,
     pub n: usize,
     /// m_j = Σ_i b_ij.
@@ -24,26 +26,36 @@ pub(crate) struct Problem<'a> {
 }
 
 impl<'a> Problem<'a> {
+    /// From dense data (kept for the straightforward path).
     pub fn new<F: Family>(data: Distributions<'a>) -> Self {
+        let mut p = Self::from_sparse::<F>(&SparseDistributions::from_dense(data));
+        p.dense = Some(data);
+        p
+    }
+
+    /// From sparse data. F*(0) = 0 for both families, so Σ F*(b) runs over
+    /// the non-zero entries only.
+    pub fn from_sparse<F: Family>(data: &SparseDistributions) -> Self {
         let (d, n) = (data.n_rows(), data.n_cols());
         let mut csc_ptr = Vec::with_capacity(n + 1);
-        let (mut csc_idx, mut csc_val) = (Vec::new(), Vec::new());
+        let (mut csc_idx, mut csc_val) = (
+            Vec::with_capacity(data.nnz()),
+            Vec::with_capacity(data.nnz()),
+        );
         let mut row_counts = vec![0usize; d];
         let mut col_mass = Vec::with_capacity(n);
         let mut dual_constant = 0.0;
         csc_ptr.push(0);
         for j in 0..n {
-            let col = data.column(j);
+            let (rows, values) = data.column(j);
             let mut mass = 0.0;
             let mut dual = 0.0;
-            for (i, &v) in col.iter().enumerate() {
+            for (&i, &v) in rows.iter().zip(values) {
                 dual += F::dual(v);
-                if v != 0.0 {
-                    csc_idx.push(i);
-                    csc_val.push(v);
-                    row_counts[i] += 1;
-                    mass += v;
-                }
+                csc_idx.push(i);
+                csc_val.push(v);
+                row_counts[i] += 1;
+                mass += v;
             }
             dual_constant += dual;
             col_mass.push(mass);
@@ -65,7 +77,7 @@ impl<'a> Problem<'a> {
             }
         }
         Self {
-            data,
+            dense: None,
             d,
             n,
             col_mass,

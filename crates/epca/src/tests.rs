@@ -161,8 +161,9 @@ proptest! {
 
 #[test]
 fn batched_sweep_matches_the_straightforward_one() {
-    for normalized in [false, true] {
-        let (d, n, l) = (300, 37, 3);
+    // d = 1500 crosses a row chunk of the B̃ step.
+    for (normalized, d) in [(false, 300), (true, 300), (false, 1500), (true, 1500)] {
+        let (n, l) = (37, 3);
         let (data, _) = random_case(5, d, n, l);
         let dist = Distributions::new(&data, d).unwrap();
         let params = Epca::params(l)

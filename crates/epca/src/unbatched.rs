@@ -3,10 +3,34 @@
 //! and no parallelism. It computes the same guarded Newton steps as the
 //! batched sweep and serves as its reference (tests) and baseline (bench).
 
+use crate::Distributions;
 use crate::batched::Sweep;
 use crate::family::Family;
 use crate::linalg::newton_direction;
 use crate::problem::{Problem, State, backtrack, dot, half_ridge};
+
+/// The dense data: the straightforward path is only run by
+/// `fit_unbatched`, which takes dense data.
+pub(crate) fn dense<'a>(p: &Problem<'a>) -> Distributions<'a> {
+    p.dense
+        .expect("the straightforward path is only run on dense data")
+}
+
+/// Σ F(f(θ)) − b·θ over (θ, b) pairs, each f(θ) into `means`, plus the
+/// ridge on `x`: the penalised objective of one column or row.
+fn line_objective<F: Family>(
+    terms: impl Iterator<Item = (f64, f64)>,
+    means: &mut [f64],
+    x: &[f64],
+    ridge: f64,
+) -> f64 {
+    let mut value = 0.0;
+    for ((theta, b), mean) in terms.zip(means.iter_mut()) {
+        *mean = F::mean(theta);
+        value += F::potential(*mean) - b * theta;
+    }
+    value + half_ridge(x, ridge)
+}
 
 /// Penalised objective of column j at x = [b̃_j; c_j] and f(θ) into `means`.
 pub(crate) fn column_objective<F: Family>(
@@ -18,17 +42,14 @@ pub(crate) fn column_objective<F: Family>(
     means: &mut [f64],
 ) -> f64 {
     let (d, l) = (p.d, s.l);
-    let b = p.data.column(j);
-    let mut value = 0.0;
-    for i in 0..d {
-        let mut theta = x[l];
-        for a in 0..l {
-            theta += u[a * d + i] * x[a];
-        }
-        means[i] = F::mean(theta);
-        value += F::potential(means[i]) - b[i] * theta;
-    }
-    value + half_ridge(&x[..l], s.ridge)
+    let b = dense(p).column(j);
+    let terms = (0..d).map(|i| {
+        (
+            x[l] + (0..l).map(|a| u[a * d + i] * x[a]).sum::<f64>(),
+            b[i],
+        )
+    });
+    line_objective::<F>(terms, means, &x[..l], s.ridge)
 }
 
 /// Penalised objective of row i of U at x and f(θ) into `means`.
@@ -41,14 +62,44 @@ pub(crate) fn row_objective<F: Family>(
     means: &mut [f64],
 ) -> f64 {
     let (d, l) = (p.d, s.l);
-    let values = p.data.values();
-    let mut value = 0.0;
-    for (j, mean) in means.iter_mut().enumerate().take(p.n) {
-        let theta = st.offsets[j] + dot(x, &st.bt[j * l..(j + 1) * l]);
-        *mean = F::mean(theta);
-        value += F::potential(*mean) - values[j * d + i] * theta;
+    let values = dense(p).values();
+    let terms = (0..p.n).map(|j| {
+        (
+            st.offsets[j] + dot(x, &st.bt[j * l..(j + 1) * l]),
+            values[j * d + i],
+        )
+    });
+    line_objective::<F>(terms, means, x, s.ridge)
+}
+
+/// Hessian Σ_t w_t φ_t φ_tᵀ + λI (row-major k × k) and gradient
+/// Σ_t r_t φ_t + λx over `count` terms, `term(t, φ)` writing φ_t and
+/// returning (w_t, r_t); the ridge is on the first `x.len()` coordinates:
+/// eq. 14 and eq. 20 for a column, eq. 11 and eq. 27 for a row.
+fn line_system(
+    count: usize,
+    k: usize,
+    x: &[f64],
+    ridge: f64,
+    mut term: impl FnMut(usize, &mut [f64]) -> (f64, f64),
+) -> (Vec<f64>, Vec<f64>) {
+    let mut h = vec![0.0; k * k];
+    let mut g = vec![0.0; k];
+    let mut phi = vec![0.0; k];
+    for t in 0..count {
+        let (w, r) = term(t, &mut phi);
+        for a in 0..k {
+            g[a] += r * phi[a];
+            for c in 0..k {
+                h[a * k + c] += w * phi[a] * phi[c];
+            }
+        }
     }
-    value + half_ridge(x, s.ridge)
+    for (a, &xa) in x.iter().enumerate() {
+        h[a * k + a] += ridge;
+        g[a] += ridge * xa;
+    }
+    (h, g)
 }
 
 /// Hessian (row-major k × k, k = l or l + 1 with the offset) and gradient
@@ -64,26 +115,13 @@ pub(crate) fn column_system<F: Family>(
 ) -> (Vec<f64>, Vec<f64>) {
     let (d, l) = (p.d, s.l);
     let k = l + usize::from(s.normalized);
-    let b = p.data.column(j);
-    let mut h = vec![0.0; k * k];
-    let mut g = vec![0.0; k];
-    for i in 0..d {
-        let w = F::variance(means[i]);
-        let r = means[i] - b[i];
-        for a in 0..k {
-            let ua = if a < l { u[a * d + i] } else { 1.0 };
-            g[a] += r * ua;
-            for c in 0..k {
-                let uc = if c < l { u[c * d + i] } else { 1.0 };
-                h[a * k + c] += w * ua * uc;
-            }
+    let b = dense(p).column(j);
+    line_system(d, k, &x[..l], s.ridge, |i, phi| {
+        for (a, pa) in phi.iter_mut().enumerate() {
+            *pa = if a < l { u[a * d + i] } else { 1.0 };
         }
-    }
-    for a in 0..l {
-        h[a * k + a] += s.ridge;
-        g[a] += s.ridge * x[a];
-    }
-    (h, g)
+        (F::variance(means[i]), means[i] - b[i])
+    })
 }
 
 /// Hessian (l × l) and gradient of row i's penalised objective at x, given
@@ -97,25 +135,11 @@ pub(crate) fn row_system<F: Family>(
     means: &[f64],
 ) -> (Vec<f64>, Vec<f64>) {
     let (d, l) = (p.d, s.l);
-    let values = p.data.values();
-    let mut h = vec![0.0; l * l];
-    let mut g = vec![0.0; l];
-    for j in 0..p.n {
-        let w = F::variance(means[j]);
-        let r = means[j] - values[j * d + i];
-        let bj = &st.bt[j * l..(j + 1) * l];
-        for a in 0..l {
-            g[a] += r * bj[a];
-            for c in 0..l {
-                h[a * l + c] += w * bj[a] * bj[c];
-            }
-        }
-    }
-    for a in 0..l {
-        h[a * l + a] += s.ridge;
-        g[a] += s.ridge * x[a];
-    }
-    (h, g)
+    let values = dense(p).values();
+    line_system(p.n, l, x, s.ridge, |j, phi| {
+        phi.copy_from_slice(&st.bt[j * l..(j + 1) * l]);
+        (F::variance(means[j]), means[j] - values[j * d + i])
+    })
 }
 
 /// Eq. 26 for every column, one at a time. Returns the number of columns

@@ -133,9 +133,11 @@ impl WithSimd for ExpInPlace<'_> {
     }
 }
 
-/// `values[i] ← exp(clamp(values[i]))` in place; returns the sum of the
-/// results (lane-wise, so the order is fixed for a given length).
-pub(crate) fn exp_in_place(values: &mut [f64]) -> f64 {
+/// `values[i] ← exp(clamp(values[i], −708, 708))` in place, by the fit's
+/// vectorised kernel (within 2 ulp of `f64::exp`); returns the sum of the
+/// results (lane-wise, so the order is fixed for a given length). Public for
+/// the sweep-floor bench, which times it beside the fit.
+pub fn exp_in_place(values: &mut [f64]) -> f64 {
     Arch::new().dispatch(ExpInPlace { values })
 }
 
@@ -147,6 +149,7 @@ const INLINE_BASES: usize = 12;
 
 struct AffineExp<'a> {
     basis: &'a [f64],
+    stride: usize,
     coeffs: &'a [f64],
     offset: f64,
     out: &'a mut [f64],
@@ -160,6 +163,7 @@ impl WithSimd for AffineExp<'_> {
     fn with_simd<S: Simd>(self, simd: S) -> f64 {
         let rows = self.out.len();
         let l = self.coeffs.len();
+        let stride = self.stride;
         // Up to INLINE_BASES columns live on the stack (this runs once per
         // column segment, tens of thousands of times per sweep).
         let empty: Column<'_, S> = (&[], &[]);
@@ -169,91 +173,69 @@ impl WithSimd for AffineExp<'_> {
         let coeffs_heap: Vec<S::f64s>;
         let (cols, coeffs): (&[Column<'_, S>], &[S::f64s]) = if l <= INLINE_BASES {
             for a in 0..l {
-                cols_inline[a] = S::as_simd_f64s(&self.basis[a * rows..(a + 1) * rows]);
+                cols_inline[a] = S::as_simd_f64s(&self.basis[a * stride..a * stride + rows]);
                 coeffs_inline[a] = simd.splat_f64s(self.coeffs[a]);
             }
             (&cols_inline[..l], &coeffs_inline[..l])
         } else {
             cols_heap = (0..l)
-                .map(|a| S::as_simd_f64s(&self.basis[a * rows..(a + 1) * rows]))
+                .map(|a| S::as_simd_f64s(&self.basis[a * stride..a * stride + rows]))
                 .collect();
             coeffs_heap = self.coeffs.iter().map(|&c| simd.splat_f64s(c)).collect();
             (&cols_heap, &coeffs_heap)
         };
         let offset = simd.splat_f64s(self.offset);
         let (out_head, out_tail) = S::as_mut_simd_f64s(self.out);
-        let mut sum = simd.splat_f64s(0.0);
-        match self.acc {
-            None => {
-                // Four independent vectors per step, for instruction-level parallelism.
-                let mut blocks = out_head.chunks_exact_mut(4);
-                let mut k = 0;
-                for o in &mut blocks {
-                    let t = [
-                        affine_lanes(simd, cols, coeffs, offset, k),
-                        affine_lanes(simd, cols, coeffs, offset, k + 1),
-                        affine_lanes(simd, cols, coeffs, offset, k + 2),
-                        affine_lanes(simd, cols, coeffs, offset, k + 3),
-                    ];
-                    let e = exp_lanes4(simd, t);
-                    for (oi, ei) in o.iter_mut().zip(e) {
-                        *oi = ei;
-                        sum = simd.add_f64s(sum, ei);
-                    }
-                    k += 4;
-                }
-                for o in blocks.into_remainder() {
-                    *o = exp_lanes(simd, affine_lanes(simd, cols, coeffs, offset, k));
-                    sum = simd.add_f64s(sum, *o);
-                    k += 1;
-                }
-                let mut total = simd.reduce_sum_f64s(sum);
-                if !out_tail.is_empty() {
-                    let e = tail_exp(simd, cols, coeffs, offset);
-                    simd.partial_store_f64s(out_tail, e);
-                    total += out_tail.iter().sum::<f64>();
-                }
-                total
-            }
+        let (mut acc_head, acc_tail) = match self.acc {
             Some(acc) => {
-                let (acc_head, acc_tail) = S::as_mut_simd_f64s(acc);
-                let mut blocks = out_head
-                    .chunks_exact_mut(4)
-                    .zip(acc_head.chunks_exact_mut(4));
-                let mut k = 0;
-                for (o, a) in &mut blocks {
-                    let t = [
-                        affine_lanes(simd, cols, coeffs, offset, k),
-                        affine_lanes(simd, cols, coeffs, offset, k + 1),
-                        affine_lanes(simd, cols, coeffs, offset, k + 2),
-                        affine_lanes(simd, cols, coeffs, offset, k + 3),
-                    ];
-                    let e = exp_lanes4(simd, t);
-                    for ((oi, ai), ei) in o.iter_mut().zip(a.iter_mut()).zip(e) {
-                        *oi = ei;
-                        *ai = simd.add_f64s(*ai, ei);
-                        sum = simd.add_f64s(sum, ei);
-                    }
-                    k += 4;
-                }
-                let done = k;
-                for (o, a) in out_head[done..].iter_mut().zip(acc_head[done..].iter_mut()) {
-                    *o = exp_lanes(simd, affine_lanes(simd, cols, coeffs, offset, k));
-                    *a = simd.add_f64s(*a, *o);
-                    sum = simd.add_f64s(sum, *o);
-                    k += 1;
-                }
-                let mut total = simd.reduce_sum_f64s(sum);
-                if !out_tail.is_empty() {
-                    let e = tail_exp(simd, cols, coeffs, offset);
-                    simd.partial_store_f64s(out_tail, e);
-                    let a = simd.partial_load_f64s(acc_tail);
-                    simd.partial_store_f64s(acc_tail, simd.add_f64s(a, e));
-                    total += out_tail.iter().sum::<f64>();
-                }
-                total
+                let (h, t) = S::as_mut_simd_f64s(acc);
+                (Some(h), Some(t))
             }
+            None => (None, None),
+        };
+        let mut sum = simd.splat_f64s(0.0);
+        // Four independent vectors per step, for instruction-level parallelism.
+        let whole = out_head.len() / 4 * 4;
+        let mut k = 0;
+        while k < whole {
+            let t = [
+                affine_lanes(simd, cols, coeffs, offset, k),
+                affine_lanes(simd, cols, coeffs, offset, k + 1),
+                affine_lanes(simd, cols, coeffs, offset, k + 2),
+                affine_lanes(simd, cols, coeffs, offset, k + 3),
+            ];
+            let e = exp_lanes4(simd, t);
+            for i in 0..4 {
+                out_head[k + i] = e[i];
+                sum = simd.add_f64s(sum, e[i]);
+            }
+            if let Some(a) = acc_head.as_deref_mut() {
+                for i in 0..4 {
+                    a[k + i] = simd.add_f64s(a[k + i], e[i]);
+                }
+            }
+            k += 4;
         }
+        while k < out_head.len() {
+            let e = exp_lanes(simd, affine_lanes(simd, cols, coeffs, offset, k));
+            out_head[k] = e;
+            sum = simd.add_f64s(sum, e);
+            if let Some(a) = acc_head.as_deref_mut() {
+                a[k] = simd.add_f64s(a[k], e);
+            }
+            k += 1;
+        }
+        let mut total = simd.reduce_sum_f64s(sum);
+        if !out_tail.is_empty() {
+            let e = tail_exp(simd, cols, coeffs, offset);
+            simd.partial_store_f64s(out_tail, e);
+            if let Some(a) = acc_tail {
+                let prev = simd.partial_load_f64s(a);
+                simd.partial_store_f64s(a, simd.add_f64s(prev, e));
+            }
+            total += out_tail.iter().sum::<f64>();
+        }
+        total
     }
 }
 
@@ -289,18 +271,21 @@ fn tail_exp<S: Simd>(
 
 /// `out ← exp(clamp(basis · x[..l] + x[l]))` fused in one pass, for
 /// augmented coordinates `x` (l coefficients, then the offset) and `basis`
-/// the `out.len() × l` column-major matrix; returns the sum of the results
-/// and, when given, adds them to `acc`.
+/// a column-major matrix of `out.len()` rows whose column a starts at
+/// `a * stride` (a block of rows of a taller matrix); returns the sum of the
+/// results and, when given, adds them to `acc`.
 pub(crate) fn affine_exp(
     basis: &[f64],
+    stride: usize,
     x: &[f64],
     out: &mut [f64],
     acc: Option<&mut [f64]>,
 ) -> f64 {
     let (coeffs, offset) = x.split_at(x.len() - 1);
-    debug_assert_eq!(basis.len(), out.len() * coeffs.len());
+    debug_assert!(coeffs.is_empty() || basis.len() >= (coeffs.len() - 1) * stride + out.len());
     Arch::new().dispatch(AffineExp {
         basis,
+        stride,
         coeffs,
         offset: offset[0],
         out,
@@ -375,6 +360,7 @@ mod tests {
         let mut acc = vec![1.0; 37];
         let s = affine_exp(
             &basis,
+            37,
             &[coeffs[0], coeffs[1], 0.25],
             &mut out,
             Some(&mut acc),
@@ -396,7 +382,7 @@ mod tests {
         let cs: Vec<f64> = (0..many).map(|a| a as f64 * 0.3 - 1.0).collect();
         let mut o2 = vec![0.0; 37];
         let augmented: Vec<f64> = cs.iter().copied().chain([-0.5]).collect();
-        affine_exp(&wide, &augmented, &mut o2, None);
+        affine_exp(&wide, 37, &augmented, &mut o2, None);
         for (i, &v) in o2.iter().enumerate() {
             let t: f64 = -0.5 + (0..many).map(|a| wide[a * 37 + i] * cs[a]).sum::<f64>();
             assert!(ulps(v, t.exp()) <= 4, "{v} vs {}", t.exp());

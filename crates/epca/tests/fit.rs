@@ -5,8 +5,8 @@
 mod common;
 
 use epca::{
-    Compressor, Distributions, Epca, EpcaError, FittedModel, Gaussian, Pca, StopReason,
-    reconstruction_errors,
+    Compressor, Distributions, Epca, EpcaError, FittedModel, Gaussian, Pca, SparseDistributions,
+    StopReason, reconstruction_errors,
 };
 
 fn mean_kl<M: FittedModel>(m: &M, data: Distributions<'_>) -> f64 {
@@ -195,7 +195,7 @@ fn same_seed_same_bits_whatever_the_thread_count() {
     let (d, n) = (700, 90);
     let data = common::blobs(8, d, n);
     let dist = Distributions::new(&data, d).unwrap();
-    let run = |threads: usize, normalized: bool| {
+    let run = |threads: usize, normalized: bool, stored_means: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -205,24 +205,70 @@ fn same_seed_same_bits_whatever_the_thread_count() {
                 .normalized(normalized)
                 .max_iterations(12)
                 .seed(11)
+                .max_stored_means(stored_means)
                 .fit(dist)
                 .unwrap()
         })
     };
     for normalized in [false, true] {
-        let a = run(1, normalized);
-        let b = run(2, normalized);
-        assert_eq!(a.basis(), b.basis());
-        assert_eq!(a.coordinates(), b.coordinates());
-        assert_eq!(a.info().objective_history, b.info().objective_history);
+        for stored_means in [usize::MAX, 0] {
+            let a = run(1, normalized, stored_means);
+            let b = run(2, normalized, stored_means);
+            assert_eq!(a.basis(), b.basis());
+            assert_eq!(a.coordinates(), b.coordinates());
+            assert_eq!(a.info().objective_history, b.info().objective_history);
+        }
     }
-    let c = run(2, false);
+    let c = run(2, false, usize::MAX);
     let other = Epca::params(3)
         .max_iterations(12)
         .seed(12)
         .fit(dist)
         .unwrap();
     assert_ne!(c.basis(), other.basis());
+}
+
+#[test]
+fn streamed_and_sparse_fits_give_the_stored_dense_fit() {
+    // Three row chunks of the B̃ step (the last one partial), two column
+    // blocks, twenty row blocks of the U step.
+    let (d, n) = (2500, 45);
+    let data = common::blobs(4, d, n);
+    let dist = Distributions::new(&data, d).unwrap();
+    let sparse = SparseDistributions::from_dense(dist);
+    for normalized in [false, true] {
+        let params = |stored_means| {
+            Epca::params(3)
+                .normalized(normalized)
+                .max_iterations(8)
+                .tolerance(0.0)
+                .seed(5)
+                .max_stored_means(stored_means)
+                .check()
+                .unwrap()
+        };
+        let stored = params(usize::MAX).fit(dist).unwrap();
+        let streamed = params(0).fit(dist).unwrap();
+        let from_sparse = params(0).fit_sparse(&sparse, |_| {}).unwrap();
+        assert!(streamed.basis() == from_sparse.basis());
+        assert_eq!(
+            streamed.info().objective_history,
+            from_sparse.info().objective_history
+        );
+        let (a, b) = (stored.info(), streamed.info());
+        assert!(a.objective_history[8] < a.objective_history[0]);
+        if normalized {
+            // Stored means are shifted by the offset step, streamed ones
+            // recomputed: the same steps up to rounding.
+            for (x, y) in a.objective_history.iter().zip(&b.objective_history) {
+                assert!((x - y).abs() <= 1e-9 * x.abs(), "{x} vs {y}");
+            }
+        } else {
+            assert!(stored.basis() == streamed.basis());
+            assert!(stored.coordinates() == streamed.coordinates());
+            assert_eq!(a.objective_history, b.objective_history);
+        }
+    }
 }
 
 #[test]
