@@ -1,7 +1,9 @@
 //! `cargo xtask reproduce toy|wean [--quick] [--fresh] [--out DIR] [--seed S] [--config FILE]
 //! [--map PATH]` (`--map`: wean only):
 //! regenerates the paper's experiments, figures and report;
-//! `cargo xtask fuzz [TARGET] [--time S]` runs the fuzz targets.
+//! `cargo xtask fuzz [TARGET] [--time S]` runs the fuzz targets;
+//! `cargo xtask scale --states N --beliefs B --bases L --sweeps K [--json]`
+//! times E-PCA on synthetic beliefs (docs/performance.md).
 
 mod benchmarks;
 mod files;
@@ -10,6 +12,7 @@ mod longwood;
 mod people;
 mod plot;
 mod progress;
+mod scale;
 mod stage;
 mod toy;
 mod wean;
@@ -36,6 +39,9 @@ enum Command {
     Reproduce(ReproduceArgs),
     /// Runs the cargo-fuzz targets of fuzz/ (nightly toolchain; see docs/reliability.md).
     Fuzz(fuzz::FuzzArgs),
+    /// Fits E-PCA to synthetic sparse beliefs on a square grid of N states and
+    /// reports time, peak memory and mean KL (issue 14; Figure 23's curve with --blocks).
+    Scale(scale::ScaleArgs),
     /// Runs `beliefcomp solve` on the standard files and writes docs/benchmarks.md.
     Benchmarks {
         /// Folder of the .pomdp files.
@@ -94,6 +100,7 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Fuzz(args) => fuzz::run(&workspace_root(), &args),
+        Command::Scale(args) => scale::run(&args),
         Command::Benchmarks { data } => {
             let root = workspace_root();
             benchmarks::run(&root, &root.join(data), &benchmarks::default_out(&root))

@@ -5,9 +5,10 @@
 //!
 //! `floor`: the least one Newton sweep can cost here — the two GEMMs a
 //! sweep needs at their shapes (Kᵀ M, q × |S| by |S| × n, and M K_b,
-//! |S| × n by n × q, q = l(l+1)/2 + l + 1 = 28) on faer's own parallel
-//! kernels, plus one vectorised exp per entry of the |S| × n matrix, on the
-//! same rayon threads.
+//! |S| × n by n × q, q = l(l+1)/2 + l + 1 = 28), either on faer's own
+//! parallel kernels or blocked as the sweep runs them, plus one vectorised
+//! exp per entry of the |S| × n matrix, on the same rayon threads. The
+//! smaller of the two is the floor.
 
 use std::time::Duration;
 
@@ -56,6 +57,52 @@ fn bench_fit(c: &mut Criterion) {
     group.finish();
 }
 
+/// One sweep's GEMMs (on faer's parallel kernels, or as the sweep runs them:
+/// sequential GEMMs on 32-column and 128-row blocks spread over rayon)
+/// plus one exp per entry of the |S| × n matrix.
+fn floor_sweep(k: &[f64], kb: &[f64], means: &mut [f64], d: usize, q: usize, blocked: bool) {
+    let n = means.len() / d;
+    let mref = MatRef::from_column_major_slice(means, d, n);
+    let kref = MatRef::from_column_major_slice(k, d, q);
+    let kbref = MatRef::from_column_major_slice(kb, n, q);
+    if blocked {
+        (0..n.div_ceil(32)).into_par_iter().for_each(|blk| {
+            let cols = 32.min(n - blk * 32);
+            let mut out = vec![0.0; q * cols];
+            let dst = MatMut::from_column_major_slice_mut(&mut out, q, cols);
+            let m = mref.subcols(blk * 32, cols);
+            matmul(dst, Accum::Replace, kref.transpose(), m, 1.0, Par::Seq);
+        });
+        (0..d.div_ceil(128)).into_par_iter().for_each(|blk| {
+            let rows = 128.min(d - blk * 128);
+            let mut out = vec![0.0; rows * q];
+            let dst = MatMut::from_column_major_slice_mut(&mut out, rows, q);
+            let m = mref.subrows(blk * 128, rows);
+            matmul(dst, Accum::Replace, m, kbref, 1.0, Par::Seq);
+        });
+    } else {
+        let mut gh = vec![0.0; q * n];
+        let mut gu = vec![0.0; d * q];
+        let dst = MatMut::from_column_major_slice_mut(&mut gh, q, n);
+        matmul(
+            dst,
+            Accum::Replace,
+            kref.transpose(),
+            mref,
+            1.0,
+            Par::rayon(0),
+        );
+        let dst = MatMut::from_column_major_slice_mut(&mut gu, d, q);
+        matmul(dst, Accum::Replace, mref, kbref, 1.0, Par::rayon(0));
+    }
+    // exp of every entry in place. Repeated, the values saturate at the
+    // kernel's clamp (e^708, never subnormal); neither kernel's cost
+    // depends on the values.
+    means.par_chunks_mut(d).for_each(|col| {
+        epca::exp_in_place(col);
+    });
+}
+
 fn bench_floor(c: &mut Criterion) {
     let data = grid::blobs(500, 1);
     let d = grid::WIDTH * grid::HEIGHT;
@@ -68,36 +115,13 @@ fn bench_floor(c: &mut Criterion) {
         .map(|i| ((i % 89) as f64 - 44.0) * 1e-2)
         .collect();
     let mut means = data;
-    let mut gh = vec![0.0; q * n];
-    let mut gu = vec![0.0; d * q];
     let mut group = c.benchmark_group("floor");
     group.sample_size(20);
-    group.bench_function("one_sweep_500x20230_l6", |b| {
-        b.iter(|| {
-            matmul(
-                MatMut::from_column_major_slice_mut(&mut gh, q, n),
-                Accum::Replace,
-                MatRef::from_column_major_slice(&k, d, q).transpose(),
-                MatRef::from_column_major_slice(&means, d, n),
-                1.0,
-                Par::rayon(0),
-            );
-            matmul(
-                MatMut::from_column_major_slice_mut(&mut gu, d, q),
-                Accum::Replace,
-                MatRef::from_column_major_slice(&means, d, n),
-                MatRef::from_column_major_slice(&kb, n, q),
-                1.0,
-                Par::rayon(0),
-            );
-            // exp of every entry in place. Repeated, the values saturate
-            // at the kernel's clamp (e^708, never subnormal); neither
-            // kernel's cost depends on the values.
-            means.par_chunks_mut(d).for_each(|col| {
-                epca::exp_in_place(col);
-            });
-        })
-    });
+    for (name, blocked) in [("blocked", true), ("faer_parallel", false)] {
+        group.bench_function(format!("one_sweep_500x20230_l6_{name}"), |b| {
+            b.iter(|| floor_sweep(&k, &kb, &mut means, d, q, blocked))
+        });
+    }
     group.finish();
 }
 
