@@ -7,6 +7,7 @@ mod benchmarks;
 mod files;
 mod fuzz;
 mod longwood;
+mod mapnav;
 mod people;
 mod plot;
 mod progress;

@@ -7,6 +7,7 @@ pub mod longwood;
 pub mod maps;
 pub mod mdp;
 pub mod nav;
+pub mod navigation;
 pub mod people;
 pub mod toy;
 pub mod von_mises;

@@ -38,7 +38,7 @@ fn maps() -> Vec<(&'static str, OccupancyMap)> {
 #[test]
 fn the_headed_model_validates_with_stochastic_rows() {
     for (name, map) in maps() {
-        let nav = HeadedNavigation::new(&map, settings().headed).unwrap();
+        let nav = HeadedNavigation::new(&map, settings().model).unwrap();
         let pomdp = nav.pomdp();
         assert_eq!(pomdp.n_states(), 4 * nav.n_cells(), "{name}");
         assert_eq!(pomdp.n_actions(), 4, "{name}");
@@ -66,7 +66,7 @@ fn the_headed_model_validates_with_stochastic_rows() {
 #[test]
 fn a_forward_move_in_free_space_keeps_the_heading_and_moves_one_cell() {
     for (name, map) in maps() {
-        let nav = HeadedNavigation::new(&map, settings().headed).unwrap();
+        let nav = HeadedNavigation::new(&map, settings().model).unwrap();
         let t = nav.pomdp().transition(HEADED_FORWARD);
         let free = |x: i64, y: i64| nav.map().is_free(x, y);
         let mut checked = 0;
@@ -105,7 +105,7 @@ fn a_forward_move_in_free_space_keeps_the_heading_and_moves_one_cell() {
 #[test]
 fn turning_in_place_keeps_the_cell_and_changes_the_heading() {
     for (name, map) in maps() {
-        let nav = HeadedNavigation::new(&map, settings().headed).unwrap();
+        let nav = HeadedNavigation::new(&map, settings().model).unwrap();
         for (a, quarter) in [(TURN_LEFT, 1), (TURN_RIGHT, 3)] {
             let t = nav.pomdp().transition(a);
             for s in 0..nav.pomdp().n_states() {
@@ -125,7 +125,7 @@ fn turning_in_place_keeps_the_cell_and_changes_the_heading() {
 #[test]
 fn a_2_m_beam_never_reports_beyond_2_m_and_sees_walls_within_it() {
     for (name, map) in maps() {
-        let nav = HeadedNavigation::new(&map, settings().headed).unwrap();
+        let nav = HeadedNavigation::new(&map, settings().model).unwrap();
         let beams = &nav.config().beams;
         assert!(
             beams.iter().all(|b| b.max_range == 2.0),
@@ -190,15 +190,15 @@ fn epca_at_6_bases_reaches_mean_kl_below_0_1_on_reduced_longwood_beliefs() {
 #[test]
 fn bad_headed_settings_are_errors_naming_the_value() {
     let map = read_map(root().join("fixtures/longwood-like.map")).unwrap();
-    let mut c = settings().headed;
+    let mut c = settings().model;
     c.forward.advance = 0.9;
     let e = HeadedNavigation::new(&map, c).unwrap_err().to_string();
     assert!(e.contains("headed.forward"), "{e}");
-    let mut c = settings().headed;
+    let mut c = settings().model;
     c.goal = [200.0, 5.0];
     let e = HeadedNavigation::new(&map, c).unwrap_err().to_string();
     assert!(e.contains("headed.goal"), "{e}");
-    let mut c = settings().headed;
+    let mut c = settings().model;
     c.starts[0].x = 0.05;
     c.start_sigma = 0.0;
     let e = HeadedNavigation::new(&map, c).unwrap_err().to_string();
@@ -215,7 +215,7 @@ fn bad_headed_settings_are_errors_naming_the_value() {
 #[test]
 fn the_initial_belief_has_two_modes_at_the_bottom_right() {
     for (name, map) in maps() {
-        let nav = HeadedNavigation::new(&map, settings().headed).unwrap();
+        let nav = HeadedNavigation::new(&map, settings().model).unwrap();
         let b0 = nav.pomdp().initial_belief();
         for start in &nav.config().starts {
             let mass: f64 = (0..b0.len())

@@ -88,7 +88,7 @@ fn the_figure_12_model_has_799_states_and_stochastic_rows() {
 #[test]
 fn the_corridor_model_has_two_headings_per_corridor_cell() {
     for (name, map) in maps() {
-        let nav = CorridorNavigation::new(&map, settings().corridor).unwrap();
+        let nav = CorridorNavigation::new(&map, settings().model).unwrap();
         // x 2.1 .. 45.7 m at 0.2 m: cells 10..=228, 219 positions, 438 states.
         assert_eq!(nav.n_positions(), 219, "{name}");
         assert_eq!(nav.pomdp().n_states(), 438);
@@ -180,7 +180,7 @@ fn beam_noise_spreads_one_bin_and_folds_at_the_ends() {
 
 #[test]
 fn a_corridor_of_250_cells_gives_the_papers_500_states() {
-    let mut corridor = settings().corridor;
+    let mut corridor = settings().model;
     let map = empty_room(250, 5, 0.2);
     corridor.path = vec![[0.3, 0.7], [50.1, 0.7]];
     corridor.goal = [10.0, 0.7];
@@ -195,7 +195,7 @@ fn a_corridor_of_250_cells_gives_the_papers_500_states() {
 #[test]
 fn bad_corridor_paths_are_errors() {
     let map = fixture_map();
-    let mut c = settings().corridor;
+    let mut c = settings().model;
     c.path = vec![[2.1, 4.1], [20.0, 8.0]];
     assert!(
         CorridorNavigation::new(&map, c.clone()).is_err(),
@@ -228,7 +228,7 @@ fn drive(nav: &CorridorNavigation, steps: usize, seed: u64) -> (usize, Vec<f64>)
 }
 
 fn noise_free_sensing(map: &OccupancyMap, exact_motion: bool) -> CorridorNavigation {
-    let mut config = settings().corridor;
+    let mut config = settings().model;
     config.beams = [
         RelativeBeam::Front,
         RelativeBeam::Back,
@@ -288,7 +288,7 @@ fn the_filter_localises_a_robot_driving_the_corridor_with_noise_free_sensing() {
 fn both_models_round_trip_through_the_pomdp_text_format() {
     let map = fixture_map();
     let grid = GridNavigation::new(&map, settings().grid).unwrap();
-    let corridor = CorridorNavigation::new(&map, settings().corridor).unwrap();
+    let corridor = CorridorNavigation::new(&map, settings().model).unwrap();
     for pomdp in [grid.pomdp(), corridor.pomdp()] {
         let text = pomdp_model::format::to_pomdp_string(pomdp).unwrap();
         let back = pomdp_model::format::read_pomdp_str(&text).unwrap();
@@ -305,7 +305,7 @@ fn both_models_round_trip_through_the_pomdp_text_format() {
 #[test]
 fn the_side_sensor_reads_the_same_whichever_way_the_robot_faces() {
     let map = fixture_map();
-    let nav = CorridorNavigation::new(&map, settings().corridor).unwrap();
+    let nav = CorridorNavigation::new(&map, settings().model).unwrap();
     let n = nav.n_positions();
     let mut openings = 0;
     for i in 0..n {

@@ -6,11 +6,12 @@ use std::path::PathBuf;
 
 use scenarios::maps::read_map;
 use scenarios::nav::{CorridorNavigation, GridNavigation};
-use scenarios::toy::{error_row, fit_epca, fit_pca};
-use scenarios::wean::{
-    OnlineController, SupportMetric, WeanExperiment, collect_corridor_beliefs,
-    collect_grid_beliefs, evaluate_corridor_compressed, evaluate_corridor_heuristic,
+use scenarios::navigation::{
+    NavHeuristic, OnlineController, SupportMetric, collect_training_beliefs, evaluate_compressed,
+    evaluate_heuristic,
 };
+use scenarios::toy::{error_row, fit_epca, fit_pca};
+use scenarios::wean::{WeanExperiment, collect_grid_beliefs};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -61,10 +62,10 @@ fn on_the_corridor_epca_beats_ml_with_disjoint_95_percent_intervals_over_1000_tr
     p.trials = 1000;
     p.horizon = 150;
     let map = read_map(root().join("fixtures/wean-like.map")).unwrap();
-    let nav = CorridorNavigation::new(&map, settings.corridor.clone()).unwrap();
-    let training = collect_corridor_beliefs(&nav, &settings.policy, 21).unwrap();
+    let nav = CorridorNavigation::new(&map, settings.model.clone()).unwrap();
+    let training = collect_training_beliefs(&nav, &settings.policy, 21).unwrap();
     let epca = fit_epca(&training, 5, &settings.policy.epca, 22, None).unwrap();
-    let e = evaluate_corridor_compressed(
+    let e = evaluate_compressed(
         &nav,
         "epca",
         &epca,
@@ -76,7 +77,7 @@ fn on_the_corridor_epca_beats_ml_with_disjoint_95_percent_intervals_over_1000_tr
     )
     .unwrap()
     .remove(0);
-    let ml = evaluate_corridor_heuristic(&nav, "ml", &settings.policy, 23).unwrap();
+    let ml = evaluate_heuristic(&nav, NavHeuristic::Ml, &training, &settings.policy, 23).unwrap();
     assert_eq!((e.trials.len(), ml.trials.len()), (1000, 1000));
     assert!(
         e.ci95.0 > ml.ci95.1,

@@ -6,12 +6,13 @@ use anyhow::Result;
 use plotters::style::RGBColor;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use scenarios::longwood::HeadedTrial;
 use scenarios::nav::{GridNavigation, HeadedNavigation};
+use scenarios::navigation::{NavTrial, PARTICLE_EVERY};
 
 use crate::longwood::Measured;
+use crate::mapnav::figures::{grid_layer, kl_panel, reward_panel};
+use crate::plot::Figure;
 use crate::plot::map::{MapFigure, MapPanel, Marker};
-use crate::plot::{Figure, Panel, Series};
 
 const GOAL: RGBColor = RGBColor(44, 160, 44);
 const START: RGBColor = RGBColor(31, 119, 180);
@@ -44,16 +45,6 @@ fn grid_particles(grid: &GridNavigation, belief: &[f64], n: usize, seed: u64) ->
         .collect()
 }
 
-/// A belief over the grid's states as a per-cell layer of its map.
-fn grid_layer(grid: &GridNavigation, belief: &[f64]) -> Vec<f64> {
-    let map = grid.map();
-    let mut layer = vec![0.0; map.n_cells()];
-    for (s, &(x, y)) in grid.cells().cells().iter().enumerate() {
-        layer[y * map.width() + x] += belief[s];
-    }
-    layer
-}
-
 /// A belief over poses as a per-cell layer (headings summed).
 fn headed_layer(nav: &HeadedNavigation, belief: &[f64]) -> Vec<f64> {
     let map = nav.map();
@@ -65,13 +56,20 @@ fn headed_layer(nav: &HeadedNavigation, belief: &[f64]) -> Vec<f64> {
     layer
 }
 
+/// The centre of the cell of state `s`.
 fn centre(nav: &HeadedNavigation, s: u32) -> (f64, f64) {
     let (x, y) = nav.cell_of(s as usize);
     nav.map().cell_centre(x, y)
 }
 
+/// The centre of cell number `i` (a trial's place).
+fn place_centre(nav: &HeadedNavigation, i: u32) -> (f64, f64) {
+    let (x, y) = nav.cells().cells()[i as usize];
+    nav.map().cell_centre(x, y)
+}
+
 /// A trial's true path, and its particle snapshots jittered inside their cells.
-fn trial_panel(nav: &HeadedNavigation, caption: String, t: &HeadedTrial) -> MapPanel {
+fn trial_panel(nav: &HeadedNavigation, caption: String, t: &NavTrial) -> MapPanel {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let r = nav.map().resolution();
     let mut dots = Vec::new();
@@ -87,7 +85,10 @@ fn trial_panel(nav: &HeadedNavigation, caption: String, t: &HeadedTrial) -> MapP
     let [gx, gy] = nav.config().goal;
     MapPanel::new(caption, nav.map())
         .particles(dots, PARTICLE)
-        .path(t.states.iter().map(|&s| centre(nav, s)).collect(), PATH)
+        .path(
+            t.positions.iter().map(|&i| place_centre(nav, i)).collect(),
+            PATH,
+        )
         .marker(Marker {
             x: gx,
             y: gy,
@@ -96,10 +97,10 @@ fn trial_panel(nav: &HeadedNavigation, caption: String, t: &HeadedTrial) -> MapP
         })
 }
 
-fn describe(t: &HeadedTrial) -> String {
+fn describe(t: &NavTrial) -> String {
     format!(
-        "{} actions, ended {:?}, {:.1} m from the goal",
-        t.states.len() - 1,
+        "{} motions, ended {:?}, {:.1} m from the goal",
+        t.motions(),
         t.ending,
         t.goal_distance
     )
@@ -119,13 +120,13 @@ fn fig02(m: &Measured, out: &Path) -> Result<()> {
         format!(
             "Figure 2: trial 0 (the same start) for the conventional planner and E-PCA; \
              particles every {} steps",
-            scenarios::longwood::PARTICLE_EVERY
+            PARTICLE_EVERY
         ),
         2,
         900,
     );
     for (name, label) in [
-        ("mdp", "(a) conventional (MDP on the most likely state)"),
+        ("ml", "(a) conventional (MDP on the most likely state)"),
         ("epca", "(b) E-PCA, 6 bases"),
     ] {
         if let Some(t) = m
@@ -135,7 +136,7 @@ fn fig02(m: &Measured, out: &Path) -> Result<()> {
             .and_then(|e| e.trials.first())
         {
             fig = fig.panel(trial_panel(
-                &m.headed,
+                &m.model,
                 format!("{label}: {}", describe(t)),
                 t,
             ));
@@ -145,7 +146,7 @@ fn fig02(m: &Measured, out: &Path) -> Result<()> {
 }
 
 fn fig04(m: &Measured, out: &Path) -> Result<()> {
-    let f = &m.figure4;
+    let f = &m.extra;
     MapFigure::new(
         format!(
             "Figure 4: 500 particles of two beliefs; KL after {}-basis E-PCA reconstruction",
@@ -175,27 +176,6 @@ fn fig04(m: &Measured, out: &Path) -> Result<()> {
         .particles(grid_particles(&m.grid, &f.spread, 500, 2), PARTICLE),
     )
     .save(&out.join("fig04"))
-}
-
-fn kl_series(m: &Measured, method: &str, label: &str) -> Series {
-    let rows: Vec<_> = m
-        .compression
-        .iter()
-        .filter(|r| r.method == method)
-        .collect();
-    Series::line_with_points(
-        label,
-        rows.iter().map(|r| r.bases as f64).collect(),
-        rows.iter().map(|r| r.mean_kl).collect(),
-    )
-    .with_errors(rows.iter().map(|r| r.std_kl).collect())
-}
-
-fn kl_panel(m: &Measured, caption: &str) -> Panel {
-    Panel::new(caption, "number of bases", "mean KL(b || r)")
-        .series(kl_series(m, "pca", "PCA"))
-        .series(kl_series(m, "epca", "E-PCA"))
-        .log_y()
 }
 
 fn fig13(m: &Measured, out: &Path) -> Result<()> {
@@ -231,7 +211,7 @@ fn fig13(m: &Measured, out: &Path) -> Result<()> {
 }
 
 fn fig18(m: &Measured, out: &Path) -> Result<()> {
-    let nav = &m.headed;
+    let nav = &m.model;
     let [gx, gy] = nav.config().goal;
     let mut problem = MapPanel::new("(a) the problem: b0 (two modes) and the goal", nav.map())
         .heat(headed_layer(nav, nav.pomdp().initial_belief()))
@@ -269,34 +249,11 @@ fn fig18(m: &Measured, out: &Path) -> Result<()> {
     }
     fig.save(&out.join("fig18"))?;
 
-    let mut rewards = Panel::new(
-        format!(
-            "(d) mean reward with 95% CI (x: {})",
-            m.policy
-                .iter()
-                .enumerate()
-                .map(|(i, e)| format!("{}={} ({} trials)", i + 1, e.controller, e.trials.len()))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        "controller",
-        "mean reward",
-    );
-    for (i, e) in m.policy.iter().enumerate() {
-        rewards = rewards.series(
-            Series::points(
-                e.controller.clone(),
-                vec![(i + 1) as f64],
-                vec![e.mean_reward],
-            )
-            .with_errors(vec![(e.ci95.1 - e.ci95.0) / 2.0]),
-        );
-    }
     Figure::new(
         "Figure 18 (b, d): reconstruction error and policy performance",
         2,
     )
     .panel(kl_panel(m, "(b) KL vs bases (the Figure 13 beliefs)"))
-    .panel(rewards.x_range(0.5, m.policy.len() as f64 + 0.5))
+    .panel(reward_panel(&m.policy, "(d) mean reward with 95% CI"))
     .save(&out.join("fig18bd"))
 }

@@ -3,61 +3,29 @@
 
 use std::fmt::Write as _;
 
-use scenarios::longwood::HeadedEvaluation;
-use scenarios::wean::Ending;
+use scenarios::navigation::{Ending, Method, NavEvaluation, PARTICLE_EVERY};
 
 use crate::longwood::Measured;
+use crate::mapnav::report::{fmt_opt, header, perseus, policy_table, run_time};
 
-fn kl_at(m: &Measured, method: &str, bases: usize) -> Option<f64> {
-    m.compression
-        .iter()
-        .find(|r| r.method == method && r.bases == bases)
-        .map(|r| r.mean_kl)
-}
-
-fn fmt_opt(v: Option<f64>) -> String {
-    v.map_or("not fitted".to_string(), |v| format!("{v:.4}"))
-}
-
-fn find<'a>(m: &'a Measured, name: &str) -> Option<&'a HeadedEvaluation> {
-    m.policy.iter().find(|e| e.controller == name)
+fn find<'a>(m: &'a Measured, name: &str) -> Option<&'a NavEvaluation> {
+    m.find(name)
 }
 
 /// The report text.
 pub fn render(m: &Measured) -> String {
     let mut s = String::new();
     let w = &mut s;
-    let _ = writeln!(w, "# Longwood: Figures 2, 4, 13 and 18\n");
-    let _ = writeln!(
+    header(
         w,
-        "Map: `{}` ({}). Seed {}{}.\n",
-        m.map_choice.path.display(),
-        match m.map_choice.source {
-            "--map" => "given by --map",
-            "shared" => "CARMEN's longwood.map, the paper's 53.6 m x 37.9 m map",
-            _ => "the project's own Longwood-like drawing; the shared CARMEN map was not found",
-        },
-        m.seed,
-        if m.quick {
-            "; **--quick run: CI-sized, numbers are not the full experiment's**"
-        } else {
-            ""
-        }
+        m,
+        "Longwood: Figures 2, 4, 13 and 18",
+        "CARMEN's longwood.map, the paper's 53.6 m x 37.9 m map",
     );
     figure13(w, m);
     figure4(w, m);
     figure18(w, m);
-    let _ = writeln!(
-        w,
-        "\n## Run time\n\n| stage | seconds | resumed |\n|---|---|---|"
-    );
-    for (stage, secs, resumed) in &m.timings {
-        let _ = writeln!(
-            w,
-            "| {stage} | {secs:.1} | {} |",
-            if *resumed { "yes" } else { "" }
-        );
-    }
+    run_time(w, m);
     s
 }
 
@@ -87,11 +55,11 @@ fn figure13(w: &mut String, m: &Measured) {
         let _ = writeln!(
             w,
             "| {l} | {} | {} |",
-            fmt_opt(kl_at(m, "pca", l)),
-            fmt_opt(kl_at(m, "epca", l))
+            fmt_opt(m.kl_at("pca", l)),
+            fmt_opt(m.kl_at("epca", l))
         );
     }
-    let (e6, e_last) = (kl_at(m, "epca", 6), kl_at(m, "epca", c.max_bases));
+    let (e6, e_last) = (m.kl_at("epca", 6), m.kl_at("epca", c.max_bases));
     let _ = writeln!(
         w,
         "\n| paper's claim | measured |\n|---|---|\n\
@@ -104,7 +72,7 @@ fn figure13(w: &mut String, m: &Measured) {
 }
 
 fn figure4(w: &mut String, m: &Measured) {
-    let f = &m.figure4;
+    let f = &m.extra;
     let _ = writeln!(w, "## Figure 4: compact vs spread beliefs\n");
     let _ = writeln!(
         w,
@@ -128,7 +96,7 @@ fn figure4(w: &mut String, m: &Measured) {
 }
 
 fn figure18(w: &mut String, m: &Measured) {
-    let h = &m.headed;
+    let h = &m.model;
     let p = &m.settings.policy;
     let _ = writeln!(w, "## Figures 2 and 18: navigation with a 2 m laser\n");
     let _ = writeln!(
@@ -148,42 +116,20 @@ fn figure18(w: &mut String, m: &Measured) {
         h.config().goal_tolerance,
         p.bases,
         p.beliefs,
-        m.policy_kl,
+        m.training_kl(Method::Epca).unwrap_or(f64::NAN),
         p.grid_points,
         p.trials,
         p.table2_trials,
         p.horizon
     );
-    let _ = writeln!(
-        w,
-        "| controller | trials | mean reward | 95% CI | at goal | wrong place | never declared \
-         | actions | final distance to goal (m) | mean distance to wall (m) |\n\
-         |---|---|---|---|---|---|---|---|---|---|"
-    );
-    for e in &m.policy {
-        let _ = writeln!(
-            w,
-            "| {}{} | {} | {:.1} | [{:.1}, {:.1}] | {:.1}% | {:.1}% | {:.1}% | {:.1} | {:.2} | {:.2} |",
-            e.controller,
-            e.bases.map(|b| format!(" ({b} bases)")).unwrap_or_default(),
-            e.trials.len(),
-            e.mean_reward,
-            e.ci95.0,
-            e.ci95.1,
-            100.0 * e.share(Ending::Goal),
-            100.0 * e.share(Ending::WrongPlace),
-            100.0 * e.share(Ending::Undeclared),
-            e.mean_motions(),
-            e.mean_goal_distance(),
-            e.mean_wall_distance()
-        );
-    }
-    let num = |name: &str, f: &dyn Fn(&HeadedEvaluation) -> f64| {
+    policy_table(w, m);
+    perseus(w, m);
+    let num = |name: &str, f: &dyn Fn(&NavEvaluation) -> f64| {
         find(m, name).map_or("not run".to_string(), |e| format!("{:.2}", f(e)))
     };
-    let goal_rate = |e: &HeadedEvaluation| 100.0 * e.share(Ending::Goal);
+    let goal_rate = |e: &NavEvaluation| 100.0 * e.share(Ending::Goal);
     // Whether `a`'s statistic is below (`less`) or above `b`'s in this run.
-    let verdict = |a: &str, b: &str, f: &dyn Fn(&HeadedEvaluation) -> f64, less: bool| match (
+    let verdict = |a: &str, b: &str, f: &dyn Fn(&NavEvaluation) -> f64, less: bool| match (
         find(m, a),
         find(m, b),
     ) {
@@ -191,7 +137,7 @@ fn figure18(w: &mut String, m: &Measured) {
         (Some(_), Some(_)) => "**does not hold here**",
         _ => "not run",
     };
-    let disjoint = match (find(m, "epca"), find(m, "mdp")) {
+    let disjoint = match (find(m, "epca"), find(m, "ml")) {
         (Some(x), Some(y)) if x.ci95.0 > y.ci95.1 => "holds here (disjoint CIs)",
         (Some(x), Some(y)) if x.mean_reward > y.mean_reward => "higher mean, **CIs overlap**",
         (Some(_), Some(_)) => "**does not hold here**",
@@ -201,24 +147,24 @@ fn figure18(w: &mut String, m: &Measured) {
         w,
         "\n| paper's claim | measured | verdict |\n|---|---|---|\n\
          | E-PCA follows a \"coastal\" trajectory (nearer walls than the conventional planner) \
-         | mean distance to the nearest wall: E-PCA {} m, MDP {} m, AMDP {} m, entropy {} m | {} |\n\
+         | mean distance to the nearest wall: E-PCA {} m, conventional (ml) {} m, AMDP {} m, entropy {} m | {} |\n\
          | E-PCA reaches the goal more accurately than the AMDP | final distance to the goal: \
          E-PCA {} m, AMDP {} m | {} |\n\
-         | the conventional planner fails more often | at the goal: E-PCA {}%, MDP {}% | {} |\n\
-         | E-PCA beats the conventional planner | mean reward: E-PCA {}, MDP {} | {} |\n",
+         | the conventional planner fails more often | at the goal: E-PCA {}%, conventional (ml) {}% | {} |\n\
+         | E-PCA beats the conventional planner | mean reward: E-PCA {}, conventional (ml) {} | {} |\n",
         num("epca", &|e| e.mean_wall_distance()),
-        num("mdp", &|e| e.mean_wall_distance()),
+        num("ml", &|e| e.mean_wall_distance()),
         num("amdp", &|e| e.mean_wall_distance()),
         num("entropy", &|e| e.mean_wall_distance()),
-        verdict("epca", "mdp", &|e| e.mean_wall_distance(), true),
+        verdict("epca", "ml", &|e| e.mean_wall_distance(), true),
         num("epca", &|e| e.mean_goal_distance()),
         num("amdp", &|e| e.mean_goal_distance()),
         verdict("epca", "amdp", &|e| e.mean_goal_distance(), true),
         num("epca", &goal_rate),
-        num("mdp", &goal_rate),
-        verdict("epca", "mdp", &goal_rate, false),
+        num("ml", &goal_rate),
+        verdict("epca", "ml", &goal_rate, false),
         num("epca", &|e| e.mean_reward),
-        num("mdp", &|e| e.mean_reward),
+        num("ml", &|e| e.mean_reward),
         disjoint,
     );
     if let Some(e) = find(m, "epca") {
@@ -235,6 +181,6 @@ fn figure18(w: &mut String, m: &Measured) {
         "The paper's first claim about Figure 18(c), that the E-PCA policy first turns \
          toward the nearest wall, is to be judged on `fig18` (trial 0 with particles every \
          {} steps); `fig02` sets the conventional planner's trial 0 beside it.",
-        scenarios::longwood::PARTICLE_EVERY
+        PARTICLE_EVERY
     );
 }

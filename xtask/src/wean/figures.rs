@@ -8,10 +8,11 @@ use plotters::style::RGBColor;
 use scenarios::heuristics::entropy;
 use scenarios::maps::OccupancyMap;
 use scenarios::nav::{CorridorNavigation, GridNavigation};
-use scenarios::wean::CorridorEvaluation;
+use scenarios::navigation::NavEvaluation;
 
+use crate::mapnav::figures::{grid_layer, kl_panel, reward_panel};
+use crate::plot::Figure;
 use crate::plot::map::{MapFigure, MapPanel, Marker};
-use crate::plot::{Figure, Panel, Series};
 use crate::wean::Measured;
 
 const GOAL: RGBColor = RGBColor(44, 160, 44);
@@ -21,7 +22,7 @@ const PATH: RGBColor = RGBColor(255, 127, 14);
 /// The belief Figure 12 shows: the first with at least two separated modes
 /// (two cells ≥ 4 m apart each holding ≥ 10% of the mass), else the one of
 /// median entropy.
-pub fn example_index(beliefs: &BeliefSet) -> usize {
+pub fn example_index(_grid: &GridNavigation, beliefs: &BeliefSet) -> usize {
     let n = beliefs.len();
     let mut by_entropy: Vec<(f64, usize)> =
         (0..n).map(|j| (entropy(beliefs.belief(j)), j)).collect();
@@ -44,16 +45,6 @@ pub fn draw_all(m: &Measured, out: &Path) -> Result<()> {
     fig12(m, out)?;
     fig16(m, out)?;
     fig17(m, out)
-}
-
-/// A belief over the grid's states as a per-cell layer of its map.
-fn grid_layer(grid: &GridNavigation, belief: &[f64]) -> Vec<f64> {
-    let map = grid.map();
-    let mut layer = vec![0.0; map.n_cells()];
-    for (s, &(x, y)) in grid.cells().cells().iter().enumerate() {
-        layer[y * map.width() + x] += belief[s];
-    }
-    layer
 }
 
 fn fig12(m: &Measured, out: &Path) -> Result<()> {
@@ -90,33 +81,11 @@ fn fig12(m: &Measured, out: &Path) -> Result<()> {
     )
     .save(&out.join("fig12"))?;
 
-    let series = |method: &str, label: &str| {
-        let rows: Vec<_> = m
-            .compression
-            .iter()
-            .filter(|r| r.method == method)
-            .collect();
-        Series::line_with_points(
-            label,
-            rows.iter().map(|r| r.bases as f64).collect(),
-            rows.iter().map(|r| r.mean_kl).collect(),
-        )
-        .with_errors(rows.iter().map(|r| r.std_kl).collect())
-    };
     Figure::new(
         "Figure 12 (c): reconstruction error of the sample beliefs",
         1,
     )
-    .panel(
-        Panel::new(
-            "(c) KL divergence vs bases",
-            "number of bases",
-            "mean KL(b || r)",
-        )
-        .series(series("pca", "PCA"))
-        .series(series("epca", "E-PCA"))
-        .log_y(),
-    )
+    .panel(kl_panel(m, "(c) KL divergence vs bases"))
     .save(&out.join("fig12c"))
 }
 
@@ -148,7 +117,7 @@ fn corridor_layer(nav: &CorridorNavigation, belief: &[f64]) -> Vec<f64> {
 
 /// The E-PCA trial drawn in Figure 16: the first (in trial order) that
 /// started at the first start, else trial 0.
-pub fn shown_trial(nav: &CorridorNavigation, e: &CorridorEvaluation) -> usize {
+pub fn shown_trial(nav: &CorridorNavigation, e: &NavEvaluation) -> usize {
     let first = nav.config().starts[0];
     let target = nav
         .positions()
@@ -170,7 +139,7 @@ pub fn shown_trial(nav: &CorridorNavigation, e: &CorridorEvaluation) -> usize {
 }
 
 fn fig16(m: &Measured, out: &Path) -> Result<()> {
-    let nav = &m.corridor;
+    let nav = &m.model;
     let (gx, gy) = {
         let (x, y) = nav.positions()[nav.goal()];
         nav.map().cell_centre(x, y)
@@ -220,30 +189,7 @@ fn fig16(m: &Measured, out: &Path) -> Result<()> {
 }
 
 fn fig17(m: &Measured, out: &Path) -> Result<()> {
-    let mut panel = Panel::new(
-        format!(
-            "mean reward with 95% CI, {} trials each (x: controller)",
-            m.policy.first().map_or(0, |e| e.trials.len())
-        ),
-        m.policy
-            .iter()
-            .enumerate()
-            .map(|(i, e)| format!("{}={}", i + 1, e.controller))
-            .collect::<Vec<_>>()
-            .join("  "),
-        "mean reward",
-    );
-    for (i, e) in m.policy.iter().enumerate() {
-        panel = panel.series(
-            Series::points(
-                e.controller.clone(),
-                vec![(i + 1) as f64],
-                vec![e.mean_reward],
-            )
-            .with_errors(vec![(e.ci95.1 - e.ci95.0) / 2.0]),
-        );
-    }
     Figure::new("Figure 17: policy performance on the corridor", 1)
-        .panel(panel.x_range(0.5, m.policy.len() as f64 + 0.5))
+        .panel(reward_panel(&m.policy, "mean reward with 95% CI"))
         .save(&out.join("fig17"))
 }

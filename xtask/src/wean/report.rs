@@ -3,59 +3,25 @@
 
 use std::fmt::Write as _;
 
-use scenarios::wean::{CorridorEvaluation, Ending};
+use scenarios::navigation::{Ending, Method};
 
+use crate::mapnav::report::{fmt_opt, header, perseus, policy_table, run_time};
 use crate::wean::Measured;
 use crate::wean::figures::shown_trial;
-
-fn kl_at(m: &Measured, method: &str, bases: usize) -> Option<f64> {
-    m.compression
-        .iter()
-        .find(|r| r.method == method && r.bases == bases)
-        .map(|r| r.mean_kl)
-}
-
-fn fmt_opt(v: Option<f64>) -> String {
-    v.map_or("not fitted".to_string(), |v| format!("{v:.4}"))
-}
 
 /// The report text.
 pub fn render(m: &Measured) -> String {
     let mut s = String::new();
     let w = &mut s;
-    let _ = writeln!(w, "# Wean Hall: Figures 12, 16 and 17\n");
-    let _ = writeln!(
+    header(
         w,
-        "Map: `{}` ({}), {} x {} cells of {} m. Seed {}{}.\n",
-        m.map_choice.path.display(),
-        match m.map_choice.source {
-            "--map" => "given by --map",
-            "shared" => "CARMEN's thickwean.map, the paper's 47.7 m x 17 m map",
-            _ => "the project's own Wean-like drawing; the shared CARMEN map was not found",
-        },
-        m.map.width(),
-        m.map.height(),
-        m.map.resolution(),
-        m.seed,
-        if m.quick {
-            "; **--quick run: CI-sized, numbers are not the full experiment's**"
-        } else {
-            ""
-        }
+        m,
+        "Wean Hall: Figures 12, 16 and 17",
+        "CARMEN's thickwean.map, the paper's 47.7 m x 17 m map",
     );
     figure12(w, m);
     figures16_17(w, m);
-    let _ = writeln!(
-        w,
-        "\n## Run time\n\n| stage | seconds | resumed |\n|---|---|---|"
-    );
-    for (stage, secs, resumed) in &m.timings {
-        let _ = writeln!(
-            w,
-            "| {stage} | {secs:.1} | {} |",
-            if *resumed { "yes" } else { "" }
-        );
-    }
+    run_time(w, m);
     s
 }
 
@@ -79,9 +45,9 @@ fn figure12(w: &mut String, m: &Measured) {
         c.max_bases,
         c.epca.max_iterations
     );
-    let epca5 = kl_at(m, "epca", 5);
-    let pca9 = kl_at(m, "pca", 9.min(c.max_bases));
-    let pca5 = kl_at(m, "pca", 5);
+    let epca5 = m.kl_at("epca", 5);
+    let pca9 = m.kl_at("pca", 9.min(c.max_bases));
+    let pca5 = m.kl_at("pca", 5);
     let outside: f64 = (0..m.example.epca.len())
         .filter(|&s| !m.grid.is_free_state(s))
         .map(|s| m.example.epca[s])
@@ -132,30 +98,8 @@ fn figure12(w: &mut String, m: &Measured) {
     );
 }
 
-fn row(w: &mut String, e: &CorridorEvaluation) {
-    let value = match (e.planned_value, e.upper_bound) {
-        (Some(lb), Some(ub)) => format!("LB {lb:.1}, UB {ub:.1}"),
-        (Some(v), None) => format!("{v:.1}"),
-        _ => String::new(),
-    };
-    let _ = writeln!(
-        w,
-        "| {} | {} | {} | {:.1} | [{:.1}, {:.1}] | {:.1}% | {:.1}% | {:.1}% | {:.1} | {value} |",
-        e.controller,
-        e.bases.map(|b| b.to_string()).unwrap_or_default(),
-        e.trials.len(),
-        e.mean_reward,
-        e.ci95.0,
-        e.ci95.1,
-        100.0 * e.share(Ending::Goal),
-        100.0 * e.share(Ending::WrongPlace),
-        100.0 * e.share(Ending::Undeclared),
-        e.mean_motions()
-    );
-}
-
 fn figures16_17(w: &mut String, m: &Measured) {
-    let nav = &m.corridor;
+    let nav = &m.model;
     let p = &m.settings.policy;
     let _ = writeln!(w, "## Figures 16 and 17: the corridor\n");
     let _ = writeln!(
@@ -174,40 +118,15 @@ fn figures16_17(w: &mut String, m: &Measured) {
         nav.config().move_reward,
         p.beliefs,
         p.bases,
-        m.corridor_kl.0,
-        m.corridor_kl.1,
+        m.training_kl(Method::Epca).unwrap_or(f64::NAN),
+        m.training_kl(Method::Pca).unwrap_or(f64::NAN),
         p.grid_points,
         p.trials,
         p.horizon
     );
-    let _ = writeln!(
-        w,
-        "| controller | bases | trials | mean reward | 95% CI | at goal | wrong place | never declared | mean motions | value at b₀ (planned; Perseus: bounds) |\n|---|---|---|---|---|---|---|---|---|---|"
-    );
-    for e in &m.policy {
-        row(w, e);
-    }
-    let find = |name: &str| m.policy.iter().find(|e| e.controller == name);
-    if let Some(b) = find("perseus") {
-        let _ = writeln!(
-            w,
-            "\nPoint-based baseline (Perseus, issue 15) on the same model and trials: {}; \
-             budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}. With γ = 1 \
-             `at_goal` ends the episode for Perseus as it ends a trial, so its bounds and the \
-             achieved rewards measure the same return. Planning took {:.0} s, its trials {:.0} s.",
-            b.note.as_deref().unwrap_or(""),
-            m.settings.baseline.max_iterations,
-            m.settings.baseline.time_limit,
-            m.settings.baseline.belief_steps,
-            if m.settings.baseline.training_beliefs {
-                " and E-PCA's training beliefs"
-            } else {
-                ""
-            },
-            b.seconds.map_or(0.0, |s| s.0),
-            b.seconds.map_or(0.0, |s| s.1),
-        );
-    }
+    policy_table(w, m);
+    perseus(w, m);
+    let find = |name: &str| m.find(name);
     let _ = writeln!(w, "\n| the paper says | measured |\n|---|---|");
     if let Some(ml) = find("ml") {
         let _ = writeln!(
@@ -260,7 +179,8 @@ fn figures16_17(w: &mut String, m: &Measured) {
                 t.reached_after_passing(nav.goal(), margin, far_end, 5)
             })
             .count();
-        let door = nav.nearest_position(p.lab_door[0], p.lab_door[1]);
+        let [dx, dy] = p.landmark.unwrap_or(nav.config().goal);
+        let door = nav.nearest_position(dx, dy);
         let to_door = epca
             .trials
             .iter()

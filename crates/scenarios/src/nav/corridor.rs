@@ -9,7 +9,7 @@ use super::beams::{
     BeamParams, Step, beam_range, joint_distribution, joint_observations, left_of,
     observation_names,
 };
-use super::merge_row;
+use super::{check_goal_problem, merge_row};
 use crate::ScenarioError;
 use crate::maps::{OccupancyMap, ResampleParams, resample};
 
@@ -171,31 +171,12 @@ impl CorridorConfig {
                 self.goal_tolerance
             ));
         }
-        if self.beams.is_empty() {
-            return bad("beams needs at least one beam".into());
-        }
-        for (k, b) in self.beams.iter().enumerate() {
-            b.params().check(&format!("corridor.beams[{k}]"))?;
-        }
-        for (name, r) in [
-            ("goal_reward", self.goal_reward),
-            ("wrong_goal_reward", self.wrong_goal_reward),
-            ("move_reward", self.move_reward),
-        ] {
-            if !r.is_finite() {
-                return bad(format!("{name} = {r} must be finite"));
-            }
-        }
-        if self.goal_reward <= self.wrong_goal_reward {
-            return bad("goal_reward must exceed wrong_goal_reward".into());
-        }
-        if !(self.discount > 0.0 && self.discount <= 1.0) {
-            return bad(format!("discount = {} must lie in (0, 1]", self.discount));
-        }
-        if self.discount == 1.0 && self.move_reward >= 0.0 {
-            return bad("move_reward must be negative with discount = 1".into());
-        }
-        Ok(())
+        check_goal_problem(
+            "corridor",
+            &self.beams,
+            [self.goal_reward, self.wrong_goal_reward, self.move_reward],
+            self.discount,
+        )
     }
 }
 

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::beams::{AXES, BeamParams, Step, joint_distribution, joint_observations, left_of};
 use super::corridor::{BeamSpec, Compass};
-use super::merge_row;
+use super::{check_goal_problem, merge_row};
 use crate::ScenarioError;
 use crate::maps::{CellIndex, CellSelection, OccupancyMap, ResampleParams, resample};
 
@@ -113,31 +113,12 @@ impl HeadedConfig {
                 return bad(format!("{name} = {v} must be a finite number >= 0"));
             }
         }
-        if self.beams.is_empty() {
-            return bad("beams needs at least one beam".into());
-        }
-        for (k, b) in self.beams.iter().enumerate() {
-            b.params().check(&format!("headed.beams[{k}]"))?;
-        }
-        for (name, r) in [
-            ("goal_reward", self.goal_reward),
-            ("wrong_goal_reward", self.wrong_goal_reward),
-            ("move_reward", self.move_reward),
-        ] {
-            if !r.is_finite() {
-                return bad(format!("{name} = {r} must be finite"));
-            }
-        }
-        if self.goal_reward <= self.wrong_goal_reward {
-            return bad("goal_reward must exceed wrong_goal_reward".into());
-        }
-        if !(self.discount > 0.0 && self.discount <= 1.0) {
-            return bad(format!("discount = {} must lie in (0, 1]", self.discount));
-        }
-        if self.discount == 1.0 && self.move_reward >= 0.0 {
-            return bad("move_reward must be negative with discount = 1".into());
-        }
-        Ok(())
+        check_goal_problem(
+            "headed",
+            &self.beams,
+            [self.goal_reward, self.wrong_goal_reward, self.move_reward],
+            self.discount,
+        )
     }
 }
 

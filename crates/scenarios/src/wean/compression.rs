@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::ScenarioError;
 use crate::mdp::argmax;
 use crate::nav::{AXES, GridNavigation};
-use crate::wean::WeanCompression;
+use crate::navigation::MapCompression;
 
 /// The collection controller of Figure 12 ("a heuristic controller"):
 /// goal-directed wandering. It keeps a goal cell drawn uniformly among the
@@ -94,7 +94,7 @@ impl Controller<()> for WanderingController<'_> {
 /// at every step is kept (the first of each episode is b₀).
 pub fn collect_grid_beliefs(
     nav: &GridNavigation,
-    settings: &WeanCompression,
+    settings: &MapCompression,
     seed: u64,
 ) -> Result<BeliefSet, ScenarioError> {
     let pomdp = nav.pomdp();

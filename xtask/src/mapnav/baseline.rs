@@ -1,31 +1,30 @@
-//! The point-based baseline of issue 15 on the corridor: Perseus (crate
-//! `pbvi`) on the same model, its greedy policy (argmax α·b) run over the
-//! same seeded trials as every other controller. With γ = 1, `at_goal`
-//! resets the model and Perseus ends the episode there
-//! (`pbvi::ends_episode`), exactly as a corridor trial ends at `at_goal`, so
-//! its bounds at b₀ and the achieved mean reward measure the same thing.
+//! The point-based baseline of issue 15 on a map scenario's policy problem:
+//! Perseus (crate `pbvi`) on the same model, its greedy policy (argmax α·b)
+//! run over the same seeded trials as every other controller. With γ = 1,
+//! `at_goal` resets the model and Perseus ends the episode there
+//! (`pbvi::ends_episode`), exactly as a trial ends at `at_goal`, so its
+//! bounds at b₀ and the achieved mean reward measure the same thing.
 
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use belief_filter::BeliefSet;
 use pbvi::PerseusParams;
-use scenarios::nav::CorridorNavigation;
-use scenarios::wean::{CorridorEvaluation, WeanBaseline, run_corridor_trials};
+use scenarios::nav::NavProblem;
+use scenarios::navigation::{Baseline, NavEvaluation, TrialParams, run_trials};
 
-/// Solves the corridor with Perseus within the budget of `settings`
-/// (belief set: b₀, `belief_steps` random steps from stream `seed`, and
-/// `training` when `settings.training_beliefs`), then runs `trials` trials
-/// of at most `horizon` steps seeded by `trial_seed`. The row is named
-/// `perseus`; `planned_value` holds LB(b₀), `upper_bound` UB(b₀) and
+/// Solves `nav` with Perseus within the budget of `settings` (belief set:
+/// b₀, `belief_steps` random steps from stream `seed`, and `training` when
+/// `settings.training_beliefs`), then runs the seeded `trials`. The row is
+/// named `perseus`; `planned_value` holds LB(b₀), `upper_bound` UB(b₀) and
 /// `note` the iterations, stop and size.
-pub fn perseus(
-    nav: &CorridorNavigation,
-    settings: &WeanBaseline,
+pub fn perseus<P: NavProblem + ?Sized>(
+    nav: &P,
+    settings: &Baseline,
     training: &BeliefSet,
     seed: u64,
-    (trials, horizon, trial_seed): (usize, usize, u64),
-) -> Result<CorridorEvaluation> {
+    trials: TrialParams,
+) -> Result<NavEvaluation> {
     let start = Instant::now();
     let extra_beliefs = if settings.training_beliefs {
         (0..training.len())
@@ -45,8 +44,8 @@ pub fn perseus(
     let (solution, info) = pbvi::solve(nav.pomdp(), &params)?;
     let plan_seconds = start.elapsed().as_secs_f64();
     let policy = solution.policy();
-    let runs = run_corridor_trials(nav, || policy.clone(), trials, horizon, trial_seed)?;
-    let mut e = CorridorEvaluation::new("perseus", None, runs);
+    let runs = run_trials(nav, || policy.clone(), trials)?;
+    let mut e = NavEvaluation::new("perseus", None, runs);
     let last = info.last();
     e.planned_value = Some(last.lower);
     e.upper_bound = Some(last.upper);

@@ -1,0 +1,137 @@
+//! The parts of `report.md` every map scenario writes alike: the header,
+//! the policy table, the Perseus baseline's paragraph and the stage times.
+
+use std::fmt::Write as _;
+
+use scenarios::navigation::{Ending, NavEvaluation};
+
+use super::{Measured, Scenario};
+
+/// A KL or "not fitted".
+pub fn fmt_opt(v: Option<f64>) -> String {
+    v.map_or("not fitted".to_string(), |v| format!("{v:.4}"))
+}
+
+/// The title, the map used (`shared` describes the shared CARMEN map) and the seed.
+pub fn header<S: Scenario>(w: &mut String, m: &Measured<S>, title: &str, shared: &str) {
+    let _ = writeln!(w, "# {title}\n");
+    let _ = writeln!(
+        w,
+        "Map: `{}` ({}), {} x {} cells of {} m. Seed {}{}.\n",
+        m.map_choice.path.display(),
+        match m.map_choice.source {
+            "--map" => "given by --map".to_string(),
+            "shared" => shared.to_string(),
+            _ => format!(
+                "the project's own drawing `fixtures/{}`; the shared CARMEN map was not found",
+                S::FIXTURE_MAP
+            ),
+        },
+        m.map.width(),
+        m.map.height(),
+        m.map.resolution(),
+        m.seed,
+        if m.quick {
+            "; **--quick run: CI-sized, numbers are not the full experiment's**"
+        } else {
+            ""
+        }
+    );
+}
+
+/// The policy table: one row per controller of `policy.csv`.
+pub fn policy_table<S: Scenario>(w: &mut String, m: &Measured<S>) {
+    let _ = writeln!(
+        w,
+        "| controller | bases | trials | mean reward | 95% CI | at goal | wrong place | never \
+         declared | mean motions | final distance to goal (m) | mean distance to wall (m) | \
+         value at b₀ (planned; Perseus: bounds) |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for e in &m.policy {
+        row(w, e);
+    }
+}
+
+fn row(w: &mut String, e: &NavEvaluation) {
+    let value = match (e.planned_value, e.upper_bound) {
+        (Some(lb), Some(ub)) => format!("LB {lb:.1}, UB {ub:.1}"),
+        (Some(v), None) => format!("{v:.1}"),
+        _ => String::new(),
+    };
+    let _ = writeln!(
+        w,
+        "| {} | {} | {} | {:.1} | [{:.1}, {:.1}] | {:.1}% | {:.1}% | {:.1}% | {:.1} | {:.2} | \
+         {:.2} | {value} |",
+        e.controller,
+        e.bases.map(|b| b.to_string()).unwrap_or_default(),
+        e.trials.len(),
+        e.mean_reward,
+        e.ci95.0,
+        e.ci95.1,
+        100.0 * e.share(Ending::Goal),
+        100.0 * e.share(Ending::WrongPlace),
+        100.0 * e.share(Ending::Undeclared),
+        e.mean_motions(),
+        e.mean_goal_distance(),
+        e.mean_wall_distance()
+    );
+}
+
+/// The Perseus row explained: its budget, where it stopped, and E-PCA's
+/// planned value and achieved reward beside its bounds.
+pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
+    let Some(b) = m.find("perseus") else {
+        return;
+    };
+    let s = &m.settings.baseline;
+    let _ = writeln!(
+        w,
+        "\nPoint-based baseline (Perseus, issue 15) on the same model and trials: {}; \
+         budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}. With γ = 1 \
+         `at_goal` ends the episode for Perseus as it ends a trial, so its bounds and the \
+         achieved rewards measure the same return (with γ < 1 the bounds are discounted \
+         values and the rewards are not). Planning took {:.0} s, its trials {:.0} s.",
+        b.note.as_deref().unwrap_or(""),
+        s.max_iterations,
+        s.time_limit,
+        s.belief_steps,
+        if s.training_beliefs {
+            " and E-PCA's training beliefs"
+        } else {
+            ""
+        },
+        b.seconds.map_or(0.0, |s| s.0),
+        b.seconds.map_or(0.0, |s| s.1),
+    );
+    if let (Some(e), Some(lb), Some(ub)) = (m.find("epca"), b.planned_value, b.upper_bound) {
+        let _ = writeln!(
+            w,
+            "\nE-PCA beside it: planned V(b̃₀) {}, achieved {:.1} [{:.1}, {:.1}]; Perseus's \
+             bounds at b₀ [{lb:.1}, {ub:.1}] (gap {:.1}), achieved {:.1} [{:.1}, {:.1}].",
+            e.planned_value
+                .map_or("not planned".to_string(), |v| format!("{v:.1}")),
+            e.mean_reward,
+            e.ci95.0,
+            e.ci95.1,
+            ub - lb,
+            b.mean_reward,
+            b.ci95.0,
+            b.ci95.1,
+        );
+    }
+}
+
+/// The stage times.
+pub fn run_time<S: Scenario>(w: &mut String, m: &Measured<S>) {
+    let _ = writeln!(
+        w,
+        "\n## Run time\n\n| stage | seconds | resumed |\n|---|---|---|"
+    );
+    for (stage, secs, resumed) in &m.timings {
+        let _ = writeln!(
+            w,
+            "| {stage} | {secs:.1} | {} |",
+            if *resumed { "yes" } else { "" }
+        );
+    }
+}
