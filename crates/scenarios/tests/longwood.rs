@@ -1,19 +1,21 @@
 //! The Longwood problems: the headed model (motion, turning, 2 m beams,
 //! stochastic rows) and compression of Longwood beliefs.
 
-use std::path::PathBuf;
+mod common;
+
+use common::root;
 
 use scenarios::longwood::LongwoodExperiment;
 use scenarios::maps::{OccupancyMap, ResampleParams, read_map};
 use scenarios::nav::{
     AXES, GridNavigation, HEADED_FORWARD, HeadedNavigation, TURN_LEFT, TURN_RIGHT,
 };
+use scenarios::navigation::{
+    Ending, NavEvaluation, NavHeuristic, OnlineController, SupportMetric, collect_training_beliefs,
+    evaluate_compressed, evaluate_heuristic,
+};
 use scenarios::toy::{error_row, fit_epca};
 use scenarios::wean::collect_grid_beliefs;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn settings() -> LongwoodExperiment {
     let path = root().join("fixtures/longwood.toml");
@@ -21,18 +23,8 @@ fn settings() -> LongwoodExperiment {
 }
 
 /// The fixture map, and the shared longwood.map when it is present.
-fn maps() -> Vec<(&'static str, OccupancyMap)> {
-    let mut maps = vec![(
-        "longwood-like.map",
-        read_map(root().join("fixtures/longwood-like.map")).unwrap(),
-    )];
-    let shared = root().join("../shared/data/maps/longwood.map");
-    if shared.exists() {
-        maps.push(("longwood.map", read_map(shared).unwrap()));
-    } else {
-        eprintln!("longwood.map not found: testing the fixture map only");
-    }
-    maps
+fn maps() -> Vec<(String, OccupancyMap)> {
+    common::maps("longwood-like.map", "longwood.map")
 }
 
 #[test]
@@ -234,4 +226,56 @@ fn the_initial_belief_has_two_modes_at_the_bottom_right() {
             );
         }
     }
+}
+
+/// Issue 13's claim at reduced size (the fixture map at 2 m cells, 300
+/// training beliefs and support points, 200 trials of at most 80 steps):
+/// E-PCA's mean reward beats the conventional planner's (the MDP action in
+/// the most likely state) with disjoint 95% CIs, and E-PCA declares at the
+/// goal in some trials (beating a planner that declares in the wrong place
+/// by never declaring would not be the paper's claim).
+#[test]
+fn on_a_reduced_problem_epca_beats_the_conventional_planner() {
+    let mut s = settings();
+    s.model.cells.resolution = 2.0;
+    let p = &mut s.policy;
+    p.beliefs = 300;
+    p.grid_points = 300;
+    p.trials = 200;
+    p.horizon = 80;
+    p.epca.max_iterations = 100;
+    let map = read_map(root().join("fixtures/longwood-like.map")).unwrap();
+    let nav = HeadedNavigation::new(&map, s.model.clone()).unwrap();
+    let training = collect_training_beliefs(&nav, &s.policy, 21).unwrap();
+    let epca = fit_epca(&training, 6, &s.policy.epca, 22, None).unwrap();
+    let e = evaluate_compressed(
+        &nav,
+        "epca",
+        &epca,
+        SupportMetric::Beliefs,
+        &training,
+        &[OnlineController::Lookahead],
+        &s.policy,
+        23,
+    )
+    .unwrap()
+    .remove(0);
+    let ml = evaluate_heuristic(&nav, NavHeuristic::Ml, &training, &s.policy, 23).unwrap();
+    let summary = |e: &NavEvaluation| {
+        format!(
+            "{} {:.1} {:?}, at goal {:.1}%, wrong place {:.1}%",
+            e.controller,
+            e.mean_reward,
+            e.ci95,
+            100.0 * e.share(Ending::Goal),
+            100.0 * e.share(Ending::WrongPlace)
+        )
+    };
+    eprintln!("{}\n{}", summary(&e), summary(&ml));
+    assert!(
+        e.share(Ending::Goal) > 0.0 && e.ci95.0 > ml.ci95.1,
+        "{} vs {}",
+        summary(&e),
+        summary(&ml)
+    );
 }

@@ -1,7 +1,9 @@
 //! The navigation POMDPs: sizes, stochastic rows, beams against geometry,
 //! and localisation by the exact filter.
 
-use std::path::PathBuf;
+mod common;
+
+use common::root;
 
 use belief_filter::filter;
 use rand::SeedableRng;
@@ -13,10 +15,6 @@ use scenarios::nav::{
 };
 use scenarios::wean::WeanExperiment;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 fn settings() -> WeanExperiment {
     WeanExperiment::from_toml(&std::fs::read_to_string(root().join("fixtures/wean.toml")).unwrap())
         .unwrap()
@@ -27,15 +25,8 @@ fn fixture_map() -> OccupancyMap {
 }
 
 /// The fixture map, and the shared thickwean.map when it is present.
-fn maps() -> Vec<(&'static str, OccupancyMap)> {
-    let mut maps = vec![("wean-like.map", fixture_map())];
-    let shared = root().join("../shared/data/maps/thickwean.map");
-    if shared.exists() {
-        maps.push(("thickwean.map", read_map(shared).unwrap()));
-    } else {
-        eprintln!("thickwean.map not found: testing the fixture map only");
-    }
-    maps
+fn maps() -> Vec<(String, OccupancyMap)> {
+    common::maps("wean-like.map", "thickwean.map")
 }
 
 fn assert_stochastic(pomdp: &pomdp_model::Pomdp) {

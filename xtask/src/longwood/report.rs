@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use scenarios::navigation::{Ending, Method, NavEvaluation, PARTICLE_EVERY};
 
 use crate::longwood::Measured;
-use crate::mapnav::report::{fmt_opt, header, perseus, policy_table, run_time};
+use crate::mapnav::report::{coverage_and_cost, fmt_opt, header, perseus, policy_table, run_time};
 
 fn find<'a>(m: &'a Measured, name: &str) -> Option<&'a NavEvaluation> {
     m.find(name)
@@ -124,6 +124,7 @@ fn figure18(w: &mut String, m: &Measured) {
     );
     policy_table(w, m);
     perseus(w, m);
+    coverage_and_cost(w, m);
     let num = |name: &str, f: &dyn Fn(&NavEvaluation) -> f64| {
         find(m, name).map_or("not run".to_string(), |e| format!("{:.2}", f(e)))
     };

@@ -20,7 +20,7 @@ use pomdp_model::format::to_pomdp_string;
 use scenarios::maps::{OccupancyMap, read_map};
 use scenarios::nav::{GridNavigation, NavProblem};
 use scenarios::navigation::{
-    MapExperiment, Method, ModelConfig, NavEvaluation, OnlineController, SupportMetric,
+    MapExperiment, Method, ModelConfig, NavEvaluation, NavPolicy, OnlineController, SupportMetric,
     collect_training_beliefs, evaluate_compressed, evaluate_heuristic,
 };
 use scenarios::toy::{error_row, fit_epca, fit_pca};
@@ -187,6 +187,9 @@ pub struct Measured<S: Scenario> {
     pub model: <S::Config as ModelConfig>::Problem,
     /// Mean KL of each compressed controller's compressor on its training beliefs.
     pub training_kl: Vec<(Method, f64)>,
+    /// P(at the goal) of each training belief: a plan declares only from
+    /// support points confident of the goal.
+    pub training_goal_mass: Vec<f64>,
     /// The evaluations, in `policy.csv` order.
     pub policy: Vec<NavEvaluation>,
     /// (stage, seconds, resumed) in order.
@@ -351,47 +354,35 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
     let mut policy = Vec::new();
     let mut training_kl = Vec::new();
     let mut all_resumed = true;
-    let both = [OnlineController::Lookahead, OnlineController::Table2];
     for &method in &p.methods {
         let label = method.name();
-        bar.set_message(format!("{label}: fit"));
+        bar.set_message(format!("{label}: fit, plan and trials"));
         let fp = stages.fingerprint(label, &(&eval_inputs, &p.epca, seeds.policy_epca, p.bases))?;
-        let rows = match method {
-            Method::Epca => {
-                let fit = fit_epca(&training, p.bases, &p.epca, seeds.policy_epca, None)?;
-                training_kl.push((method, error_row(label, &fit, &training)?.mean_kl));
-                bar.set_message(format!("{label}: plan and trials"));
-                stages.cached_policy(out, label, &fp, &mut all_resumed, || {
-                    Ok(evaluate_compressed(
-                        &model,
-                        label,
-                        &fit,
-                        SupportMetric::Beliefs,
-                        &training,
-                        &both,
-                        p,
-                        seeds.trials,
-                    )?)
-                })?
-            }
-            Method::Pca => {
-                let fit = fit_pca(&training, p.bases)?;
-                training_kl.push((method, error_row(label, &fit, &training)?.mean_kl));
-                bar.set_message(format!("{label}: plan and trials"));
-                stages.cached_policy(out, label, &fp, &mut all_resumed, || {
-                    Ok(evaluate_compressed(
-                        &model,
-                        label,
-                        &fit,
-                        SupportMetric::Coordinates,
-                        &training,
-                        &both,
-                        p,
-                        seeds.trials,
-                    )?)
-                })?
-            }
+        let ctx = PolicyStage {
+            model: &model,
+            training: &training,
+            settings: p,
+            stages: &stages,
+            out,
+            seed: seeds.trials,
         };
+        let (kl, rows) = match method {
+            Method::Epca => ctx.compressed(
+                &fit_epca(&training, p.bases, &p.epca, seeds.policy_epca, None)?,
+                method,
+                SupportMetric::Beliefs,
+                &fp,
+                &mut all_resumed,
+            )?,
+            Method::Pca => ctx.compressed(
+                &fit_pca(&training, p.bases)?,
+                method,
+                SupportMetric::Coordinates,
+                &fp,
+                &mut all_resumed,
+            )?,
+        };
+        training_kl.push((method, kl));
         policy.extend(rows);
         bar.inc(1);
     }
@@ -436,6 +427,15 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
         policy.iter().map(NavEvaluation::to_csv_line),
     )?;
 
+    let training_goal_mass = (0..training.len())
+        .map(|j| {
+            let b = training.belief(j);
+            (0..b.len())
+                .filter(|&s| model.is_goal_state(s))
+                .map(|s| b[s])
+                .sum()
+        })
+        .collect();
     let mut measured = Measured::<S> {
         settings: settings.clone(),
         quick: opts.quick,
@@ -449,6 +449,7 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
         extra,
         model,
         training_kl,
+        training_goal_mass,
         policy,
         timings,
     };
@@ -467,6 +468,48 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// What a compressed controller's rows need.
+struct PolicyStage<'a, P> {
+    model: &'a P,
+    training: &'a BeliefSet,
+    settings: &'a NavPolicy,
+    stages: &'a Stages,
+    out: &'a Path,
+    seed: u64,
+}
+
+impl<P: NavProblem> PolicyStage<'_, P> {
+    /// The fit's mean KL on the training beliefs, and its two controllers'
+    /// rows (the stage `method`, resumed when done with `fingerprint`).
+    fn compressed<C: Compressor + FittedModel + Clone + 'static>(
+        &self,
+        fit: &C,
+        method: Method,
+        metric: SupportMetric,
+        fingerprint: &str,
+        resumed: &mut bool,
+    ) -> Result<(f64, Vec<NavEvaluation>)> {
+        let label = method.name();
+        let kl = error_row(label, fit, self.training)?.mean_kl;
+        let both = [OnlineController::Lookahead, OnlineController::Table2];
+        let rows = self
+            .stages
+            .cached_policy(self.out, label, fingerprint, resumed, || {
+                Ok(evaluate_compressed(
+                    self.model,
+                    label,
+                    fit,
+                    metric,
+                    self.training,
+                    &both,
+                    self.settings,
+                    self.seed,
+                )?)
+            })?;
+        Ok((kl, rows))
+    }
 }
 
 /// `corridor` or `headed`: the second `.pomdp` file's suffix, the

@@ -3,6 +3,7 @@
 
 use std::fmt::Write as _;
 
+use scenarios::nav::NavProblem;
 use scenarios::navigation::{Ending, NavEvaluation};
 
 use super::{Measured, Scenario};
@@ -89,8 +90,9 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
         "\nPoint-based baseline (Perseus, issue 15) on the same model and trials: {}; \
          budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}. With γ = 1 \
          `at_goal` ends the episode for Perseus as it ends a trial, so its bounds and the \
-         achieved rewards measure the same return (with γ < 1 the bounds are discounted \
-         values and the rewards are not). Planning took {:.0} s, its trials {:.0} s.",
+         achieved rewards measure the same return; with γ < 1 (this run: γ = {}) the bounds \
+         are discounted values that also count the episodes after `at_goal` resets, while a \
+         trial ends there, so they bound a different return than the rewards. Planning took {:.0} s, its trials {:.0} s.",
         b.note.as_deref().unwrap_or(""),
         s.max_iterations,
         s.time_limit,
@@ -100,6 +102,7 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
         } else {
             ""
         },
+        m.model.pomdp().discount(),
         b.seconds.map_or(0.0, |s| s.0),
         b.seconds.map_or(0.0, |s| s.1),
     );
@@ -118,6 +121,40 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
             b.ci95.0,
             b.ci95.1,
         );
+    }
+}
+
+/// How many training beliefs are confident of the goal (the support
+/// points a plan can declare from), and what the compressed controllers'
+/// planning and trials cost.
+pub fn coverage_and_cost<S: Scenario>(w: &mut String, m: &Measured<S>) {
+    let mass = &m.training_goal_mass;
+    let count = |t: f64| mass.iter().filter(|&&p| p >= t).count();
+    let _ = writeln!(
+        w,
+        "\nTraining beliefs confident of the goal: {} of {} have P(at the goal) ≥ 0.5, {} \
+         have ≥ 0.8; the highest is {:.3}. A plan values `at_goal` only through support \
+         points: without confident ones, declaring is worth about the wrong place's reward \
+         and the plan never declares.",
+        count(0.5),
+        mass.len(),
+        count(0.8),
+        mass.iter().copied().fold(0.0, f64::max)
+    );
+    for e in m.policy.iter().filter(|e| e.bases.is_some()) {
+        if let Some((plan, trials)) = e.seconds {
+            let steps: usize = e.trials.iter().map(|t| t.motions() + 1).sum();
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let _ = writeln!(
+                w,
+                "\n`{}`: planning {plan:.1} s; its {} trials {trials:.1} s wall-clock, {steps} \
+                 steps in parallel on {cores} cores: {:.3} core-seconds per step (an upper \
+                 bound on a shared machine).",
+                e.controller,
+                e.trials.len(),
+                trials * cores as f64 / steps.max(1) as f64,
+            );
+        }
     }
 }
 

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use scenarios::navigation::{Ending, Method};
 
-use crate::mapnav::report::{fmt_opt, header, perseus, policy_table, run_time};
+use crate::mapnav::report::{coverage_and_cost, fmt_opt, header, perseus, policy_table, run_time};
 use crate::wean::Measured;
 use crate::wean::figures::shown_trial;
 
@@ -126,6 +126,7 @@ fn figures16_17(w: &mut String, m: &Measured) {
     );
     policy_table(w, m);
     perseus(w, m);
+    coverage_and_cost(w, m);
     let find = |name: &str| m.find(name);
     let _ = writeln!(w, "\n| the paper says | measured |\n|---|---|");
     if let Some(ml) = find("ml") {
