@@ -72,16 +72,8 @@ impl GoalSeekingCollector {
         explore_probability: f64,
         declare_threshold: f64,
     ) -> Result<Self, ScenarioError> {
-        for (name, p) in [
-            ("explore_probability", explore_probability),
-            ("declare_threshold", declare_threshold),
-        ] {
-            if !(0.0..=1.0).contains(&p) {
-                return Err(ScenarioError::Config(format!(
-                    "[policy] {name} = {p} must lie in [0, 1]"
-                )));
-            }
-        }
+        crate::check_probability("[policy] explore_probability", explore_probability)?;
+        crate::check_probability("[policy] declare_threshold", declare_threshold)?;
         let goal = (0..nav.pomdp().n_states())
             .map(|s| nav.is_goal_state(s))
             .collect();

@@ -208,7 +208,7 @@ pub struct MapExperiment<M> {
 impl<M: ModelConfig> MapExperiment<M> {
     /// Parses and checks the settings from TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let s: Self = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        let s: Self = crate::parse_toml(text)?;
         s.check()?;
         Ok(s)
     }
@@ -251,9 +251,7 @@ impl<M: ModelConfig> MapExperiment<M> {
             ("[policy] explore_probability", p.explore_probability),
             ("[policy] declare_threshold", p.declare_threshold),
         ] {
-            if !(0.0..=1.0).contains(&v) {
-                return bad(format!("{name} = {v} must lie in [0, 1]"));
-            }
+            crate::check_probability(name, v)?;
         }
         for (name, max, beliefs) in [
             ("[compression] max_bases", c.max_bases, c.beliefs),
@@ -320,10 +318,11 @@ impl<M: ModelConfig> MapExperiment<M> {
                          entropy_weight >= 0"
                         .into());
                 }
-                NavHeuristic::Entropy { threshold } if !(0.0..=1.0).contains(&threshold) => {
-                    return bad(format!(
-                        "[policy] the entropy heuristic's threshold = {threshold} must lie in [0, 1]"
-                    ));
+                NavHeuristic::Entropy { threshold } => {
+                    crate::check_probability(
+                        "[policy] the entropy heuristic's threshold",
+                        threshold,
+                    )?;
                 }
                 _ => {}
             }
