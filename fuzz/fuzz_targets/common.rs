@@ -4,11 +4,16 @@
 
 use pomdp_model::{ReadLimits, format, saved};
 
-/// The caps the targets read with: 256 MiB, well under libFuzzer's 2 GiB
-/// RSS limit, so a file that would need more is refused, not an OOM; and
-/// 10⁷ reward terms (a fraction of a second), under the 10 s timeout.
+/// The caps the targets read with: 1 MiB per model (Hallway's 60 states
+/// fit, tiger-grid's too) and 10⁶ reward terms. A file that declares more
+/// is refused by the same checks that refuse `states: 100000000` under the
+/// default 4 GiB, so those checks are fuzzed too; and no execution builds,
+/// writes back and rereads a model of many MiB, which with inputs of at
+/// most 8 KiB (`cargo xtask fuzz` passes `-max_len`) only wildcards can
+/// make and which would cost tens of milliseconds without reaching any
+/// code a small model does not.
 pub fn limits() -> ReadLimits {
-    ReadLimits::with_max_bytes(256 << 20).reward_terms(10_000_000)
+    ReadLimits::with_max_bytes(1 << 20).reward_terms(1_000_000)
 }
 
 /// Reads `data` as a `.pomdp` file (plain or gzip) and checks the round trips.

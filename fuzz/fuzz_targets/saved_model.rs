@@ -6,7 +6,8 @@
 use pomdp_model::{ReadLimits, saved};
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    let limits = ReadLimits::with_max_bytes(256 << 20);
+    // The cap of the `.pomdp` targets (`common.rs`): 1 MiB per model.
+    let limits = ReadLimits::with_max_bytes(1 << 20);
     if let Ok(model) = saved::from_bytes_with(data, "fuzz.bcpomdp", &limits) {
         let back = saved::from_bytes_with(&saved::to_bytes(&model), "again.bcpomdp", &limits)
             .expect("a loaded model saves and loads again");

@@ -1,14 +1,14 @@
 //! `cargo xtask fuzz [TARGET] [--time S]`: runs the cargo-fuzz targets of
-//! `fuzz/` one at a time (nightly toolchain, `nice -n 19`, one libFuzzer
+//! `fuzz/` one at a time (nightly toolchain, `nice -n 15`, one libFuzzer
 //! job), after making their seed corpora, and prints what each run did.
 //!
 //! Seeds are made at run time under `fuzz/seeds/` (ignored by git): the
 //! `.pomdp` files of `../shared/data/pomdp` (when present) and `fixtures/`,
 //! the same models gzip-compressed and saved as `.bcpomdp`, and small E-PCA
 //! and PCA models fitted here, small CSV tables of distributions, and the
-//! shared CARMEN maps gzip-compressed. Each run's libFuzzer log is kept in
-//! `fuzz/logs/<target>.log` and one line per run is appended to
-//! `fuzz/logs/runs.csv`; a crash, hang or out-of-memory input is left in
+//! shared CARMEN maps at 1 m cells, plain and gzip-compressed. Each run's
+//! libFuzzer log is kept in `fuzz/logs/<target>.log` and one line per run
+//! is appended to `fuzz/logs/runs.csv`; a crash, hang or out-of-memory input is left in
 //! `fuzz/artifacts/<target>/` and fails the command.
 
 use std::fs;
@@ -18,6 +18,7 @@ use std::process::Command;
 use anyhow::{Context, Result, bail, ensure};
 use epca::{Distributions, Epca, Gaussian, Pca};
 use pomdp_model::{format, saved};
+use scenarios::maps::{CellClass, OccupancyMap, ResampleParams, read_map, resample};
 
 /// The fuzz targets, in the order they run.
 pub const TARGETS: [&str; 6] = [
@@ -31,6 +32,20 @@ pub const TARGETS: [&str; 6] = [
 
 /// Seeds larger than this are left out (they would slow every execution).
 const MAX_SEED_BYTES: u64 = 256 << 10;
+
+/// libFuzzer's `-max_len` for `target`: the largest input it makes (longer
+/// seeds are cut). Small enough that one execution costs well under a
+/// millisecond, large enough for every construct of the format: a
+/// `.pomdp` file or a saved model of a few dozen states (Tiger is 1 KiB,
+/// its saved model 0.3 KiB), a CARMEN map of about 2,000 cells (or a gzip
+/// stream inflating to a few MiB, past the target's 1 MiB cap), a table of
+/// a few hundred numbers.
+fn max_len(target: &str) -> usize {
+    match target {
+        "pomdp_text" | "pomdp_gzip" | "carmen_map" => 8 << 10,
+        _ => 4 << 10,
+    }
+}
 
 /// Options of `cargo xtask fuzz`.
 #[derive(Debug, clap::Args)]
@@ -117,7 +132,7 @@ fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<S
         format!("-max_total_time={seconds}"),
         "-timeout=10".to_owned(),
         "-rss_limit_mb=2048".to_owned(),
-        "-max_len=65536".to_owned(),
+        format!("-max_len={}", max_len(target)),
         "-print_final_stats=1".to_owned(),
         format!("-artifact_prefix={}/", artifacts.display()),
     ];
@@ -144,7 +159,7 @@ fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<S
     let status = Command::new("nice")
         .args([
             "-n",
-            "19",
+            "15",
             "cargo",
             "+nightly",
             "fuzz",
@@ -321,9 +336,9 @@ fn csv_seeds(dir: &Path) -> Result<usize> {
     Ok(seeds.len())
 }
 
-/// The shared CARMEN maps gzip-compressed (when present and at most
-/// [`MAX_SEED_BYTES`] compressed; libFuzzer's inputs are capped at 64 KiB,
-/// so only the smaller ones seed whole), and a small text map.
+/// The shared CARMEN maps resampled to 1 m cells (Wean Hall: 47 × 17)
+/// and written back as CARMEN files, plain and gzip-compressed, when they
+/// fit the target's `-max_len`; and a small text map.
 fn map_seeds(root: &Path, dir: &Path) -> Result<usize> {
     use std::io::Write;
     let mut n = 0;
@@ -336,14 +351,20 @@ fn map_seeds(root: &Path, dir: &Path) -> Result<usize> {
                 .collect();
             paths.sort();
             for path in paths {
-                let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-                gz.write_all(&fs::read(&path)?)?;
-                let bytes = gz.finish()?;
-                if bytes.len() as u64 <= MAX_SEED_BYTES {
-                    let name = path.file_name().unwrap_or_default().to_string_lossy();
-                    fs::write(dir.join(format!("{name}.gz")), bytes)?;
-                    n += 1;
+                let map = read_map(&path)?;
+                let Ok(coarse) = resample(&map, &ResampleParams::new(1.0)) else {
+                    continue;
+                };
+                let plain = carmen_bytes(&coarse);
+                if plain.len() > max_len("carmen_map") {
+                    continue;
                 }
+                let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+                gz.write_all(&plain)?;
+                let name = path.file_name().unwrap_or_default().to_string_lossy();
+                fs::write(dir.join(format!("{name}.gz")), gz.finish()?)?;
+                fs::write(dir.join(&*name), plain)?;
+                n += 2;
             }
         }
         Err(_) => println!("   (no seeds from {}: not found)", shared.display()),
@@ -354,4 +375,47 @@ fn map_seeds(root: &Path, dir: &Path) -> Result<usize> {
          place goal 1.5 1.0 1.57\ngrid\n####\n#..?\n####\n",
     )?;
     Ok(n + 1)
+}
+
+/// `map` as a CARMEN v020 file (`crates/scenarios/src/maps/carmen.rs`): the
+/// label, a GRIDMAP chunk (cells column by column, unknown as -1) and a
+/// PLACES chunk of its places as poses (type 1).
+fn carmen_bytes(map: &OccupancyMap) -> Vec<u8> {
+    fn chunk(out: &mut Vec<u8>, kind: u8, description: &str, data: &[u8]) {
+        out.push(kind);
+        let size = i32::try_from(10 + data.len()).expect("a seed map is small");
+        out.extend_from_slice(&size.to_le_bytes());
+        out.extend_from_slice(format!("{description:<10}").as_bytes());
+        out.extend_from_slice(data);
+    }
+    let as_i32 = |v: usize| i32::try_from(v).expect("a seed map is small");
+    let mut grid = Vec::new();
+    grid.extend_from_slice(&as_i32(map.width()).to_le_bytes());
+    grid.extend_from_slice(&as_i32(map.height()).to_le_bytes());
+    grid.extend_from_slice(&(map.resolution() as f32).to_le_bytes());
+    for x in 0..map.width() {
+        for y in 0..map.height() {
+            let v = match map.class(x as i64, y as i64) {
+                CellClass::Unknown => -1.0,
+                _ => map.occupancy(x as i64, y as i64).unwrap_or(-1.0),
+            };
+            grid.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let mut places = as_i32(map.places().len()).to_le_bytes().to_vec();
+    for p in map.places() {
+        places.extend_from_slice(&1i32.to_le_bytes());
+        let mut name = [0u8; 20];
+        let bytes = p.name.as_bytes();
+        let len = bytes.len().min(19);
+        name[..len].copy_from_slice(&bytes[..len]);
+        places.extend_from_slice(&name);
+        for v in [p.x, p.y, 0.0] {
+            places.extend_from_slice(&(v as f32).to_le_bytes());
+        }
+    }
+    let mut out = b"CARMENMAPFILEv020".to_vec();
+    chunk(&mut out, 1, "GRIDMAP", &grid);
+    chunk(&mut out, 4, "PLACES", &places);
+    out
 }

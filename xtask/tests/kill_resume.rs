@@ -10,7 +10,10 @@
 //!   warning naming the file;
 //! - a rerun with another `--seed` into the same folder gives exactly the
 //!   files of a fresh run with that seed (nothing stale is mixed in);
-//! - an output folder that cannot be written is an error before any stage.
+//! - an output folder that cannot be written is an error before any stage;
+//! - a disk that fills up (a tiny tmpfs) is a clear error naming the file,
+//!   losing nothing already written: the folder, moved to a disk with
+//!   room, resumes to the files of a clean run, recomputing nothing.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -241,4 +244,101 @@ fn an_output_folder_that_cannot_be_written_fails_before_any_stage() {
         assert!(!out.join("beliefs.csv").exists());
     }
     let _ = fs::remove_dir_all(&dir);
+}
+
+/// Runs the tiny toy reproduction into `out` on a tmpfs of `bytes` (in a
+/// private mount namespace), first filled with `filler` bytes; copies what
+/// it left to `kept`; returns the exit status's success and stderr.
+fn run_on_tmpfs(out: &Path, bytes: u64, filler: u64, kept: &Path) -> (bool, String) {
+    fs::create_dir_all(out).unwrap();
+    fs::create_dir_all(kept).unwrap();
+    let script = r#"mount -t tmpfs -o size="$1" tmpfs "$2" || exit 97
+if [ "$3" -gt 0 ]; then head -c "$3" /dev/zero > "$2/filler"; fi
+out="$2"; kept="$4"; shift 4
+"$@"; rc=$?
+rm -f "$out/filler"; cp -a "$out/." "$kept/"; exit $rc"#;
+    let o = Command::new("unshare")
+        .args(["-m", "sh", "-c", script, "sh"])
+        .arg(bytes.to_string())
+        .arg(out)
+        .arg(filler.to_string())
+        .arg(kept)
+        .arg(env!("CARGO_BIN_EXE_xtask"))
+        .args([
+            "reproduce",
+            "toy",
+            "--quick",
+            "--config",
+            CONFIG,
+            "--seed",
+            "3",
+        ])
+        .arg("--out")
+        .arg(out)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .stdout(Stdio::null())
+        .output()
+        .unwrap();
+    assert_ne!(o.status.code(), Some(97), "mounting the tmpfs failed");
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_full_disk_is_a_clear_error_and_loses_nothing_already_written() {
+    // A tiny tmpfs needs a private mount namespace: root and unshare.
+    let can = Command::new("unshare")
+        .args(["-m", "sh", "-c", "mount -t tmpfs -o size=4k tmpfs /mnt"])
+        .stderr(Stdio::null())
+        .status();
+    if !can.is_ok_and(|s| s.success()) {
+        eprintln!("skipped: cannot mount a tmpfs in a mount namespace here (needs root)");
+        return;
+    }
+    let clean = scratch("disk-clean");
+    run(&clean, 3);
+    let total: u64 = files(&clean).values().map(|b| b.len() as u64).sum();
+
+    // Full from the start: the first file written (before any stage) fails.
+    let (full, full_kept) = (scratch("disk-full"), scratch("disk-full-kept"));
+    let start = Instant::now();
+    let (ok, err) = run_on_tmpfs(&full, 64 << 10, 64 << 10, &full_kept);
+    assert!(!ok, "a run on a full disk succeeded: {err}");
+    assert!(err.contains("No space left on device"), "{err}");
+    assert!(
+        err.contains("toy.pomdp"),
+        "the error does not name the file: {err}"
+    );
+    assert!(start.elapsed() < Duration::from_secs(20));
+    let left = files(&full_kept);
+    assert!(left.is_empty(), "{:?}", left.keys());
+
+    // Room for about half the run: it stops with the error mid-run.
+    let (half, kept) = (scratch("disk-half"), scratch("disk-half-kept"));
+    let (ok, err) = run_on_tmpfs(&half, (total / 2).next_multiple_of(4096), 0, &kept);
+    assert!(!ok, "the run fitted in half its size: {err}");
+    assert!(err.contains("No space left on device"), "{err}");
+    let left = files(&kept);
+    assert!(
+        left.keys().any(|k| k.starts_with(".stages/")),
+        "no stage finished before the disk was full: the test tests nothing"
+    );
+    let temporaries: Vec<&String> = left.keys().filter(|k| k.contains(".xtask-tmp-")).collect();
+    assert!(temporaries.is_empty(), "{temporaries:?}");
+    // Every stamped output is intact: the rerun warns about none of them.
+    let log = run(&kept, 3);
+    assert!(!log.contains("warning"), "{log}");
+    let timed = differing(&clean, &kept);
+    for k in &timed {
+        assert!(
+            k.starts_with(".stages/policy-") || k.starts_with("policy/") || k == "report.md",
+            "{k} differs from the clean run"
+        );
+    }
+    assert_same(&clean, &kept, &timed);
+    for dir in [clean, full, full_kept, half, kept] {
+        let _ = fs::remove_dir_all(dir);
+    }
 }

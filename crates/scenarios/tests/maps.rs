@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use scenarios::maps::{
     CellClass, CellIndex, CellSelection, MapError, OccupancyMap, PlaceKind, ResampleParams,
-    parse_carmen, parse_text_map, read_carmen, read_map, resample, to_text_map,
+    parse_carmen, parse_carmen_with, parse_text_map, read_carmen, read_map, resample, to_text_map,
 };
 
 fn shared_maps() -> Option<PathBuf> {
@@ -411,6 +411,27 @@ fn a_corrupt_gzip_stream_is_an_error() {
         error_of(&[0x1f, 0x8b, 0, 0]),
         MapError::Gzip { .. }
     ));
+}
+
+#[test]
+fn a_gzip_stream_inflating_past_the_cap_is_too_large_and_the_cap_is_exact() {
+    // A valid map followed by 64 KiB of trailing blanks (allowed): 65,619
+    // bytes inflated from a few hundred.
+    let mut plain = file(&[small_grid()]);
+    plain.extend(std::iter::repeat_n(b' ', 64 << 10));
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    gz.write_all(&plain).unwrap();
+    let zipped = gz.finish().unwrap();
+    assert!(zipped.len() < 1000, "{} bytes", zipped.len());
+    let n = plain.len() as u64;
+    assert!(matches!(
+        parse_carmen_with(&zipped, n - 1),
+        Err(MapError::TooLarge { limit }) if limit == n - 1
+    ));
+    let map = parse_carmen_with(&zipped, n).unwrap();
+    assert_eq!((map.width(), map.height()), (3, 2));
+    // The plain bytes are parsed in place: the cap is for inflating only.
+    assert_eq!(parse_carmen_with(&plain, 1).unwrap().cells(), map.cells());
 }
 
 // ---- the text format and resampling -------------------------------------

@@ -26,7 +26,7 @@ use scenarios::toy::{error_row, fit_epca, fit_pca};
 use scenarios::wean::collect_grid_beliefs;
 use serde::{Deserialize, Serialize};
 
-use crate::files::{write_atomic, write_csv};
+use crate::files::{write_atomic, write_csv, write_timings};
 use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
 use crate::wean::{cached_beliefs, read_error_rows};
@@ -367,6 +367,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     measured
         .timings
         .push(("total".into(), start.elapsed().as_secs_f64(), false));
+    write_timings(&out.join("timings.csv"), &measured.timings)?;
     write_atomic(&out.join("report.md"), report::render(&measured).as_bytes())?;
     eprintln!(
         "longwood: wrote {} in {:.1} s",

@@ -49,15 +49,9 @@ pub fn render(m: &Measured) -> String {
     figure18(w, m);
     let _ = writeln!(
         w,
-        "\n## Run time\n\n| stage | seconds | resumed |\n|---|---|---|"
+        "\nWall-clock seconds per stage are in `timings.csv`, not here, so that two runs \
+         with one seed write the same report."
     );
-    for (stage, secs, resumed) in &m.timings {
-        let _ = writeln!(
-            w,
-            "| {stage} | {secs:.1} | {} |",
-            if *resumed { "yes" } else { "" }
-        );
-    }
     s
 }
 

@@ -23,7 +23,7 @@ use scenarios::wean::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::files::{read_beliefs, write_atomic, write_beliefs, write_csv};
+use crate::files::{read_beliefs, write_atomic, write_beliefs, write_csv, write_timings};
 use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
 
@@ -393,6 +393,17 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     measured
         .timings
         .push(("total".into(), start.elapsed().as_secs_f64(), false));
+    if let Some((plan, trials)) = measured
+        .policy
+        .iter()
+        .find(|e| e.controller == "perseus")
+        .and_then(|e| e.seconds)
+    {
+        let t = &mut measured.timings;
+        t.push(("perseus planning".into(), plan, false));
+        t.push(("perseus trials".into(), trials, false));
+    }
+    write_timings(&out.join("timings.csv"), &measured.timings)?;
     write_atomic(&out.join("report.md"), report::render(&measured).as_bytes())?;
     eprintln!(
         "wean: wrote {} in {:.1} s",

@@ -47,15 +47,9 @@ pub fn render(m: &Measured) -> String {
     figures16_17(w, m);
     let _ = writeln!(
         w,
-        "\n## Run time\n\n| stage | seconds | resumed |\n|---|---|---|"
+        "\nWall-clock seconds per stage are in `timings.csv`, not here, so that two runs \
+         with one seed write the same report."
     );
-    for (stage, secs, resumed) in &m.timings {
-        let _ = writeln!(
-            w,
-            "| {stage} | {secs:.1} | {} |",
-            if *resumed { "yes" } else { "" }
-        );
-    }
     s
 }
 
@@ -194,7 +188,8 @@ fn figures16_17(w: &mut String, m: &Measured) {
             "\nPoint-based baseline (Perseus, issue 15) on the same model and trials: {}; \
              budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}. With γ = 1 \
              `at_goal` ends the episode for Perseus as it ends a trial, so its bounds and the \
-             achieved rewards measure the same return. Planning took {:.0} s, its trials {:.0} s.",
+             achieved rewards measure the same return (its planning and trial seconds: \
+             `timings.csv`).",
             b.note.as_deref().unwrap_or(""),
             m.settings.baseline.max_iterations,
             m.settings.baseline.time_limit,
@@ -204,8 +199,6 @@ fn figures16_17(w: &mut String, m: &Measured) {
             } else {
                 ""
             },
-            b.seconds.map_or(0.0, |s| s.0),
-            b.seconds.map_or(0.0, |s| s.1),
         );
     }
     let _ = writeln!(w, "\n| the paper says | measured |\n|---|---|");

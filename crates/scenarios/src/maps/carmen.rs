@@ -37,29 +37,36 @@ pub fn read_carmen(path: impl AsRef<Path>) -> Result<OccupancyMap, MapError> {
     parse_carmen(&bytes)
 }
 
-/// Parses the bytes of a CARMEN map file, gzip or plain.
+/// Parses the bytes of a CARMEN map file, gzip or plain (a gzip stream
+/// inflating to at most [`MAX_MAP_BYTES`]).
 pub fn parse_carmen(bytes: &[u8]) -> Result<OccupancyMap, MapError> {
+    parse_carmen_with(bytes, MAX_MAP_BYTES)
+}
+
+/// [`parse_carmen`] with another cap on the decompressed size of a gzip
+/// stream (a plain file is parsed in place, whatever its size); a stream
+/// that inflates past `max_bytes` is [`MapError::TooLarge`], and no more
+/// than `max_bytes + 1` bytes are inflated to find out.
+pub fn parse_carmen_with(bytes: &[u8], max_bytes: u64) -> Result<OccupancyMap, MapError> {
     if bytes.starts_with(&GZIP_MAGIC) {
-        parse_plain(&gunzip(bytes)?)
+        parse_plain(&gunzip(bytes, max_bytes)?)
     } else {
         parse_plain(bytes)
     }
 }
 
-/// Decompresses a gzip stream, at most [`MAX_MAP_BYTES`].
-fn gunzip(bytes: &[u8]) -> Result<Vec<u8>, MapError> {
+/// Decompresses a gzip stream, at most `max_bytes`.
+fn gunzip(bytes: &[u8], max_bytes: u64) -> Result<Vec<u8>, MapError> {
     let mut out = Vec::new();
-    let mut decoder = flate2::read::MultiGzDecoder::new(bytes).take(MAX_MAP_BYTES + 1);
+    let mut decoder = flate2::read::MultiGzDecoder::new(bytes).take(max_bytes.saturating_add(1));
     decoder
         .read_to_end(&mut out)
         .map_err(|source| MapError::Gzip {
             decompressed: out.len() as u64,
             source,
         })?;
-    if out.len() as u64 > MAX_MAP_BYTES {
-        return Err(MapError::TooLarge {
-            limit: MAX_MAP_BYTES,
-        });
+    if out.len() as u64 > max_bytes {
+        return Err(MapError::TooLarge { limit: max_bytes });
     }
     Ok(out)
 }

@@ -24,7 +24,9 @@ pub enum MapError {
         /// The decoder's reason.
         source: std::io::Error,
     },
-    /// The decompressed stream exceeds [`MAX_MAP_BYTES`](crate::maps::MAX_MAP_BYTES).
+    /// The decompressed stream exceeds the reader's cap
+    /// ([`MAX_MAP_BYTES`](crate::maps::MAX_MAP_BYTES) unless given to
+    /// [`parse_carmen_with`](crate::maps::parse_carmen_with)).
     #[error("the map is larger than {limit} bytes once decompressed")]
     TooLarge {
         /// The limit.

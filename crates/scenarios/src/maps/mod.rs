@@ -18,7 +18,7 @@ mod text;
 
 use std::path::Path;
 
-pub use carmen::{MAX_MAP_BYTES, parse_carmen, read_carmen};
+pub use carmen::{MAX_MAP_BYTES, parse_carmen, parse_carmen_with, read_carmen};
 pub use error::MapError;
 pub use grid::{CellClass, OCCUPIED_THRESHOLD, OccupancyMap, Place, PlaceKind};
 pub use resample::{CellIndex, CellSelection, ResampleParams, resample};
