@@ -6,6 +6,7 @@ use std::fmt;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use belief_filter::mdp::QFunction;
 use belief_filter::{Controller, GenerativeModel};
 use epca::Compressor;
 use fvi::Averager;
@@ -322,10 +323,16 @@ impl Averager for BeliefSpace<'_> {
 /// error, and no projection per successor: several times faster). Ties go
 /// to the lowest action; an action whose model fails is skipped and
 /// counted; if all fail, action 0 is taken (counted as a fallback).
+///
+/// With [`BeliefLookahead::with_upper_bound`] each posterior's value is
+/// capped by an upper bound U on V*, `min(V(b'), U(b'))`: where the nearest
+/// support belief is more certain than b' and promises more than any policy
+/// can get from b', the bound is nearer to V*(b') than the promise.
 pub struct BeliefLookahead<'a, 'm, M: GenerativeModel, C> {
     mdp: &'a BeliefMdp<'m, M, C>,
     averager: &'a BeliefKnn,
     values: &'a [f64],
+    upper: Option<Arc<QFunction>>,
     counts: Arc<[AtomicUsize; 2]>,
 }
 
@@ -335,6 +342,7 @@ impl<M: GenerativeModel, C> Clone for BeliefLookahead<'_, '_, M, C> {
             mdp: self.mdp,
             averager: self.averager,
             values: self.values,
+            upper: self.upper.clone(),
             counts: Arc::clone(&self.counts),
         }
     }
@@ -365,8 +373,36 @@ impl<'a, 'm, M: GenerativeModel<Visible = ()>, C: Compressor> BeliefLookahead<'a
             mdp,
             averager,
             values,
+            upper: None,
             counts: Arc::default(),
         })
+    }
+
+    /// Caps every posterior's value by `max_a Σ_s b'(s) Q(s,a)` for `q` an
+    /// upper bound on V* (the fast informed bound's Q: QMDP-like cost,
+    /// |S|·|A| per posterior).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::SizeMismatch`] when `q` is not over the model's states.
+    pub fn with_upper_bound(mut self, q: QFunction) -> Result<Self, BeliefMdpError> {
+        if q.n_states() != self.mdp.model().n_hidden() {
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "upper bound's states vs the model's hidden states",
+                expected: self.mdp.model().n_hidden(),
+                found: q.n_states(),
+            });
+        }
+        self.upper = Some(Arc::new(q));
+        Ok(self)
+    }
+
+    /// V at posterior `b`: the support value, capped by the upper bound.
+    fn posterior_value(&self, b: &[f64]) -> f64 {
+        let v = self.averager.value_of_belief(b, self.values);
+        match &self.upper {
+            Some(q) => v.min(q.value(b)),
+            None => v,
+        }
     }
 
     /// Failures and fallbacks so far, over this controller and its clones.
@@ -390,10 +426,7 @@ impl<M: GenerativeModel<Visible = ()>, C: Compressor> Controller<()>
                     let future: f64 = t
                         .successors
                         .iter()
-                        .map(|s| {
-                            s.probability
-                                * self.averager.value_of_belief(&s.coordinates, self.values)
-                        })
+                        .map(|s| s.probability * self.posterior_value(&s.coordinates))
                         .sum();
                     let q = t.reward + gamma * future;
                     if q.is_finite() && best.is_none_or(|(_, b)| q > b) {

@@ -8,7 +8,7 @@ use pomdp_model::Pomdp;
 
 /// Upper bounds on the optimal value at b₀ (pbvi's bounds module): the
 /// fully observed MDP, QMDP and the fast informed bound, V* ≤ FIB ≤ QMDP ≤ MDP.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Bounds {
     /// Σ_s b₀(s) V_MDP(s).
     pub mdp: f64,
@@ -16,6 +16,8 @@ pub struct Bounds {
     pub qmdp: f64,
     /// The fast informed bound at b₀.
     pub fib: f64,
+    /// The fast informed bound's Q(s, a), for `--cap`.
+    pub fib_q: pbvi::QFunction,
 }
 
 impl Bounds {
@@ -29,6 +31,7 @@ impl Bounds {
                     mdp: b.mdp_value(b0),
                     qmdp: b.qmdp_value(b0),
                     fib: b.fib_value(b0),
+                    fib_q: b.fib,
                 })
             }
             Err(e) => {
@@ -57,9 +60,9 @@ pub struct ValueCheck {
 const SLACK: f64 = 1e-6;
 
 impl ValueCheck {
-    /// Compares `planned` and the achieved 95% interval `ci95` with `bounds`.
-    pub fn new(planned: f64, ci95: (f64, f64), bounds: &Bounds) -> Self {
-        let bound = bounds.fib;
+    /// Compares `planned` and the achieved 95% interval `ci95` with the
+    /// fast informed bound at b₀, `bound` ([`Bounds::fib`]).
+    pub fn new(planned: f64, ci95: (f64, f64), bound: f64) -> Self {
         let tol = SLACK * (1.0 + bound.abs());
         Self {
             planned,
@@ -122,12 +125,18 @@ impl PlanAgreement {
         let (lo, hi) = self.ci95;
         if self.planned_above() {
             Some(format!(
-                "notice: the planned V(b0) = {:.4} lies above the achieved return's 95% interval                  [{lo:.4}, {hi:.4}]: the compressed belief MDP is optimistic (its successors take                  the values of support beliefs more certain than they are), or the controller                  loses what the plan assumed. The planned value is not a prediction of the                  return, even when it is below the upper bounds; the achieved return is the result.",
+                "notice: the planned V(b0) = {:.4} lies above the achieved return's 95% interval \
+                 [{lo:.4}, {hi:.4}]: the compressed belief MDP is optimistic (its successors take \
+                 the values of support beliefs more certain than they are), or the controller \
+                 loses what the plan assumed. The planned value is not a prediction of the \
+                 return, even when it is below the upper bounds; the achieved return is the result.",
                 self.planned
             ))
         } else if self.planned_below() {
             Some(format!(
-                "notice: the planned V(b0) = {:.4} lies below the achieved return's 95% interval                  [{lo:.4}, {hi:.4}]: the compressed belief MDP is pessimistic and the online                  controller (exact beliefs, exact rewards) does better than the plan predicts.",
+                "notice: the planned V(b0) = {:.4} lies below the achieved return's 95% interval \
+                 [{lo:.4}, {hi:.4}]: the compressed belief MDP is pessimistic and the online \
+                 controller (exact beliefs, exact rewards) does better than the plan predicts.",
                 self.planned
             ))
         } else {
@@ -249,17 +258,14 @@ pub fn print_evaluation(
 mod tests {
     use super::*;
 
-    fn tiger_like() -> Bounds {
-        Bounds {
-            mdp: 190.0,
-            qmdp: 190.0,
-            fib: 24.0,
-        }
+    /// A fast informed bound at b₀ of the size of Tiger's.
+    fn tiger_like() -> f64 {
+        24.0
     }
 
     #[test]
     fn a_plan_above_the_bound_is_detected_and_explained() {
-        let c = ValueCheck::new(63.1, (-110.0, -86.0), &tiger_like());
+        let c = ValueCheck::new(63.1, (-110.0, -86.0), tiger_like());
         assert!(c.planned_above && !c.achieved_above);
         let text = c.explanations();
         assert_eq!(text.len(), 1);
@@ -267,9 +273,9 @@ mod tests {
             text[0].contains("63.1") && text[0].contains("24.0"),
             "{text:?}"
         );
-        let ok = ValueCheck::new(19.37, (17.0, 20.0), &tiger_like());
+        let ok = ValueCheck::new(19.37, (17.0, 20.0), tiger_like());
         assert!(!ok.planned_above && ok.explanations().is_empty());
-        let broken = ValueCheck::new(10.0, (30.0, 40.0), &tiger_like());
+        let broken = ValueCheck::new(10.0, (30.0, 40.0), tiger_like());
         assert!(broken.achieved_above);
     }
 

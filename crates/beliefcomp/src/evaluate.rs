@@ -10,9 +10,9 @@ use epca::Compressor;
 use fvi::Averager;
 use pomdp_model::Pomdp;
 
-use crate::checks::Health;
+use crate::checks::{Bounds, Health};
 use crate::saved_plan::{LoadedCompressor, SavedPlan};
-use crate::solve::{ControllerChoice, evaluate_plan, finite_or_null};
+use crate::solve::{ControllerChoice, cap_bound, evaluate_plan, finite_or_null};
 
 /// Arguments of `beliefcomp evaluate`.
 #[derive(clap::Args, Debug)]
@@ -97,6 +97,8 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
         seed: args.seed,
     }
     .check()?;
+    let bounds = if plan.cap { Bounds::of(model) } else { None };
+    let cap = cap_bound(plan.cap, bounds.as_ref())?;
     let start = Instant::now();
     let (eval, failures) = evaluate_plan(
         model,
@@ -104,6 +106,7 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
         &averager,
         &plan.values,
         args.controller,
+        cap,
         &params,
         crate::progress::Progress::new(args.quiet),
     )?;

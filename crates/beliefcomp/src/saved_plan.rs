@@ -70,6 +70,10 @@ pub struct SavedPlan {
     pub values: Vec<f64>,
     /// V(b̃₀) as planned.
     pub value_initial: f64,
+    /// Whether the controller caps posterior values by the fast informed
+    /// bound (`--cap`; absent in older plans: no).
+    #[serde(default)]
+    pub cap: bool,
 }
 
 /// A compressor read back from a plan.

@@ -163,6 +163,12 @@ pub struct SolveArgs {
     /// The online controller evaluated.
     #[arg(long, value_enum, default_value = "lookahead")]
     pub controller: ControllerChoice,
+    /// The lookahead controller caps each posterior's value by the fast
+    /// informed bound there, min(V(b'), FIB(b')) (with `--metric belief` or
+    /// `kl`): an upper bound on V* is nearer to V*(b') than a support value
+    /// above it.
+    #[arg(long)]
+    pub cap: bool,
     /// Make controller failures, fallback steps and non-finite values an
     /// error (exit status 1) instead of a notice on stderr.
     #[arg(long)]
@@ -512,6 +518,8 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         seed: args.seed,
     }
     .check()?;
+    let bounds = Bounds::of(model);
+    let cap = cap_bound(args.cap, bounds.as_ref())?;
     if let Some(path) = &args.save_plan {
         SavedPlan {
             format: saved_plan::FORMAT.into(),
@@ -523,6 +531,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             averager: SavedAverager::of(&plan.averager),
             values: values.to_vec(),
             value_initial,
+            cap: args.cap,
         }
         .save(path)?;
     }
@@ -532,6 +541,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         &plan.averager,
         values,
         args.controller,
+        cap,
         &eval_params,
         progress,
     )?;
@@ -548,10 +558,9 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         ],
         values,
     );
-    let bounds = Bounds::of(model);
     let check = bounds
         .as_ref()
-        .map(|b| ValueCheck::new(value_initial, eval.ci95, b));
+        .map(|b| ValueCheck::new(value_initial, eval.ci95, b.fib));
     let agreement = PlanAgreement {
         planned: value_initial,
         ci95: eval.ci95,
@@ -613,6 +622,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "ci95_low": finite_or_null(eval.ci95.0),
             "ci95_high": finite_or_null(eval.ci95.1),
             "controller": format!("{:?}", args.controller).to_lowercase(),
+            "cap": args.cap,
             "trials": eval.trials.len(),
             "horizon": horizon,
             "mean_steps": eval.mean_steps,
@@ -702,22 +712,47 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     health.enforce(args.strict)
 }
 
+/// The fast informed bound's Q when `cap` asks for it (`--cap`).
+///
+/// # Errors
+/// `--cap` when the bounds are not available.
+pub fn cap_bound(cap: bool, bounds: Option<&Bounds>) -> anyhow::Result<Option<&pbvi::QFunction>> {
+    match (cap, bounds) {
+        (false, _) => Ok(None),
+        (true, Some(b)) => Ok(Some(&b.fib_q)),
+        (true, None) => bail!("--cap needs the fast informed bound, which did not converge"),
+    }
+}
+
 /// Runs `controller` on the plan (`values` at the support points of
 /// `averager`) over the seeded trials, with a progress bar; returns the
-/// evaluation and the controller's failure counts.
+/// evaluation and the controller's failure counts. `cap`: the upper bound
+/// the belief-metric lookahead caps posterior values with (`--cap`).
 pub fn evaluate_plan<C: Compressor>(
     model: &Pomdp,
     mdp: &BeliefMdp<'_, Pomdp, C>,
     averager: &SupportAverager,
     values: &[f64],
     controller: ControllerChoice,
+    cap: Option<&pbvi::QFunction>,
     params: &Checked<EvaluationParams>,
     progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
+    if cap.is_some()
+        && !matches!(
+            (controller, averager),
+            (ControllerChoice::Lookahead, SupportAverager::Belief(_))
+        )
+    {
+        bail!("--cap needs the lookahead controller and --metric belief or kl");
+    }
     let bar = progress.bar("evaluate", params.trials);
     let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
-            let prototype = BeliefLookahead::new(mdp, knn, values)?;
+            let mut prototype = BeliefLookahead::new(mdp, knn, values)?;
+            if let Some(q) = cap {
+                prototype = prototype.with_upper_bound(q.clone())?;
+            }
             let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())
         }
