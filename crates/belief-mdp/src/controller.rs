@@ -11,6 +11,7 @@ use epca::Compressor;
 use fvi::{Averager, ContinuousMdp};
 use rand::RngCore;
 
+use crate::memo::{Decision, DecisionMemo, step_key};
 use crate::{BeliefMdp, BeliefMdpError};
 
 /// How often a compressed controller could not do what it documents.
@@ -54,21 +55,43 @@ impl SharedFailures {
         &self,
         values: impl IntoIterator<Item = Result<f64, BeliefMdpError>>,
     ) -> usize {
-        let mut best: Option<(usize, f64)> = None;
-        for (a, q) in values.into_iter().enumerate() {
-            match q {
-                Ok(q) if best.is_none_or(|(_, b)| q > b) => best = Some((a, q)),
-                Ok(_) => {}
-                Err(_) => self.failed(),
-            }
+        let decision = decide(None, 0, values);
+        self.record(&decision);
+        decision.action
+    }
+
+    /// Adds the failures of one step.
+    pub(crate) fn record(&self, decision: &Decision) {
+        self.failures
+            .fetch_add(decision.failures, Ordering::Relaxed);
+        if decision.fallback {
+            self.fallbacks.fetch_add(1, Ordering::Relaxed);
         }
-        best.map_or_else(
-            || {
-                self.fallbacks.fetch_add(1, Ordering::Relaxed);
-                0
-            },
-            |(a, _)| a,
-        )
+    }
+}
+
+/// The step that keeps `coordinates` (after `failures` failed compressions)
+/// and takes the action of highest value (ties to the lowest index): failed
+/// actions are counted and skipped; if all fail, action 0 (a fallback).
+pub(crate) fn decide(
+    coordinates: Option<Vec<f64>>,
+    failures: usize,
+    values: impl IntoIterator<Item = Result<f64, BeliefMdpError>>,
+) -> Decision {
+    let mut best: Option<(usize, f64)> = None;
+    let mut failures = failures;
+    for (a, q) in values.into_iter().enumerate() {
+        match q {
+            Ok(q) if best.is_none_or(|(_, b)| q > b) => best = Some((a, q)),
+            Ok(_) => {}
+            Err(_) => failures += 1,
+        }
+    }
+    Decision {
+        coordinates,
+        action: best.map_or(0, |(a, _)| a),
+        failures,
+        fallback: best.is_none(),
     }
 }
 
@@ -115,7 +138,16 @@ pub(crate) mod sealed {
 /// A controller that compresses the exact belief (which the caller keeps
 /// with the Bayes filter) every step, warm-started from the previous step's
 /// coordinates (eq. 26), and takes the action of highest value under its
-/// [`ActionRule`] `R`; ties go to the lowest action index. Use it through
+/// [`ActionRule`] `R`; ties go to the lowest action index.
+///
+/// A step depends only on the belief and the coordinates kept from the
+/// previous step, so a controller and all its clones share a memo of the
+/// steps they took (keyed by the exact bits of both; bounded in size):
+/// trials of one set that reach the same belief by the same path reuse
+/// the step, with the same action, coordinates and failure counts it had
+/// the first time. Results are the same bit for bit with or without the
+/// memo, whatever the thread count; [`PlanController::new`] starts an
+/// empty one. Use it through
 /// [`CompressedController`] (rule [`Lookahead`]) or
 /// [`CompressedModelController`](crate::CompressedModelController) (rule
 /// [`CompressedModel`](crate::CompressedModel), Table 2's policy).
@@ -136,6 +168,7 @@ pub struct PlanController<'a, 'm, M: GenerativeModel, C, A, R> {
     rule: PhantomData<R>,
     coordinates: Option<Vec<f64>>,
     failures: Arc<SharedFailures>,
+    memo: Arc<DecisionMemo>,
 }
 
 impl<M: GenerativeModel, C, A, R> Clone for PlanController<'_, '_, M, C, A, R> {
@@ -147,6 +180,7 @@ impl<M: GenerativeModel, C, A, R> Clone for PlanController<'_, '_, M, C, A, R> {
             rule: PhantomData,
             coordinates: self.coordinates.clone(),
             failures: Arc::clone(&self.failures),
+            memo: Arc::clone(&self.memo),
         }
     }
 }
@@ -178,6 +212,7 @@ where
             rule: PhantomData,
             coordinates: None,
             failures: Arc::default(),
+            memo: Arc::default(),
         })
     }
 
@@ -204,6 +239,20 @@ where
                 false => self.lookahead_value(belief, coordinates, a),
             })
             .collect()
+    }
+
+    /// One step computed: compress `belief` (warm-started from the kept
+    /// coordinates; on failure they stay), then value every action.
+    fn step(&self, belief: &[f64]) -> Decision {
+        let (coordinates, failures) = match self.mdp.compress(belief, self.coordinates.as_deref()) {
+            Ok(x) => (Some(x), 0),
+            Err(_) => (self.coordinates.clone(), 1),
+        };
+        let at = coordinates
+            .as_deref()
+            .unwrap_or_else(|| self.mdp.initial_coordinates());
+        let values = self.values_of_actions(belief, at);
+        decide(coordinates, failures, values)
     }
 
     /// [`Lookahead`]'s value of action `a` at `b` (compressed to `x`).
@@ -238,16 +287,15 @@ where
     R: ActionRule,
 {
     fn act(&mut self, _visible: &(), belief: &[f64], _rng: &mut dyn RngCore) -> usize {
-        match self.mdp.compress(belief, self.coordinates.as_deref()) {
-            Ok(x) => self.coordinates = Some(x),
-            Err(_) => self.failures.failed(),
-        }
-        let coordinates = self
-            .coordinates
-            .clone()
-            .unwrap_or_else(|| self.mdp.initial_coordinates().to_vec());
-        self.failures
-            .best_action(self.values_of_actions(belief, &coordinates))
+        let key = step_key(&[], belief, self.coordinates.as_deref());
+        let decision = self.memo.get(&key).unwrap_or_else(|| {
+            let decision = self.step(belief);
+            self.memo.insert(key, &decision);
+            decision
+        });
+        self.failures.record(&decision);
+        self.coordinates.clone_from(&decision.coordinates);
+        decision.action
     }
 
     /// Forgets the coordinates at the end of an episode.

@@ -30,6 +30,7 @@ mod explore;
 mod greedy;
 mod identity;
 pub mod mdp;
+mod memo;
 mod model;
 mod params;
 mod plan;
