@@ -8,9 +8,9 @@ use belief_filter::Controller;
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
     BeliefMdp, CompressedController, CompressedModelController, ControllerFailures,
-    EvaluationParams, IdentityCompressor, PlanParams, evaluate, solve, support_averager,
+    EvaluationParams, IdentityCompressor, evaluate,
 };
-use common::{tiger, training};
+use common::tiger;
 use fvi::Averager;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -20,10 +20,7 @@ fn at_a_support_point_the_action_values_are_the_planners_q() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanParams::new(SupportKind::Grid, 50).check().unwrap();
-    let averager =
-        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let plan = solve(&mdp, averager, &settings).unwrap();
+    let (plan, _) = common::plan(&model, &mdp, SupportKind::Grid, 50);
     let v = plan.values();
     let controller = CompressedModelController::new(&mdp, &plan.averager, v).unwrap();
     for i in (0..plan.averager.n_points()).step_by(7) {
@@ -50,10 +47,7 @@ fn the_paper_controller_plays_tiger_well_and_counts_no_failures() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanParams::new(SupportKind::Grid, 200).check().unwrap();
-    let averager =
-        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let plan = solve(&mdp, averager, &settings).unwrap();
+    let (plan, _) = common::plan(&model, &mdp, SupportKind::Grid, 200);
     let v = plan.values();
     let prototype = CompressedModelController::new(&mdp, &plan.averager, v).unwrap();
     let mut one = prototype.clone();
@@ -92,10 +86,7 @@ fn failure_counts_are_shared_by_clones() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanParams::new(SupportKind::Grid, 20).check().unwrap();
-    let averager =
-        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let plan = solve(&mdp, averager, &settings).unwrap();
+    let (plan, _) = common::plan(&model, &mdp, SupportKind::Grid, 20);
     let v = plan.values();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
 

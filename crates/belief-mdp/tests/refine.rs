@@ -17,10 +17,7 @@ fn refinement_adds_points_where_transitions_disagree_and_helps() {
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
     // A deliberately coarse support: 4 grid nodes, refined as a 1-NN set.
-    let settings = PlanParams::new(SupportKind::Grid, 4).check().unwrap();
-    let averager =
-        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let coarse = solve(&mdp, averager, &settings).unwrap();
+    let (coarse, settings) = common::plan(&model, &mdp, SupportKind::Grid, 4);
     let eval_settings = EvaluationParams {
         trials: 2000,
         horizon: 100,

@@ -150,10 +150,7 @@ fn tiger_oracle_value_policy_and_simulation() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanParams::new(SupportKind::Grid, 200).check().unwrap();
-    let averager =
-        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let plan = solve(&mdp, averager, &settings).unwrap();
+    let (plan, _) = common::plan(&model, &mdp, SupportKind::Grid, 200);
     assert!(plan.averager.n_points() >= 100);
 
     // Every row of T̃* is a distribution (with the terminal probability).

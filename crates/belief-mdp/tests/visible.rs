@@ -207,6 +207,13 @@ fn group(mdp: &BeliefMdp<'_, Mixed, IdentityCompressor>) -> KnnAverager {
     KnnAverager::new(&points, 1, KnnWeighting::Uniform).unwrap()
 }
 
+/// One 1-NN group of the three beliefs per pose.
+fn every_pose(
+    mdp: &BeliefMdp<'_, Mixed, IdentityCompressor>,
+) -> VisibleSupport<usize, KnnAverager> {
+    VisibleSupport::new((0..POSES).map(|v| (v, group(mdp))).collect()).unwrap()
+}
+
 fn flat_belief(v: usize, b: &[f64; 2]) -> Vec<f64> {
     let mut x = vec![0.0; 2 * POSES];
     x[2 * v] = b[0];
@@ -225,8 +232,7 @@ fn mixed_planning_equals_planning_on_the_flat_product_pomdp() {
     // Mixed: one 1-NN group of the three beliefs per pose.
     let c2 = IdentityCompressor::new(2).unwrap();
     let mixed = BeliefMdp::new(&Mixed, &c2).unwrap();
-    let groups = (0..POSES).map(|v| (v, group(&mixed))).collect();
-    let support = VisibleSupport::new(groups).unwrap();
+    let support = every_pose(&mixed);
     let vmdp = VisibleBeliefMdp::new(&mixed, &support).unwrap();
     let plan = solve_visible(&vmdp, &params, &|_| {}).unwrap();
     // Flat: the nine product beliefs, 1-NN.
@@ -267,8 +273,7 @@ fn the_mixed_controller_plays_the_plan_without_failures() {
     let params = PlanParams::new(SupportKind::Training, 100).check().unwrap();
     let c2 = IdentityCompressor::new(2).unwrap();
     let mixed = BeliefMdp::new(&Mixed, &c2).unwrap();
-    let groups = (0..POSES).map(|v| (v, group(&mixed))).collect();
-    let support = VisibleSupport::new(groups).unwrap();
+    let support = every_pose(&mixed);
     let vmdp = VisibleBeliefMdp::new(&mixed, &support).unwrap();
     let plan = solve_visible(&vmdp, &params, &|_| {}).unwrap();
     let controller = VisibleController::new(&vmdp, &plan.solution.values).unwrap();

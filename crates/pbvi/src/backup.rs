@@ -9,6 +9,7 @@ use pomdp_model::Pomdp;
 
 use crate::alpha::{AlphaVectors, Belief};
 use crate::ends_episode;
+use crate::episode::bellman_step;
 use crate::sawtooth::SawtoothBound;
 
 /// The successors of `belief` under `action`: `(z, u_az)` for every z of
@@ -99,10 +100,8 @@ pub(crate) fn lower_backup(
     by_state: &ByState,
     belief: &Belief,
 ) -> (Vec<f64>, usize, f64) {
-    let ns = pomdp.n_states();
-    let gamma = pomdp.discount();
     let mut best: Option<(Vec<f64>, usize, f64)> = None;
-    let mut h = vec![0.0; ns];
+    let mut h = vec![0.0; pomdp.n_states()];
     let mut scratch = vec![0.0; alphas.len()];
     for a in 0..pomdp.n_actions() {
         // g_az for every z: the best vector at u_az (vector 0 where z is impossible).
@@ -120,21 +119,7 @@ pub(crate) fn lower_backup(
                 h[s2 as usize] += o * g[s2 as usize];
             }
         }
-        let t = pomdp.transition(a);
-        let alpha: Vec<f64> = (0..ns)
-            .map(|s| {
-                let future = if ends_episode(pomdp, s, a) {
-                    0.0
-                } else {
-                    let (next, probs) = t.row(s);
-                    next.iter()
-                        .zip(probs)
-                        .map(|(&s2, &q)| q * h[s2 as usize])
-                        .sum()
-                };
-                pomdp.reward(s, a) + gamma * future
-            })
-            .collect();
+        let alpha = bellman_step(pomdp, a, &h);
         let value = belief.dot(&alpha);
         if best.as_ref().is_none_or(|(_, _, v)| value > *v) {
             best = Some((alpha, a, value));

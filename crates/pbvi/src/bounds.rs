@@ -169,32 +169,12 @@ mod tests {
     use belief_filter::FilterError;
     use pomdp_model::{CsrMatrix, Space};
 
-    /// Tiger (Kaelbling, Littman & Cassandra 1998) with γ = 0.95: states
-    /// tiger-left, tiger-right; actions listen, open-left, open-right.
+    /// Tiger (Kaelbling, Littman & Cassandra 1998) with γ = 0.95, from
+    /// `fixtures/tiger.pomdp`: states tiger-left, tiger-right; actions
+    /// listen, open-left, open-right.
     pub(crate) fn tiger() -> Pomdp {
-        let listen = CsrMatrix::identity(2);
-        let reset =
-            CsrMatrix::from_triplets(2, 2, [(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])
-                .unwrap();
-        let hear = CsrMatrix::from_triplets(
-            2,
-            2,
-            [(0, 0, 0.85), (0, 1, 0.15), (1, 0, 0.15), (1, 1, 0.85)],
-        )
-        .unwrap();
-        Pomdp::builder(Space::numbered(2), Space::numbered(3), Space::numbered(2))
-            .discount(0.95)
-            .transition(0, listen)
-            .transition(1, reset.clone())
-            .transition(2, reset.clone())
-            .observation(0, hear)
-            .observation(1, reset.clone())
-            .observation(2, reset)
-            // R(s,a) at s * 3 + a.
-            .rewards(vec![-1.0, -100.0, 10.0, -1.0, 10.0, -100.0])
-            .initial_belief(vec![0.5, 0.5])
-            .build()
-            .unwrap()
+        let text = include_str!("../../../fixtures/tiger.pomdp");
+        pomdp_model::format::read_pomdp_str(text).expect("the fixture parses")
     }
 
     #[test]

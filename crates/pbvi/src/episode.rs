@@ -22,3 +22,25 @@ use pomdp_model::Pomdp;
 pub fn ends_episode(pomdp: &Pomdp, state: usize, action: usize) -> bool {
     Resets::for_discount(pomdp.discount()).ends_episode(pomdp, state, action)
 }
+
+/// One Bellman step of a vector `h` over the states through `action`:
+/// `R(s,a) + γ Σ_s' T(s'|s,a) h(s')` for every s, with no future where the
+/// episode ends ([`ends_episode`]).
+pub(crate) fn bellman_step(pomdp: &Pomdp, action: usize, h: &[f64]) -> Vec<f64> {
+    let gamma = pomdp.discount();
+    let t = pomdp.transition(action);
+    (0..pomdp.n_states())
+        .map(|s| {
+            let future = if ends_episode(pomdp, s, action) {
+                0.0
+            } else {
+                let (next, probs) = t.row(s);
+                next.iter()
+                    .zip(probs)
+                    .map(|(&s2, &q)| q * h[s2 as usize])
+                    .sum()
+            };
+            pomdp.reward(s, action) + gamma * future
+        })
+        .collect()
+}

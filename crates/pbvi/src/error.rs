@@ -23,9 +23,10 @@ pub enum PbviError {
     )]
     NoInitialLowerBound,
 
-    /// A belief or vector that does not fit the model.
-    #[error("size mismatch: {0}")]
-    Size(String),
+    /// The absorbing form ([`crate::absorbing_form`]) is not a valid model
+    /// (a matrix or the model itself failed pomdp-model's checks).
+    #[error("the absorbing form is not a valid model: {0}")]
+    Model(#[from] pomdp_model::ModelError),
 
     /// The filter failed while collecting beliefs, or an MDP iteration
     /// (belief-filter's, which the bounds run) had invalid limits or did

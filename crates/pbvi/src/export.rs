@@ -21,6 +21,10 @@ pub const EPISODE_END: &str = "episode-end";
 
 /// `pomdp` with resets turned into moves to an absorbing zero-reward state
 /// and discount `discount` ∈ (0, 1).
+///
+/// # Errors
+/// [`PbviError::InvalidParameter`] for `discount` outside (0, 1);
+/// [`PbviError::Model`] if the extended model fails pomdp-model's checks.
 pub fn absorbing_form(pomdp: &Pomdp, discount: f64) -> Result<Pomdp, PbviError> {
     if !(discount > 0.0 && discount < 1.0) {
         return Err(PbviError::InvalidParameter {
@@ -74,9 +78,7 @@ pub fn absorbing_form(pomdp: &Pomdp, discount: f64) -> Result<Pomdp, PbviError> 
     for (a, (t, o)) in transitions.into_iter().zip(observations).enumerate() {
         builder = builder.transition(a, t).observation(a, o);
     }
-    builder
-        .build()
-        .map_err(|e| PbviError::Size(format!("the absorbing form is not a valid model: {e}")))
+    Ok(builder.build()?)
 }
 
 /// The space with [`EPISODE_END`] appended (numbered spaces stay numbered).
@@ -100,5 +102,5 @@ fn model_matrix(
     cols: usize,
     triplets: Vec<(usize, usize, f64)>,
 ) -> Result<CsrMatrix, PbviError> {
-    CsrMatrix::from_triplets(rows, cols, triplets).map_err(|e| PbviError::Size(e.to_string()))
+    Ok(CsrMatrix::from_triplets(rows, cols, triplets)?)
 }

@@ -30,6 +30,7 @@ use crate::alpha::{AlphaPolicy, AlphaVectors, Belief};
 use crate::backup::{ByState, lower_backup, successors, upper_backup};
 use crate::beliefs::{BeliefPoints, collect};
 use crate::bounds::fast_informed_q;
+use crate::episode::bellman_step;
 use crate::sawtooth::SawtoothBound;
 use crate::{BoundsParams, PbviError, ends_episode};
 
@@ -442,24 +443,10 @@ fn blind_lower_bound(pomdp: &Pomdp, params: &BoundsParams) -> Result<AlphaVector
             if gamma >= 1.0 && !always_ends(pomdp, a) {
                 return None;
             }
-            let t = pomdp.transition(a);
             let mut alpha = vec![0.0; ns];
             let mut residual = f64::INFINITY;
             for _ in 0..params.max_iterations {
-                let next: Vec<f64> = (0..ns)
-                    .map(|s| {
-                        let future = if ends_episode(pomdp, s, a) {
-                            0.0
-                        } else {
-                            let (cols, probs) = t.row(s);
-                            cols.iter()
-                                .zip(probs)
-                                .map(|(&c, &p)| p * alpha[c as usize])
-                                .sum()
-                        };
-                        pomdp.reward(s, a) + gamma * future
-                    })
-                    .collect();
+                let next = bellman_step(pomdp, a, &alpha);
                 residual = alpha
                     .iter()
                     .zip(&next)

@@ -18,7 +18,7 @@ const TIGER_VALUE: f64 = 19.37;
 
 #[test]
 fn tiger_bounds_bracket_the_optimal_value_and_the_gap_closes_below_0_01() {
-    let model = tiger(0.95);
+    let model = tiger();
     let params = PerseusParams {
         max_iterations: 2000,
         target_gap: Some(0.01),
@@ -113,7 +113,7 @@ fn hallway_bounds_stay_ordered_and_tighten() {
 
 #[test]
 fn results_are_bit_identical_with_one_and_two_threads() {
-    let model = shared_model("4x3.95.POMDP").unwrap_or_else(|| tiger(0.95));
+    let model = shared_model("4x3.95.POMDP").unwrap_or_else(tiger);
     let params = PerseusParams {
         max_iterations: 40,
         batch: 4,
@@ -208,7 +208,7 @@ fn undiscounted_episodes_end_at_a_reset() {
 #[test]
 fn bad_parameters_are_named() {
     let err = solve(
-        &tiger(0.95),
+        &tiger(),
         &PerseusParams {
             batch: 0,
             ..Default::default()
@@ -258,7 +258,7 @@ fn the_absorbing_form_values_the_episode_like_the_undiscounted_model() {
 
 #[test]
 fn extra_beliefs_join_the_set_and_bad_ones_are_refused_by_name() {
-    let model = tiger(0.95);
+    let model = tiger();
     let params = PerseusParams {
         max_iterations: 3,
         belief_steps: 0,

@@ -1,7 +1,12 @@
 //! Shared test models.
+#![allow(dead_code)] // each test binary uses a different subset
 
 use belief_filter::collect_beliefs;
-use belief_mdp::MdpGreedyExplorer;
+use belief_mdp::support::SupportKind;
+use belief_mdp::{
+    BeliefMdp, Checked, IdentityCompressor, MdpGreedyExplorer, Plan, PlanParams, solve,
+    support_averager,
+};
 use pomdp_model::{CsrMatrix, Pomdp, Space};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -44,4 +49,18 @@ pub fn training(model: &Pomdp) -> Vec<Vec<f64>> {
     (0..set.len())
         .map(|j| set.belief(j)[..1].to_vec())
         .collect()
+}
+
+/// `model` planned on a support of `kind` with `points` points, placed
+/// among the [`training`] coordinates: the plan and its parameters.
+pub fn plan(
+    model: &Pomdp,
+    mdp: &BeliefMdp<'_, Pomdp, IdentityCompressor>,
+    kind: SupportKind,
+    points: usize,
+) -> (Plan, Checked<PlanParams>) {
+    let settings = PlanParams::new(kind, points).check().unwrap();
+    let averager =
+        support_averager(&training(model), mdp.initial_coordinates(), &settings).unwrap();
+    (solve(mdp, averager, &settings).unwrap(), settings)
 }

@@ -2,33 +2,15 @@
 
 use std::path::PathBuf;
 
-use pomdp_model::{CsrMatrix, Pomdp, Space};
+use pomdp_model::Pomdp;
 
-/// Tiger (Kaelbling, Littman & Cassandra 1998): states tiger-left,
-/// tiger-right; actions listen, open-left, open-right; listening is right
-/// 85% of the time; opening resets the problem.
-pub fn tiger(discount: f64) -> Pomdp {
-    let reset =
-        CsrMatrix::from_triplets(2, 2, [(0, 0, 0.5), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 0.5)])
-            .unwrap();
-    let hear = CsrMatrix::from_triplets(
-        2,
-        2,
-        [(0, 0, 0.85), (0, 1, 0.15), (1, 0, 0.15), (1, 1, 0.85)],
-    )
-    .unwrap();
-    Pomdp::builder(Space::numbered(2), Space::numbered(3), Space::numbered(2))
-        .discount(discount)
-        .transition(0, CsrMatrix::identity(2))
-        .transition(1, reset.clone())
-        .transition(2, reset.clone())
-        .observation(0, hear)
-        .observation(1, reset.clone())
-        .observation(2, reset)
-        .rewards(vec![-1.0, -100.0, 10.0, -1.0, 10.0, -100.0])
-        .initial_belief(vec![0.5, 0.5])
-        .build()
-        .unwrap()
+/// Tiger (Kaelbling, Littman & Cassandra 1998) with γ = 0.95, from
+/// `fixtures/tiger.pomdp`: states tiger-left, tiger-right; actions listen,
+/// open-left, open-right; listening is right 85% of the time; opening resets
+/// the problem.
+pub fn tiger() -> Pomdp {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/tiger.pomdp");
+    pomdp_model::format::read_pomdp_file(path).expect("the fixture parses")
 }
 
 /// `../shared/data/pomdp/NAME` from the workspace root, or `None` with a
