@@ -2,7 +2,7 @@
 //! policy's value at b₀, and the controller's failures.
 
 use anyhow::bail;
-use belief_mdp::Evaluation;
+use belief_mdp::{ControllerFailures, Evaluation};
 use pbvi::BoundsParams;
 use pomdp_model::Pomdp;
 
@@ -132,6 +132,29 @@ impl Health {
             steps,
             non_finite,
         }
+    }
+
+    /// The health of an evaluation of a plan: the controller's `failures`
+    /// over the trials' steps, and which of the planned V(b0), the mean and
+    /// spread of the returns and the plan's `values` are not finite.
+    pub fn of_evaluation(
+        eval: &Evaluation,
+        failures: ControllerFailures,
+        value_initial: f64,
+        values: &[f64],
+    ) -> Self {
+        let steps = eval.trials.iter().map(|t| t.steps).sum();
+        Self::new(
+            failures.failures,
+            failures.fallbacks,
+            steps,
+            &[
+                ("planned V(b0)", value_initial),
+                ("mean return", eval.mean),
+                ("return standard deviation", eval.std_dev),
+            ],
+            values,
+        )
     }
 
     /// The share of steps that fell back to action 0.

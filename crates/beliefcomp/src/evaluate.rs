@@ -5,14 +5,14 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::bail;
-use belief_mdp::{BeliefMdp, EvaluationParams, absorbing_states};
+use belief_mdp::{BeliefMdp, absorbing_states};
 use epca::Compressor;
 use fvi::Averager;
 use pomdp_model::Pomdp;
 
 use crate::checks::Health;
 use crate::saved_plan::{LoadedCompressor, SavedPlan};
-use crate::solve::{ControllerChoice, evaluate_plan, finite_or_null};
+use crate::solve::{evaluate_plan, finite_or_null};
 
 /// Arguments of `beliefcomp evaluate`.
 #[derive(clap::Args, Debug)]
@@ -22,21 +22,12 @@ pub struct EvaluateArgs {
     /// The plan file written by `solve --save-plan`.
     #[arg(long)]
     pub plan: PathBuf,
-    /// Number of evaluation trials.
-    #[arg(long, default_value_t = 1000)]
-    pub trials: usize,
-    /// Steps per trial at most (default as `solve`).
-    #[arg(long)]
-    pub horizon: Option<usize>,
+    /// The evaluation trials.
+    #[command(flatten)]
+    pub trial: crate::trials::TrialArgs,
     /// Master seed of the trials (the same seed gives `solve`'s numbers).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// The online controller evaluated.
-    #[arg(long, value_enum, default_value = "lookahead")]
-    pub controller: ControllerChoice,
-    /// Make controller failures and non-finite values an error.
-    #[arg(long)]
-    pub strict: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -88,44 +79,27 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
             averager.n_points()
         );
     }
-    let horizon = args
-        .horizon
-        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
-    let params = EvaluationParams {
-        trials: args.trials,
-        horizon,
-        seed: args.seed,
-    }
-    .check()?;
+    let params = args.trial.params(model, args.seed)?;
+    let horizon = params.horizon;
     let start = Instant::now();
     let (eval, failures) = evaluate_plan(
         model,
         &mdp,
         &averager,
         &plan.values,
-        args.controller,
+        args.trial.controller,
         &params,
         crate::progress::Progress::new(args.quiet),
     )?;
     let seconds = start.elapsed().as_secs_f64();
-    let steps: usize = eval.trials.iter().map(|t| t.steps).sum();
-    let health = Health::new(
-        failures.failures,
-        failures.fallbacks,
-        steps,
-        &[
-            ("mean return", eval.mean),
-            ("return standard deviation", eval.std_dev),
-        ],
-        &plan.values,
-    );
+    let health = Health::of_evaluation(&eval, failures, plan.value_initial, &plan.values);
     if args.json {
         let out = serde_json::json!({
             "file": args.file.display().to_string(),
             "plan": args.plan.display().to_string(),
             "value_initial": finite_or_null(plan.value_initial),
             "support_points": averager.n_points(),
-            "controller": format!("{:?}", args.controller).to_lowercase(),
+            "controller": format!("{:?}", args.trial.controller).to_lowercase(),
             "mean_reward": finite_or_null(eval.mean),
             "std_reward": finite_or_null(eval.std_dev),
             "ci95_low": finite_or_null(eval.ci95.0),
@@ -148,7 +122,7 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
             averager.n_points(),
             plan.value_initial
         );
-        crate::checks::print_evaluation(&eval, horizon, seconds, args.controller, &health);
+        crate::checks::print_evaluation(&eval, horizon, seconds, args.trial.controller, &health);
     }
-    health.enforce(args.strict)
+    health.enforce(args.trial.strict)
 }

@@ -15,6 +15,7 @@ mod progress;
 mod saved_plan;
 mod solve;
 mod table;
+mod trials;
 
 use std::process::ExitCode;
 

@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use anyhow::bail;
-use belief_mdp::{EvaluationParams, evaluate};
+use belief_mdp::evaluate;
 use pbvi::{IterationRecord, PerseusParams};
 
 use crate::solve::SolveArgs;
@@ -46,7 +46,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     } else {
         model
     };
-    if args.trials == 0 || args.horizon == Some(0) {
+    if args.trial.trials == 0 || args.trial.horizon == Some(0) {
         bail!("--trials and --horizon must be at least 1");
     }
     let time_limit = match p.time_limit {
@@ -65,14 +65,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     if !args.json {
-        println!(
-            "model        {}: {} states, {} actions, {} observations, discount {}",
-            args.file.display(),
-            model.n_states(),
-            model.n_actions(),
-            model.n_observations(),
-            model.discount()
-        );
+        crate::trials::print_model(&args.file, &model);
         println!(
             "{:>6} {:>9} {:>10} {:>6} {:>12} {:>12} {:>12}",
             "iter", "time (s)", "backups", "#alpha", "LB(b0)", "UB(b0)", "gap"
@@ -102,31 +95,19 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
     if !args.json && shown != Some(last.iteration) {
         print(&last);
     }
-    let horizon = args
-        .horizon
-        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
+    let horizon = args.trial.horizon(&model);
     let start = Instant::now();
     let policy = solution.policy();
-    let bar = crate::progress::Progress::new(args.quiet).bar("evaluate", args.trials);
+    let bar = crate::progress::Progress::new(args.quiet).bar("evaluate", args.trial.trials);
     let eval = evaluate(
         &model,
         || crate::progress::TrialTicker::new(policy.clone(), &bar),
-        &EvaluationParams {
-            trials: args.trials,
-            horizon,
-            seed: args.seed,
-        }
-        .check()?,
+        &args.trial.params(&model, args.seed)?,
     )?;
     bar.finish_and_clear();
     let evaluate_seconds = start.elapsed().as_secs_f64();
     if args.json {
-        let out = serde_json::json!({
-            "file": args.file.display().to_string(),
-            "states": model.n_states(),
-            "actions": model.n_actions(),
-            "observations": model.n_observations(),
-            "discount": model.discount(),
+        let fields = serde_json::json!({
             "solver": "perseus",
             "compressor": null,
             "bases": null,
@@ -161,6 +142,7 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
             "mean_steps": eval.mean_steps,
             "seed": args.seed,
         });
+        let out = crate::trials::with_model(&args.file, &model, fields);
         println!("{out}");
     } else {
         println!(

@@ -128,13 +128,9 @@ pub struct SolveArgs {
     /// Probability of a random action while collecting beliefs.
     #[arg(long, default_value_t = 0.5)]
     pub explore: f64,
-    /// Number of evaluation trials.
-    #[arg(long, default_value_t = 1000)]
-    pub trials: usize,
-    /// Steps per trial at most (default: the first H with γ^H ≤ 1e-4 when
-    /// γ < 1, 1,000 when γ = 1).
-    #[arg(long)]
-    pub horizon: Option<usize>,
+    /// The evaluation trials.
+    #[command(flatten)]
+    pub trial: crate::trials::TrialArgs,
     /// Master seed (belief collection, compression and evaluation).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -155,13 +151,6 @@ pub struct SolveArgs {
     /// for `beliefcomp evaluate`.
     #[arg(long)]
     pub save_plan: Option<PathBuf>,
-    /// The online controller evaluated.
-    #[arg(long, value_enum, default_value = "lookahead")]
-    pub controller: ControllerChoice,
-    /// Make controller failures, fallback steps and non-finite values an
-    /// error (exit status 1) instead of a notice on stderr.
-    #[arg(long)]
-    pub strict: bool,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -352,10 +341,10 @@ fn check_bases(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> 
 /// the number of bases, is `None` while it is still to be chosen (the grid
 /// is then counted with one basis).
 fn check_settings(args: &SolveArgs, model: &Pomdp, l: Option<usize>) -> anyhow::Result<()> {
-    if args.samples == 0 || args.trials == 0 || args.points == 0 {
+    if args.samples == 0 || args.trial.trials == 0 || args.points == 0 {
         bail!("--samples, --trials and --points must be at least 1");
     }
-    if args.horizon == Some(0) {
+    if args.trial.horizon == Some(0) {
         bail!("--horizon must be at least 1");
     }
     if let Some(l) = l {
@@ -363,15 +352,8 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: Option<usize>) -> anyhow::
     }
     let l = l.unwrap_or(1);
     // Refuses a horizon whose simulation would not end in our lifetime.
-    let horizon = args
-        .horizon
-        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
-    EvaluationParams {
-        trials: args.trials,
-        horizon,
-        seed: args.seed,
-    }
-    .check()?;
+    let horizon = args.trial.horizon(model);
+    args.trial.params(model, args.seed)?;
     if args.refine > 0 {
         RefineParams::new(args.refine, horizon, args.seed).check()?;
     }
@@ -469,9 +451,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let bar = progress.bar("build", averager.n_points() * model.n_actions());
     let mut plan = solve_observed(&mdp, averager, &settings, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let horizon = args
-        .horizon
-        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
+    let horizon = args.trial.horizon(model);
     let start = Instant::now();
     let mut rounds = Vec::new();
     if args.refine > 0 && !plan.is_unbounded() {
@@ -489,12 +469,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let value_initial = plan.value_at(mdp.initial_coordinates())?;
     let values = plan.values();
     let start = Instant::now();
-    let eval_params = EvaluationParams {
-        trials: args.trials,
-        horizon,
-        seed: args.seed,
-    }
-    .check()?;
+    let eval_params = args.trial.params(model, args.seed)?;
     if let Some(path) = &args.save_plan {
         SavedPlan {
             format: saved_plan::FORMAT.into(),
@@ -514,23 +489,12 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         &mdp,
         &plan.averager,
         values,
-        args.controller,
+        args.trial.controller,
         &eval_params,
         progress,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
-    let steps: usize = eval.trials.iter().map(|t| t.steps).sum();
-    let health = Health::new(
-        failures.failures,
-        failures.fallbacks,
-        steps,
-        &[
-            ("planned V(b0)", value_initial),
-            ("mean return", eval.mean),
-            ("return standard deviation", eval.std_dev),
-        ],
-        values,
-    );
+    let health = Health::of_evaluation(&eval, failures, value_initial, values);
     let bounds = Bounds::of(model);
     let check = bounds
         .as_ref()
@@ -540,12 +504,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let collect_seconds = collected.seconds;
     if args.json {
         let bound = |f: fn(&Bounds) -> f64| bounds.as_ref().map(f);
-        let out = serde_json::json!({
-            "file": args.file.display().to_string(),
-            "states": model.n_states(),
-            "actions": model.n_actions(),
-            "observations": model.n_observations(),
-            "discount": model.discount(),
+        let fields = serde_json::json!({
             "episodic": args.episodic,
             "compressor": format!("{:?}", args.compressor).to_lowercase(),
             "bases": compressor.n_bases(),
@@ -589,7 +548,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "std_reward": finite_or_null(eval.std_dev),
             "ci95_low": finite_or_null(eval.ci95.0),
             "ci95_high": finite_or_null(eval.ci95.1),
-            "controller": format!("{:?}", args.controller).to_lowercase(),
+            "controller": format!("{:?}", args.trial.controller).to_lowercase(),
             "trials": eval.trials.len(),
             "horizon": horizon,
             "mean_steps": eval.mean_steps,
@@ -599,16 +558,10 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "non_finite": health.non_finite,
             "seed": args.seed,
         });
+        let out = crate::trials::with_model(&args.file, model, fields);
         println!("{out}");
     } else {
-        println!(
-            "model        {}: {} states, {} actions, {} observations, discount {}",
-            args.file.display(),
-            model.n_states(),
-            model.n_actions(),
-            model.n_observations(),
-            model.discount()
-        );
+        crate::trials::print_model(&args.file, model);
         println!(
             "beliefs      {} collected ({} distinct) in {} episodes ({} resets, {} absorbed, {} at the horizon), {collect_seconds:.3} s",
             beliefs.len(),
@@ -666,14 +619,20 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             ),
             None => println!("bounds       not available (the bound iterations did not converge)"),
         }
-        crate::checks::print_evaluation(&eval, horizon, evaluate_seconds, args.controller, &health);
+        crate::checks::print_evaluation(
+            &eval,
+            horizon,
+            evaluate_seconds,
+            args.trial.controller,
+            &health,
+        );
     }
     if let Some(check) = &check {
         for line in check.explanations() {
             eprintln!("{line}");
         }
     }
-    health.enforce(args.strict)
+    health.enforce(args.trial.strict)
 }
 
 /// Runs `controller` on the plan (`values` at the support points of

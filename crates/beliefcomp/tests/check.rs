@@ -1,33 +1,12 @@
 //! `beliefcomp check`: exit status, stdout and stderr.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-const TIGER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/tiger.pomdp");
-
-fn beliefcomp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn temp_file(name: &str, contents: &[u8]) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("beliefcomp-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    std::fs::write(&path, contents).unwrap();
-    path
-}
+mod common;
+use common::{TIGER, beliefcomp, scratch_file};
 
 #[test]
 fn a_valid_file_is_summarised() {
     let out = beliefcomp(&["check", TIGER]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::succeeded(&out);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("states        2 (named)"), "{text}");
     assert!(text.contains("actions       3 (named)"), "{text}");
@@ -39,12 +18,7 @@ fn a_valid_file_is_summarised() {
 #[test]
 fn json_output_has_the_counts_and_discount() {
     let out = beliefcomp(&["check", "--json", TIGER]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let v = common::json(&out);
     assert_eq!(v["states"], 2);
     assert_eq!(v["actions"], 3);
     assert_eq!(v["observations"], 2);
@@ -60,7 +34,7 @@ fn a_malformed_file_exits_1_with_file_line_column_and_what_was_expected() {
         .unwrap()
         .replace("O: listen\n0.85 0.15", "O: listen\n0.85 maybe");
     let line = text.lines().position(|l| l.contains("maybe")).unwrap() + 1;
-    let path = temp_file("malformed.pomdp", text.as_bytes());
+    let path = scratch_file("malformed.pomdp", text);
     let out = beliefcomp(&["check", path.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
     assert!(out.stdout.is_empty());
@@ -80,7 +54,7 @@ fn an_invalid_model_and_a_missing_file_exit_1() {
     let text = std::fs::read_to_string(TIGER)
         .unwrap()
         .replace("0.15 0.85", "0.15 0.80");
-    let path = temp_file("invalid.pomdp", text.as_bytes());
+    let path = scratch_file("invalid.pomdp", text);
     let out = beliefcomp(&["check", "--json", path.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8(out.stderr).unwrap();

@@ -1,27 +1,34 @@
 //! `beliefcomp compress` on hand-made CSV files, including malformed ones.
 
-use std::path::PathBuf;
-use std::process::Command;
+use std::path::{Path, PathBuf};
 
-fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("beliefcomp-compress-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+mod common;
+
+/// Runs `beliefcomp compress ARGS…`: success, stdout and stderr.
+fn compress(args: &[&str]) -> (bool, String, String) {
+    common::outcome(&common::beliefcomp(&[&["compress"], args].concat()))
 }
 
-fn run(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
-        .arg("compress")
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+/// Writes `text` to `DIR/NAME.csv` and compresses it by `method` with
+/// `bases` bases into `DIR/NAME/`, `extra` options after: success, stdout
+/// and stderr.
+fn compress_file(
+    dir: &Path,
+    name: &str,
+    text: &str,
+    method: &str,
+    bases: &str,
+    extra: &[&str],
+) -> (bool, String, String) {
+    let name = name.replace(' ', "_");
+    let input = dir.join(format!("{name}.csv"));
+    std::fs::write(&input, text).unwrap();
+    let out = dir.join(name);
+    let (input, out) = (input.to_str().unwrap(), out.to_str().unwrap());
+    let args = [
+        "--input", input, "--method", method, "--bases", bases, "--out", out,
+    ];
+    compress(&[&args[..], extra].concat())
 }
 
 /// 12 states × 10 distributions (blobs), one distribution per column.
@@ -62,12 +69,12 @@ fn parse_csv(path: &PathBuf) -> (String, Vec<Vec<String>>) {
 
 #[test]
 fn writes_the_error_table_bases_and_coordinates_for_each_method() {
-    let dir = scratch("ok");
+    let dir = common::scratch("compress-ok");
     let input = dir.join("beliefs.csv");
     std::fs::write(&input, blob_csv()).unwrap();
     for method in ["pca", "epca", "epca-normalized"] {
         let out = dir.join(method);
-        let (ok, stdout, stderr) = run(&[
+        let (ok, stdout, stderr) = compress(&[
             "--input",
             input.to_str().unwrap(),
             "--method",
@@ -114,34 +121,19 @@ fn writes_the_error_table_bases_and_coordinates_for_each_method() {
 
 #[test]
 fn reads_one_distribution_per_row() {
-    let dir = scratch("rows");
-    let input = dir.join("rows.csv");
-    std::fs::write(
-        &input,
-        "# two distributions over 3 states\n0.2,0.3,0.5\n\n1,0,0\n",
-    )
-    .unwrap();
-    let (ok, stdout, stderr) = run(&[
-        "--input",
-        input.to_str().unwrap(),
-        "--method",
-        "pca",
-        "--bases",
-        "2",
-        "--rows",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let dir = common::scratch("compress-rows");
+    let text = "# two distributions over 3 states\n0.2,0.3,0.5\n\n1,0,0\n";
+    let (ok, stdout, stderr) = compress_file(&dir, "rows", text, "pca", "2", &["--rows"]);
     assert!(ok, "{stderr}");
     assert!(stdout.contains("2 distributions over 3 states"), "{stdout}");
-    let (_, coords) = parse_csv(&dir.join("coordinates.csv"));
+    let (_, coords) = parse_csv(&dir.join("rows").join("coordinates.csv"));
     assert_eq!(coords.len(), 2);
 }
 
 #[test]
 fn a_header_row_and_a_label_column_are_recognised_and_skipped() {
     // The reproductions' beliefs.csv: `state,b0,...` header, state names.
-    let dir = scratch("labelled");
+    let dir = common::scratch("compress-labelled");
     let plain = blob_csv();
     let labelled: String = std::iter::once(
         std::iter::once("state".to_string())
@@ -158,25 +150,10 @@ fn a_header_row_and_a_label_column_are_recognised_and_skipped() {
     .collect::<Vec<_>>()
     .join("\n");
     let compress = |name: &str, text: &str| {
-        let input = dir.join(format!("{name}.csv"));
-        std::fs::write(&input, text).unwrap();
-        let out = dir.join(name);
-        let (ok, stdout, stderr) = run(&[
-            "--input",
-            input.to_str().unwrap(),
-            "--method",
-            "pca",
-            "--bases",
-            "2",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let (ok, stdout, stderr) = compress_file(&dir, name, text, "pca", "2", &[]);
         assert!(ok, "{name}: {stderr}");
-        (
-            stdout,
-            stderr,
-            std::fs::read_to_string(out.join("errors.csv")).unwrap(),
-        )
+        let errors = std::fs::read_to_string(dir.join(name).join("errors.csv")).unwrap();
+        (stdout, stderr, errors)
     };
     let (_, quiet, expected) = compress("plain", &plain);
     assert!(
@@ -213,19 +190,9 @@ fn a_header_row_and_a_label_column_are_recognised_and_skipped() {
 #[test]
 fn a_utf8_byte_order_mark_is_skipped() {
     // Issue 16: a spreadsheet's BOM before the first number was refused.
-    let dir = scratch("bom");
-    let input = dir.join("bom.csv");
-    std::fs::write(&input, "\u{feff}0.5,0.25\n0.5,0.75\n").unwrap();
-    let (ok, stdout, stderr) = run(&[
-        "--input",
-        input.to_str().unwrap(),
-        "--method",
-        "pca",
-        "--bases",
-        "1",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let dir = common::scratch("compress-bom");
+    let text = "\u{feff}0.5,0.25\n0.5,0.75\n";
+    let (ok, stdout, stderr) = compress_file(&dir, "bom", text, "pca", "1", &[]);
     assert!(ok, "{stderr}");
     assert!(stdout.contains("2 distributions over 2 states"), "{stdout}");
     assert!(!stderr.contains("header"), "{stderr}");
@@ -233,7 +200,7 @@ fn a_utf8_byte_order_mark_is_skipped() {
 
 #[test]
 fn malformed_csv_is_a_clear_error_with_its_line() {
-    let dir = scratch("bad");
+    let dir = common::scratch("compress-bad");
     let cases = [
         (
             "ragged",
@@ -300,27 +267,13 @@ fn malformed_csv_is_a_clear_error_with_its_line() {
         ),
     ];
     for (name, text, rows, expected) in cases {
-        let input = dir.join(format!("{}.csv", name.replace(' ', "_")));
-        std::fs::write(&input, text).unwrap();
-        let mut args = vec![
-            "--input",
-            input.to_str().unwrap(),
-            "--method",
-            "epca",
-            "--bases",
-            "1",
-            "--out",
-            dir.to_str().unwrap(),
-        ];
-        if rows {
-            args.push("--rows");
-        }
-        let (ok, _, stderr) = run(&args);
+        let extra: &[&str] = if rows { &["--rows"] } else { &[] };
+        let (ok, _, stderr) = compress_file(&dir, name, text, "epca", "1", extra);
         assert!(!ok, "{name} should fail");
         assert!(stderr.contains(expected), "{name}: {stderr}");
         assert!(!stderr.contains("panicked"), "{name}: {stderr}");
     }
-    let (ok, _, stderr) = run(&[
+    let (ok, _, stderr) = compress(&[
         "--input",
         "/nonexistent/x.csv",
         "--method",
@@ -329,18 +282,7 @@ fn malformed_csv_is_a_clear_error_with_its_line() {
         "1",
     ]);
     assert!(!ok && stderr.contains("cannot read"), "{stderr}");
-    let input = dir.join("ok.csv");
-    std::fs::write(&input, "0.5,0.5\n0.5,0.5\n").unwrap();
-    let (ok, _, stderr) = run(&[
-        "--input",
-        input.to_str().unwrap(),
-        "--method",
-        "pca",
-        "--bases",
-        "5",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let (ok, _, stderr) = compress_file(&dir, "ok", "0.5,0.5\n0.5,0.5\n", "pca", "5", &[]);
     assert!(
         !ok && stderr.contains("5 bases requested but pca allows at most 2"),
         "{stderr}"

@@ -3,46 +3,35 @@
 //! states. Each gives a result with finite numbers or a clear error; never
 //! NaN, a panic or a hang.
 
-use std::path::PathBuf;
-use std::process::Command;
+use std::path::Path;
 use std::time::{Duration, Instant};
 
-fn model(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("beliefcomp-degenerate-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
+mod common;
+use common::scratch_file;
 
 /// Runs `solve` with small settings; returns (success, stdout, stderr).
-fn solve(file: &PathBuf, extra: &[&str]) -> (bool, String, String) {
+fn solve(file: &Path, extra: &[&str]) -> (bool, String, String) {
     let start = Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
-        .arg("solve")
-        .arg(file)
-        .args([
-            "--samples",
-            "50",
-            "--trials",
-            "20",
-            "--points",
-            "50",
-            "--json",
-        ])
-        .args(extra)
-        .output()
-        .unwrap();
+    let file_arg = file.to_str().unwrap();
+    let small = [
+        "solve",
+        file_arg,
+        "--samples",
+        "50",
+        "--trials",
+        "20",
+        "--points",
+        "50",
+        "--json",
+    ];
+    let out = common::beliefcomp(&[&small[..], extra].concat());
     assert!(
         start.elapsed() < Duration::from_secs(60),
         "{file:?} {extra:?} hung"
     );
-    let (o, e) = (
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    );
+    let (ok, o, e) = common::outcome(&out);
     assert!(!e.contains("panicked"), "{e}");
-    (out.status.success(), o, e)
+    (ok, o, e)
 }
 
 /// A success prints finite numbers only; a failure says why in a sentence.
@@ -74,7 +63,7 @@ const ONE_ACTION_ZERO_REWARD_UNDISCOUNTED: &str = "discount: 1\nvalues: reward\n
 
 #[test]
 fn one_state_is_a_clear_error_for_every_compressor() {
-    let file = model("one-state.pomdp", ONE_STATE);
+    let file = scratch_file("one-state.pomdp", ONE_STATE);
     for compressor in ["none", "epca", "pca"] {
         let (ok, _, err) = solve(&file, &["--compressor", compressor]);
         assert!(!ok, "{compressor}");
@@ -90,7 +79,7 @@ fn one_action_zero_rewards_and_discount_1_without_terminals_give_a_result() {
     // No reset, no terminal state, γ = 1: every value is 0 (all rewards
     // zero), so value iteration converges at once; the evaluation runs to
     // the horizon with return 0.
-    let file = model("cycle.pomdp", ONE_ACTION_ZERO_REWARD_UNDISCOUNTED);
+    let file = scratch_file("cycle.pomdp", ONE_ACTION_ZERO_REWARD_UNDISCOUNTED);
     for compressor in ["none", "epca", "pca"] {
         let run = solve(&file, &["--compressor", compressor, "--horizon", "50"]);
         result_or_clear_error(compressor, run.clone());
@@ -109,7 +98,7 @@ fn one_action_zero_rewards_and_discount_1_without_terminals_give_a_result() {
 fn discount_1_with_a_reward_cycle_is_reported_unbounded_not_looped() {
     // The same cycle paying +1 a step: values grow without bound.
     let text = format!("{ONE_ACTION_ZERO_REWARD_UNDISCOUNTED}R: 0 : * : * : * 1\n");
-    let file = model("paying-cycle.pomdp", &text);
+    let file = scratch_file("paying-cycle.pomdp", &text);
     let (ok, _, err) = solve(&file, &["--compressor", "none", "--horizon", "50"]);
     assert!(!ok);
     assert!(
@@ -121,17 +110,13 @@ fn discount_1_with_a_reward_cycle_is_reported_unbounded_not_looped() {
 
 #[test]
 fn tiger_with_all_rewards_zero_gives_zero() {
-    let tiger = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/tiger.pomdp"
-    ))
-    .unwrap();
+    let tiger = std::fs::read_to_string(common::TIGER).unwrap();
     let zero: String = tiger
         .lines()
         .filter(|l| !l.starts_with("R:"))
         .map(|l| format!("{l}\n"))
         .collect();
-    let file = model("zero-tiger.pomdp", &zero);
+    let file = scratch_file("zero-tiger.pomdp", &zero);
     for compressor in ["none", "epca"] {
         let run = solve(&file, &["--compressor", compressor]);
         assert!(run.0, "{compressor}: {}", run.2);

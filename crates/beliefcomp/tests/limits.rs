@@ -3,20 +3,18 @@
 //! with a message naming the option.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 use std::time::{Duration, Instant};
 
-const TIGER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/tiger.pomdp");
+mod common;
+use common::TIGER;
 
 /// Runs beliefcomp and checks that it took under 20 s (a hang fails
 /// instead of blocking the suite for ever only in the sense that the
 /// assertion reports it; every case here used to run for hours).
 fn beliefcomp(args: &[&str]) -> (Output, Duration) {
     let start = Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
+    let out = common::beliefcomp(args);
     (out, start.elapsed())
 }
 
@@ -31,15 +29,8 @@ fn refused(args: &[&str], expected: &str) {
 
 /// A 150-byte file declaring 10⁸ states.
 fn huge_declared() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("beliefcomp-limits-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("huge.pomdp");
-    std::fs::write(
-        &path,
-        "discount: 0.95\nvalues: reward\nstates: 100000000\nactions: 2\nobservations: 2\n",
-    )
-    .unwrap();
-    path
+    let header = "discount: 0.95\nvalues: reward\nstates: 100000000\nactions: 2\nobservations: 2\n";
+    common::scratch_file("huge.pomdp", header)
 }
 
 #[test]
@@ -77,47 +68,17 @@ fn the_readers_apply_max_memory() {
         "read with --max-memory-gb 0.0000001",
     );
     let (out, _) = beliefcomp(&["check", TIGER, "--max-memory-gb", "0.01"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::succeeded(&out);
 }
 
 #[test]
 fn solve_options_that_used_to_hang_are_refused() {
     let max = usize::MAX.to_string();
     // The grid's per-axis loop wrapped, and points + 1 skipped the estimate.
-    refused(
-        &[
-            "solve",
-            TIGER,
-            "--compressor",
-            "none",
-            "--support",
-            "grid",
-            "--points",
-            &max,
-        ],
-        "too large",
-    );
-    refused(
-        &["solve", TIGER, "--compressor", "none", "--points", &max],
-        "too large",
-    );
-    refused(
-        &[
-            "solve",
-            TIGER,
-            "--compressor",
-            "none",
-            "--support",
-            "both",
-            "--points",
-            &max,
-        ],
-        "too large",
-    );
+    for support in ["grid", "training", "both"] {
+        let args = ["solve", TIGER, "--compressor", "none", "--support", support];
+        refused(&[&args[..], &["--points", &max]].concat(), "too large");
+    }
     // A horizon no simulation can finish.
     refused(
         &["solve", TIGER, "--compressor", "none", "--horizon", &max],

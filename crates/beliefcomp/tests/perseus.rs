@@ -1,15 +1,7 @@
 //! `beliefcomp solve --solver perseus` and `convert --absorbing-discount`.
 
-use std::process::{Command, Output};
-
-const TIGER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/tiger.pomdp");
-
-fn beliefcomp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+mod common;
+use common::{TIGER, beliefcomp};
 
 #[test]
 fn perseus_brackets_tiger_and_prints_its_bounds_as_json() {
@@ -26,12 +18,7 @@ fn perseus_brackets_tiger_and_prints_its_bounds_as_json() {
         "50",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let json = common::json(&out);
     let (lb, ub) = (
         json["lower_bound"].as_f64().unwrap(),
         json["upper_bound"].as_f64().unwrap(),
@@ -54,12 +41,7 @@ fn perseus_prints_an_anytime_table() {
         "--trials",
         "10",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = common::succeeded(&out);
     assert!(text.contains("#alpha") && text.contains("UB(b0)"), "{text}");
     // Rows for iterations 0, 1, 2, 4 and 8.
     let rows = text
@@ -95,11 +77,7 @@ fn the_absorbing_form_adds_an_episode_end_state() {
         "--absorbing-discount",
         "0.99",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::succeeded(&out);
     let model = pomdp_model::load(&path).unwrap();
     assert_eq!(
         (model.n_states(), model.n_observations(), model.discount()),

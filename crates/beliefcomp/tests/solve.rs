@@ -1,19 +1,19 @@
 //! End-to-end tests of `beliefcomp solve` on the Tiger fixture.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn tiger() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/tiger.pomdp")
+mod common;
+use common::TIGER;
+
+/// Runs `beliefcomp solve TIGER ARGS…`.
+fn solve(args: &[&str]) -> Output {
+    common::beliefcomp(&[&["solve", TIGER], args].concat())
 }
 
-fn solve(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
-        .arg("solve")
-        .arg(tiger())
-        .args(args)
-        .output()
-        .expect("the beliefcomp binary runs")
+/// Runs `solve` and checks that it fails saying `expected`.
+fn refused(args: &[&str], expected: &str) {
+    let err = common::failed(&solve(args));
+    assert!(err.contains(expected), "{args:?}: {err}");
 }
 
 #[test]
@@ -27,12 +27,7 @@ fn tiger_without_compression_reaches_the_optimal_value() {
         "200",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let json = common::json(&out);
     let number = |key: &str| {
         json[key]
             .as_f64()
@@ -55,12 +50,7 @@ fn tiger_without_compression_reaches_the_optimal_value() {
 #[test]
 fn the_text_report_names_the_value_and_the_interval() {
     let out = solve(&["--compressor", "none", "--points", "150", "--trials", "200"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = common::succeeded(&out);
     let line = text
         .lines()
         .find(|l| l.starts_with("value"))
@@ -72,27 +62,27 @@ fn the_text_report_names_the_value_and_the_interval() {
 
 #[test]
 fn settings_too_large_are_refused_before_allocating() {
-    let out = solve(&["--compressor", "none", "--points", "2000000000"]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("too large"), "{err}");
+    refused(
+        &["--compressor", "none", "--points", "2000000000"],
+        "too large",
+    );
 }
 
 #[test]
 fn a_grid_needs_two_points_per_axis() {
-    let out = solve(&[
-        "--compressor",
-        "pca",
-        "--bases",
-        "1",
-        "--support",
-        "grid",
-        "--points",
-        "1",
-    ]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("cannot make a grid"), "{err}");
+    refused(
+        &[
+            "--compressor",
+            "pca",
+            "--bases",
+            "1",
+            "--support",
+            "grid",
+            "--points",
+            "1",
+        ],
+        "cannot make a grid",
+    );
 }
 
 #[test]
@@ -110,12 +100,7 @@ fn refinement_adds_support_points_and_reports_each_round() {
         "100",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let json = common::json(&out);
     let rounds = json["refine_rounds"].as_array().expect("refine_rounds");
     assert!(!rounds.is_empty());
     let added: u64 = rounds.iter().map(|r| r["added"].as_u64().unwrap()).sum();
@@ -126,17 +111,9 @@ fn refinement_adds_support_points_and_reports_each_round() {
 
 #[test]
 fn too_many_bases_are_refused_and_the_bounds_are_reported() {
-    let out = solve(&["--bases", "2"]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("at most 1 bases"), "{err}");
+    refused(&["--bases", "2"], "at most 1 bases");
     let out = solve(&["--trials", "100", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let json = common::json(&out);
     let (v0, fib, mdp) = (
         json["value_initial"].as_f64().unwrap(),
         json["fib_bound"].as_f64().unwrap(),
@@ -150,8 +127,7 @@ fn too_many_bases_are_refused_and_the_bounds_are_reported() {
 
 #[test]
 fn a_saved_plan_evaluates_to_the_same_numbers() {
-    let dir = std::env::temp_dir().join(format!("beliefcomp-plan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch("plan");
     for (compressor, support) in [("epca", "training"), ("pca", "grid"), ("none", "training")] {
         let plan = dir.join(format!("{compressor}.json"));
         let out = solve(&[
@@ -167,30 +143,12 @@ fn a_saved_plan_evaluates_to_the_same_numbers() {
             "--save-plan",
             plan.to_str().unwrap(),
         ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let solved: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
-            .arg("evaluate")
-            .arg(tiger())
-            .args([
-                "--plan",
-                plan.to_str().unwrap(),
-                "--trials",
-                "100",
-                "--json",
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let again: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let solved = common::json(&out);
+        let plan = plan.to_str().unwrap();
+        let out = common::beliefcomp(&[
+            "evaluate", TIGER, "--plan", plan, "--trials", "100", "--json",
+        ]);
+        let again = common::json(&out);
         for key in [
             "mean_reward",
             "std_reward",
@@ -202,13 +160,7 @@ fn a_saved_plan_evaluates_to_the_same_numbers() {
         }
         assert_eq!(solved["support_points"], again["support_points"]);
     }
-    let out = Command::new(env!("CARGO_BIN_EXE_beliefcomp"))
-        .arg("evaluate")
-        .arg(tiger())
-        .args(["--plan", tiger().to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not a beliefcomp plan"));
+    let out = common::beliefcomp(&["evaluate", TIGER, "--plan", TIGER]);
+    assert!(common::failed(&out).contains("not a beliefcomp plan"));
     std::fs::remove_dir_all(&dir).ok();
 }
