@@ -115,3 +115,52 @@ fn failure_counts_are_shared_by_clones() {
     assert_eq!(f.failures, 1 + actions);
     assert_eq!(f.fallbacks, 1);
 }
+
+#[test]
+fn the_memo_shared_by_clones_changes_no_result_and_counts_every_failure() {
+    // Tiger's beliefs recur across trials, so the shared prototype answers
+    // most steps from its memo; a fresh controller per trial has none to
+    // share. Both must give the same trials bit for bit.
+    let model = tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    let settings = PlanParams::new(SupportKind::Grid, 50).check().unwrap();
+    let averager =
+        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
+    let plan = solve(&mdp, averager, &settings).unwrap();
+    let v = plan.values();
+    let params = EvaluationParams {
+        trials: 300,
+        horizon: 30,
+        seed: 3,
+    }
+    .check()
+    .unwrap();
+    let paper = CompressedModelController::new(&mdp, &plan.averager, v).unwrap();
+    let fresh = || CompressedModelController::new(&mdp, &plan.averager, v).unwrap();
+    assert_eq!(
+        evaluate(&model, || paper.clone(), &params).unwrap(),
+        evaluate(&model, fresh, &params).unwrap()
+    );
+    let lookahead = CompressedController::new(&mdp, &plan.averager, v).unwrap();
+    let fresh = || CompressedController::new(&mdp, &plan.averager, v).unwrap();
+    assert_eq!(
+        evaluate(&model, || lookahead.clone(), &params).unwrap(),
+        evaluate(&model, fresh, &params).unwrap()
+    );
+
+    // A step answered from the memo counts its failures again.
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let prototype = CompressedController::new(&mdp, &plan.averager, v).unwrap();
+    for _ in 0..2 {
+        let mut clone = prototype.clone();
+        assert_eq!(clone.act(&(), &[0.2, 0.3, 0.5], &mut rng), 0);
+    }
+    assert_eq!(
+        prototype.failures(),
+        ControllerFailures {
+            failures: 2 * 4,
+            fallbacks: 2
+        }
+    );
+}
