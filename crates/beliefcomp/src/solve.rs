@@ -133,13 +133,9 @@ pub struct SolveArgs {
     /// Probability of a random action while collecting beliefs.
     #[arg(long, default_value_t = 0.5)]
     pub explore: f64,
-    /// Number of evaluation trials.
-    #[arg(long, default_value_t = 1000)]
-    pub trials: usize,
-    /// Steps per trial at most (default: the first H with γ^H ≤ 1e-4 when
-    /// γ < 1, 1,000 when γ = 1).
-    #[arg(long)]
-    pub horizon: Option<usize>,
+    /// The evaluation trials.
+    #[command(flatten)]
+    pub trial: crate::trials::TrialArgs,
     /// Master seed (belief collection, compression and evaluation).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -160,13 +156,12 @@ pub struct SolveArgs {
     /// for `beliefcomp evaluate`.
     #[arg(long)]
     pub save_plan: Option<PathBuf>,
-    /// The online controller evaluated.
-    #[arg(long, value_enum, default_value = "lookahead")]
-    pub controller: ControllerChoice,
-    /// Make controller failures, fallback steps and non-finite values an
-    /// error (exit status 1) instead of a notice on stderr.
+    /// The lookahead controller caps each posterior's value by the fast
+    /// informed bound there, min(V(b'), FIB(b')) (with `--metric belief` or
+    /// `kl`): an upper bound on V* is nearer to V*(b') than a support value
+    /// above it.
     #[arg(long)]
-    pub strict: bool,
+    pub cap: bool,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -360,10 +355,10 @@ fn check_bases(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> 
 /// the number of bases, is `None` while it is still to be chosen (the grid
 /// is then counted with one basis).
 fn check_settings(args: &SolveArgs, model: &Pomdp, l: Option<usize>) -> anyhow::Result<()> {
-    if args.samples == 0 || args.trials == 0 || args.points == 0 {
+    if args.samples == 0 || args.trial.trials == 0 || args.points == 0 {
         bail!("--samples, --trials and --points must be at least 1");
     }
-    if args.horizon == Some(0) {
+    if args.trial.horizon == Some(0) {
         bail!("--horizon must be at least 1");
     }
     if let Some(l) = l {
@@ -371,15 +366,8 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: Option<usize>) -> anyhow::
     }
     let l = l.unwrap_or(1);
     // Refuses a horizon whose simulation would not end in our lifetime.
-    let horizon = args
-        .horizon
-        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
-    EvaluationParams {
-        trials: args.trials,
-        horizon,
-        seed: args.seed,
-    }
-    .check()?;
+    let horizon = args.trial.horizon(model);
+    args.trial.params(model, args.seed)?;
     if args.refine > 0 {
         RefineParams::new(args.refine, horizon, args.seed).check()?;
     }
@@ -486,9 +474,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let bar = progress.bar("build", averager.n_points() * model.n_actions());
     let mut plan = solve_observed(&mdp, averager, &settings, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let horizon = args
-        .horizon
-        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
+    let horizon = args.trial.horizon(model);
     let start = Instant::now();
     let mut rounds = Vec::new();
     if args.refine > 0 && !plan.is_unbounded() {
@@ -506,12 +492,9 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let value_initial = plan.value_at(mdp.initial_coordinates())?;
     let values = plan.values();
     let start = Instant::now();
-    let eval_params = EvaluationParams {
-        trials: args.trials,
-        horizon,
-        seed: args.seed,
-    }
-    .check()?;
+    let eval_params = args.trial.params(model, args.seed)?;
+    let bounds = Bounds::of(model);
+    let cap = cap_bound(args.cap, bounds.as_ref())?;
     if let Some(path) = &args.save_plan {
         SavedPlan {
             format: saved_plan::FORMAT.into(),
@@ -523,6 +506,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             averager: SavedAverager::of(&plan.averager),
             values: values.to_vec(),
             value_initial,
+            cap: args.cap,
         }
         .save(path)?;
     }
@@ -531,27 +515,16 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         &mdp,
         &plan.averager,
         values,
-        args.controller,
+        args.trial.controller,
+        cap,
         &eval_params,
         progress,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
-    let steps: usize = eval.trials.iter().map(|t| t.steps).sum();
-    let health = Health::new(
-        failures.failures,
-        failures.fallbacks,
-        steps,
-        &[
-            ("planned V(b0)", value_initial),
-            ("mean return", eval.mean),
-            ("return standard deviation", eval.std_dev),
-        ],
-        values,
-    );
-    let bounds = Bounds::of(model);
+    let health = Health::of_evaluation(&eval, failures, value_initial, values);
     let check = bounds
         .as_ref()
-        .map(|b| ValueCheck::new(value_initial, eval.ci95, b));
+        .map(|b| ValueCheck::new(value_initial, eval.ci95, b.fib));
     let agreement = PlanAgreement {
         planned: value_initial,
         ci95: eval.ci95,
@@ -561,12 +534,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let collect_seconds = collected.seconds;
     if args.json {
         let bound = |f: fn(&Bounds) -> f64| bounds.as_ref().map(f);
-        let out = serde_json::json!({
-            "file": args.file.display().to_string(),
-            "states": model.n_states(),
-            "actions": model.n_actions(),
-            "observations": model.n_observations(),
-            "discount": model.discount(),
+        let fields = serde_json::json!({
             "episodic": args.episodic,
             "compressor": format!("{:?}", args.compressor).to_lowercase(),
             "bases": compressor.n_bases(),
@@ -612,7 +580,8 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "std_reward": finite_or_null(eval.std_dev),
             "ci95_low": finite_or_null(eval.ci95.0),
             "ci95_high": finite_or_null(eval.ci95.1),
-            "controller": format!("{:?}", args.controller).to_lowercase(),
+            "controller": format!("{:?}", args.trial.controller).to_lowercase(),
+            "cap": args.cap,
             "trials": eval.trials.len(),
             "horizon": horizon,
             "mean_steps": eval.mean_steps,
@@ -622,16 +591,10 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "non_finite": health.non_finite,
             "seed": args.seed,
         });
+        let out = crate::trials::with_model(&args.file, model, fields);
         println!("{out}");
     } else {
-        println!(
-            "model        {}: {} states, {} actions, {} observations, discount {}",
-            args.file.display(),
-            model.n_states(),
-            model.n_actions(),
-            model.n_observations(),
-            model.discount()
-        );
+        crate::trials::print_model(&args.file, model);
         println!(
             "beliefs      {} collected ({} distinct) in {} episodes ({} resets, {} absorbed, {} at the horizon), {collect_seconds:.3} s",
             beliefs.len(),
@@ -689,7 +652,13 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             ),
             None => println!("bounds       not available (the bound iterations did not converge)"),
         }
-        crate::checks::print_evaluation(&eval, horizon, evaluate_seconds, args.controller, &health);
+        crate::checks::print_evaluation(
+            &eval,
+            horizon,
+            evaluate_seconds,
+            args.trial.controller,
+            &health,
+        );
     }
     if let Some(check) = &check {
         for line in check.explanations() {
@@ -699,25 +668,50 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     if let Some(line) = agreement.explanation() {
         eprintln!("{line}");
     }
-    health.enforce(args.strict)
+    health.enforce(args.trial.strict)
+}
+
+/// The fast informed bound's Q when `cap` asks for it (`--cap`).
+///
+/// # Errors
+/// `--cap` when the bounds are not available.
+pub fn cap_bound(cap: bool, bounds: Option<&Bounds>) -> anyhow::Result<Option<&pbvi::QFunction>> {
+    match (cap, bounds) {
+        (false, _) => Ok(None),
+        (true, Some(b)) => Ok(Some(&b.fib_q)),
+        (true, None) => bail!("--cap needs the fast informed bound, which did not converge"),
+    }
 }
 
 /// Runs `controller` on the plan (`values` at the support points of
 /// `averager`) over the seeded trials, with a progress bar; returns the
-/// evaluation and the controller's failure counts.
+/// evaluation and the controller's failure counts. `cap`: the upper bound
+/// the belief-metric lookahead caps posterior values with (`--cap`).
 pub fn evaluate_plan<C: Compressor>(
     model: &Pomdp,
     mdp: &BeliefMdp<'_, Pomdp, C>,
     averager: &SupportAverager,
     values: &[f64],
     controller: ControllerChoice,
+    cap: Option<&pbvi::QFunction>,
     params: &Checked<EvaluationParams>,
     progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
+    if cap.is_some()
+        && !matches!(
+            (controller, averager),
+            (ControllerChoice::Lookahead, SupportAverager::Belief(_))
+        )
+    {
+        bail!("--cap needs the lookahead controller and --metric belief or kl");
+    }
     let bar = progress.bar("evaluate", params.trials);
     let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
-            let prototype = BeliefLookahead::new(mdp, knn, values)?;
+            let mut prototype = BeliefLookahead::new(mdp, knn, values)?;
+            if let Some(q) = cap {
+                prototype = prototype.with_upper_bound(q.clone())?;
+            }
             let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())
         }

@@ -92,7 +92,8 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
          `at_goal` ends the episode for Perseus as it ends a trial, so its bounds and the \
          achieved rewards measure the same return; with γ < 1 (this run: γ = {}) the bounds \
          are discounted values that also count the episodes after `at_goal` resets, while a \
-         trial ends there, so they bound a different return than the rewards. Planning took {:.0} s, its trials {:.0} s.",
+         trial ends there, so they bound a different return than the rewards (its planning and \
+         trial seconds: `timings.csv`).",
         b.note.as_deref().unwrap_or(""),
         s.max_iterations,
         s.time_limit,
@@ -103,8 +104,6 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
             ""
         },
         m.model.pomdp().discount(),
-        b.seconds.map_or(0.0, |s| s.0),
-        b.seconds.map_or(0.0, |s| s.1),
     );
     if let (Some(e), Some(lb), Some(ub)) = (m.find("epca"), b.planned_value, b.upper_bound) {
         let _ = writeln!(
@@ -142,33 +141,23 @@ pub fn coverage_and_cost<S: Scenario>(w: &mut String, m: &Measured<S>) {
         mass.iter().copied().fold(0.0, f64::max)
     );
     for e in m.policy.iter().filter(|e| e.bases.is_some()) {
-        if let Some((plan, trials)) = e.seconds {
-            let steps: usize = e.trials.iter().map(|t| t.motions() + 1).sum();
-            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-            let _ = writeln!(
-                w,
-                "\n`{}`: planning {plan:.1} s; its {} trials {trials:.1} s wall-clock, {steps} \
-                 steps in parallel on {cores} cores: {:.3} core-seconds per step (an upper \
-                 bound on a shared machine).",
-                e.controller,
-                e.trials.len(),
-                trials * cores as f64 / steps.max(1) as f64,
-            );
-        }
+        let steps: usize = e.trials.iter().map(|t| t.motions() + 1).sum();
+        let _ = writeln!(
+            w,
+            "\n`{}`: {} trials, {steps} controller steps in all (divide its trial seconds in \
+             `timings.csv` by this for the cost of a step).",
+            e.controller,
+            e.trials.len(),
+        );
     }
 }
 
-/// The stage times.
-pub fn run_time<S: Scenario>(w: &mut String, m: &Measured<S>) {
+/// Where the stage times are: `timings.csv`, not the report, so that two
+/// runs with one seed write the same report (issue 16).
+pub fn run_time<S: Scenario>(w: &mut String, _m: &Measured<S>) {
     let _ = writeln!(
         w,
-        "\n## Run time\n\n| stage | seconds | resumed |\n|---|---|---|"
+        "\nWall-clock seconds per stage are in `timings.csv`, not here, so that two runs \
+         with one seed write the same report."
     );
-    for (stage, secs, resumed) in &m.timings {
-        let _ = writeln!(
-            w,
-            "| {stage} | {secs:.1} | {} |",
-            if *resumed { "yes" } else { "" }
-        );
-    }
 }
