@@ -115,10 +115,7 @@ fn the_memo_shared_by_clones_changes_no_result_and_counts_every_failure() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanParams::new(SupportKind::Grid, 50).check().unwrap();
-    let averager =
-        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let plan = solve(&mdp, averager, &settings).unwrap();
+    let (plan, _) = common::plan(&model, &mdp, SupportKind::Grid, 50);
     let v = plan.values();
     let params = EvaluationParams {
         trials: 300,
