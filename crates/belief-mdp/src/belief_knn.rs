@@ -6,6 +6,7 @@ use std::fmt;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use belief_filter::mdp::QFunction;
 use belief_filter::{Controller, GenerativeModel};
 use epca::Compressor;
 use fvi::Averager;
@@ -17,6 +18,26 @@ use crate::{BeliefMdp, BeliefMdpError, ControllerFailures};
 /// ([`BeliefKnn::weights`]): an E-PCA reconstruction is positive everywhere,
 /// mostly with masses far below any that matter.
 const QUERY_FLOOR: f64 = 1e-12;
+
+/// Support masses below this count as this in [`BeliefDistance::CrossEntropy`]
+/// (log 10⁻³⁰⁰ ≈ −691: a support belief that misses a state of the query
+/// is far from it, yet finitely so).
+const LOG_FLOOR: f64 = 1e-300;
+
+/// How [`BeliefKnn`] measures a query belief b against a support belief r_i.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BeliefDistance {
+    /// The Euclidean distance ‖b − r_i‖₂.
+    #[default]
+    Euclidean,
+    /// The cross-entropy −Σ_s b(s) log r_i(s), i.e. KL(b ‖ r_i) up to b's own
+    /// entropy (the loss of the normalised E-PCA fit, footnote 5). It is
+    /// asymmetric: a support belief more certain than b (little mass where b
+    /// has some) is far, one less certain is near, so a posterior takes the
+    /// value of a support belief that covers it rather than of a more
+    /// certain one (whose value, V being convex, tends to be higher).
+    CrossEntropy,
+}
 
 type Reconstruct = dyn Fn(&[f64]) -> Result<Vec<f64>, BeliefMdpError> + Send + Sync;
 
@@ -45,6 +66,9 @@ pub struct BeliefKnn {
     points: Vec<Vec<f64>>,
     beliefs: Vec<Vec<f64>>,
     norms: Vec<f64>,
+    /// log max(r_i(s), [`LOG_FLOOR`]), for [`BeliefDistance::CrossEntropy`] only.
+    logs: Vec<Vec<f64>>,
+    distance: BeliefDistance,
     k: usize,
     reconstruct: Arc<Reconstruct>,
 }
@@ -55,13 +79,17 @@ impl fmt::Debug for BeliefKnn {
             .field("dim", &self.dim)
             .field("n_points", &self.points.len())
             .field("k", &self.k)
+            .field("distance", &self.distance)
             .finish()
     }
 }
 
 impl PartialEq for BeliefKnn {
     fn eq(&self, other: &Self) -> bool {
-        self.k == other.k && self.points == other.points && self.beliefs == other.beliefs
+        self.k == other.k
+            && self.distance == other.distance
+            && self.points == other.points
+            && self.beliefs == other.beliefs
     }
 }
 
@@ -85,7 +113,29 @@ impl BeliefKnn {
     /// # Errors
     /// As [`BeliefKnn::new`].
     pub fn with_points(&self, points: Vec<Vec<f64>>, k: usize) -> Result<Self, BeliefMdpError> {
-        Self::over(self.dim, points, k, Arc::clone(&self.reconstruct))
+        Ok(
+            Self::over(self.dim, points, k, Arc::clone(&self.reconstruct))?
+                .with_distance(self.distance),
+        )
+    }
+
+    /// The same averager measuring with `distance` (default Euclidean).
+    pub fn with_distance(mut self, distance: BeliefDistance) -> Self {
+        self.logs = match distance {
+            BeliefDistance::Euclidean => Vec::new(),
+            BeliefDistance::CrossEntropy => self
+                .beliefs
+                .iter()
+                .map(|b| b.iter().map(|&p| p.max(LOG_FLOOR).ln()).collect())
+                .collect(),
+        };
+        self.distance = distance;
+        self
+    }
+
+    /// How distances are measured.
+    pub fn distance(&self) -> BeliefDistance {
+        self.distance
     }
 
     fn over(
@@ -120,6 +170,8 @@ impl BeliefKnn {
             points,
             beliefs,
             norms,
+            logs: Vec::new(),
+            distance: BeliefDistance::Euclidean,
             k,
             reconstruct,
         })
@@ -158,7 +210,6 @@ impl BeliefKnn {
 
     /// The k nearest support points to `belief`, nearest first.
     fn nearest(&self, belief: &[f64]) -> Vec<usize> {
-        let own = dot(belief, belief);
         // Posteriors are sparse: the dot products run over their non-zeros only.
         let support: Vec<(usize, f64)> = belief
             .iter()
@@ -166,13 +217,23 @@ impl BeliefKnn {
             .filter(|(_, p)| **p != 0.0)
             .map(|(s, &p)| (s, p))
             .collect();
-        let mut scored: Vec<(f64, usize)> = self
-            .beliefs
-            .iter()
-            .zip(&self.norms)
-            .enumerate()
-            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(&support, b), i))
-            .collect();
+        let mut scored: Vec<(f64, usize)> = match self.distance {
+            BeliefDistance::Euclidean => {
+                let own = dot(belief, belief);
+                self.beliefs
+                    .iter()
+                    .zip(&self.norms)
+                    .enumerate()
+                    .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(&support, b), i))
+                    .collect()
+            }
+            BeliefDistance::CrossEntropy => self
+                .logs
+                .iter()
+                .enumerate()
+                .map(|(i, logs)| (-sparse_dot(&support, logs), i))
+                .collect(),
+        };
         let order = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
         if self.k < scored.len() {
             scored.select_nth_unstable_by(self.k - 1, order);
@@ -262,10 +323,16 @@ impl Averager for BeliefSpace<'_> {
 /// error, and no projection per successor: several times faster). Ties go
 /// to the lowest action; an action whose model fails is skipped and
 /// counted; if all fail, action 0 is taken (counted as a fallback).
+///
+/// With [`BeliefLookahead::with_upper_bound`] each posterior's value is
+/// capped by an upper bound U on V*, `min(V(b'), U(b'))`: where the nearest
+/// support belief is more certain than b' and promises more than any policy
+/// can get from b', the bound is nearer to V*(b') than the promise.
 pub struct BeliefLookahead<'a, 'm, M: GenerativeModel, C> {
     mdp: &'a BeliefMdp<'m, M, C>,
     averager: &'a BeliefKnn,
     values: &'a [f64],
+    upper: Option<Arc<QFunction>>,
     counts: Arc<[AtomicUsize; 2]>,
 }
 
@@ -275,6 +342,7 @@ impl<M: GenerativeModel, C> Clone for BeliefLookahead<'_, '_, M, C> {
             mdp: self.mdp,
             averager: self.averager,
             values: self.values,
+            upper: self.upper.clone(),
             counts: Arc::clone(&self.counts),
         }
     }
@@ -305,8 +373,36 @@ impl<'a, 'm, M: GenerativeModel<Visible = ()>, C: Compressor> BeliefLookahead<'a
             mdp,
             averager,
             values,
+            upper: None,
             counts: Arc::default(),
         })
+    }
+
+    /// Caps every posterior's value by `max_a Σ_s b'(s) Q(s,a)` for `q` an
+    /// upper bound on V* (the fast informed bound's Q: QMDP-like cost,
+    /// |S|·|A| per posterior).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::SizeMismatch`] when `q` is not over the model's states.
+    pub fn with_upper_bound(mut self, q: QFunction) -> Result<Self, BeliefMdpError> {
+        if q.n_states() != self.mdp.model().n_hidden() {
+            return Err(BeliefMdpError::SizeMismatch {
+                what: "upper bound's states vs the model's hidden states",
+                expected: self.mdp.model().n_hidden(),
+                found: q.n_states(),
+            });
+        }
+        self.upper = Some(Arc::new(q));
+        Ok(self)
+    }
+
+    /// V at posterior `b`: the support value, capped by the upper bound.
+    fn posterior_value(&self, b: &[f64]) -> f64 {
+        let v = self.averager.value_of_belief(b, self.values);
+        match &self.upper {
+            Some(q) => v.min(q.value(b)),
+            None => v,
+        }
     }
 
     /// Failures and fallbacks so far, over this controller and its clones.
@@ -330,10 +426,7 @@ impl<M: GenerativeModel<Visible = ()>, C: Compressor> Controller<()>
                     let future: f64 = t
                         .successors
                         .iter()
-                        .map(|s| {
-                            s.probability
-                                * self.averager.value_of_belief(&s.coordinates, self.values)
-                        })
+                        .map(|s| s.probability * self.posterior_value(&s.coordinates))
                         .sum();
                     let q = t.reward + gamma * future;
                     if q.is_finite() && best.is_none_or(|(_, b)| q > b) {

@@ -8,7 +8,7 @@ use pomdp_model::Pomdp;
 
 /// Upper bounds on the optimal value at b₀ (pbvi's bounds module): the
 /// fully observed MDP, QMDP and the fast informed bound, V* ≤ FIB ≤ QMDP ≤ MDP.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Bounds {
     /// Σ_s b₀(s) V_MDP(s).
     pub mdp: f64,
@@ -16,6 +16,8 @@ pub struct Bounds {
     pub qmdp: f64,
     /// The fast informed bound at b₀.
     pub fib: f64,
+    /// The fast informed bound's Q(s, a), for `--cap`.
+    pub fib_q: pbvi::QFunction,
 }
 
 impl Bounds {
@@ -29,6 +31,7 @@ impl Bounds {
                     mdp: b.mdp_value(b0),
                     qmdp: b.qmdp_value(b0),
                     fib: b.fib_value(b0),
+                    fib_q: b.fib,
                 })
             }
             Err(e) => {
@@ -57,9 +60,9 @@ pub struct ValueCheck {
 const SLACK: f64 = 1e-6;
 
 impl ValueCheck {
-    /// Compares `planned` and the achieved 95% interval `ci95` with `bounds`.
-    pub fn new(planned: f64, ci95: (f64, f64), bounds: &Bounds) -> Self {
-        let bound = bounds.fib;
+    /// Compares `planned` and the achieved 95% interval `ci95` with the
+    /// fast informed bound at b₀, `bound` ([`Bounds::fib`]).
+    pub fn new(planned: f64, ci95: (f64, f64), bound: f64) -> Self {
         let tol = SLACK * (1.0 + bound.abs());
         Self {
             planned,
@@ -91,6 +94,54 @@ impl ValueCheck {
             ));
         }
         out
+    }
+}
+
+/// The planned V(b̃₀) set against the achieved return: the check that
+/// catches an optimistic plan the bounds cannot (tiger-grid's plan promised
+/// 2.56, above Perseus's upper bound 2.52 but below the fast informed bound
+/// 2.73, while its controller achieved 1.74 ± 0.33).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanAgreement {
+    /// The planned V(b̃₀).
+    pub planned: f64,
+    /// The achieved return's 95% interval.
+    pub ci95: (f64, f64),
+}
+
+impl PlanAgreement {
+    /// Whether the plan promises more than the upper end of the interval.
+    pub fn planned_above(&self) -> bool {
+        self.planned > self.ci95.1
+    }
+
+    /// Whether the plan promises less than the lower end of the interval.
+    pub fn planned_below(&self) -> bool {
+        self.planned < self.ci95.0
+    }
+
+    /// The notice to print when the plan and the trials disagree.
+    pub fn explanation(&self) -> Option<String> {
+        let (lo, hi) = self.ci95;
+        if self.planned_above() {
+            Some(format!(
+                "notice: the planned V(b0) = {:.4} lies above the achieved return's 95% interval \
+                 [{lo:.4}, {hi:.4}]: the compressed belief MDP is optimistic (its successors take \
+                 the values of support beliefs more certain than they are), or the controller \
+                 loses what the plan assumed. The planned value is not a prediction of the \
+                 return, even when it is below the upper bounds; the achieved return is the result.",
+                self.planned
+            ))
+        } else if self.planned_below() {
+            Some(format!(
+                "notice: the planned V(b0) = {:.4} lies below the achieved return's 95% interval \
+                 [{lo:.4}, {hi:.4}]: the compressed belief MDP is pessimistic and the online \
+                 controller (exact beliefs, exact rewards) does better than the plan predicts.",
+                self.planned
+            ))
+        } else {
+            None
+        }
     }
 }
 
@@ -230,17 +281,14 @@ pub fn print_evaluation(
 mod tests {
     use super::*;
 
-    fn tiger_like() -> Bounds {
-        Bounds {
-            mdp: 190.0,
-            qmdp: 190.0,
-            fib: 24.0,
-        }
+    /// A fast informed bound at b₀ of the size of Tiger's.
+    fn tiger_like() -> f64 {
+        24.0
     }
 
     #[test]
     fn a_plan_above_the_bound_is_detected_and_explained() {
-        let c = ValueCheck::new(63.1, (-110.0, -86.0), &tiger_like());
+        let c = ValueCheck::new(63.1, (-110.0, -86.0), tiger_like());
         assert!(c.planned_above && !c.achieved_above);
         let text = c.explanations();
         assert_eq!(text.len(), 1);
@@ -248,10 +296,35 @@ mod tests {
             text[0].contains("63.1") && text[0].contains("24.0"),
             "{text:?}"
         );
-        let ok = ValueCheck::new(19.37, (17.0, 20.0), &tiger_like());
+        let ok = ValueCheck::new(19.37, (17.0, 20.0), tiger_like());
         assert!(!ok.planned_above && ok.explanations().is_empty());
-        let broken = ValueCheck::new(10.0, (30.0, 40.0), &tiger_like());
+        let broken = ValueCheck::new(10.0, (30.0, 40.0), tiger_like());
         assert!(broken.achieved_above);
+    }
+
+    #[test]
+    fn a_plan_outside_the_achieved_interval_is_reported() {
+        let optimistic = PlanAgreement {
+            planned: 2.56,
+            ci95: (1.41, 2.07),
+        };
+        assert!(optimistic.planned_above() && !optimistic.planned_below());
+        let text = optimistic.explanation().expect("a notice");
+        assert!(
+            text.contains("2.5600") && text.contains("optimistic"),
+            "{text}"
+        );
+        let pessimistic = PlanAgreement {
+            planned: -20.0,
+            ci95: (17.0, 20.0),
+        };
+        assert!(pessimistic.planned_below());
+        assert!(pessimistic.explanation().unwrap().contains("pessimistic"));
+        let agreed = PlanAgreement {
+            planned: 19.37,
+            ci95: (17.0, 20.0),
+        };
+        assert_eq!(agreed.explanation(), None);
     }
 
     #[test]

@@ -10,9 +10,9 @@ use epca::Compressor;
 use fvi::Averager;
 use pomdp_model::Pomdp;
 
-use crate::checks::Health;
+use crate::checks::{Bounds, Health};
 use crate::saved_plan::{LoadedCompressor, SavedPlan};
-use crate::solve::{evaluate_plan, finite_or_null};
+use crate::solve::{cap_bound, evaluate_plan, finite_or_null};
 
 /// Arguments of `beliefcomp evaluate`.
 #[derive(clap::Args, Debug)]
@@ -81,13 +81,15 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
     }
     let params = args.trial.params(model, args.seed)?;
     let horizon = params.horizon;
+    let bounds = if plan.cap { Bounds::of(model) } else { None };
+    let cap = cap_bound(plan.cap, bounds.as_ref())?;
     let start = Instant::now();
     let (eval, failures) = evaluate_plan(
-        model,
         &mdp,
         &averager,
         &plan.values,
         args.trial.controller,
+        cap,
         &params,
         crate::progress::Progress::new(args.quiet),
     )?;

@@ -9,7 +9,7 @@ use belief_filter::{BeliefSet, CollectInfo, CollectParams};
 use belief_mdp::refine::refine;
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
-    BeliefKnn, BeliefLookahead, BeliefMdp, Checked, CompressedController,
+    BeliefDistance, BeliefKnn, BeliefLookahead, BeliefMdp, Checked, CompressedController,
     CompressedModelController, ControllerFailures, Evaluation, EvaluationParams,
     IdentityCompressor, PlanParams, RefineParams, SupportAverager, absorbing_states,
     collect_covering_observed, default_collect_horizon, estimated_bytes, evaluate, solve_observed,
@@ -18,7 +18,7 @@ use belief_mdp::{
 use epca::{Compressor, Distributions, Epca, Pca};
 
 use crate::bases;
-use crate::checks::{Bounds, Health, ValueCheck};
+use crate::checks::{Bounds, Health, PlanAgreement, ValueCheck};
 use crate::progress::{Progress, TrialTicker};
 use crate::saved_plan::{self, SaveCompressor, SavedAverager, SavedPlan};
 use fvi::{Averager, GridMode};
@@ -73,6 +73,11 @@ pub enum Metric {
     /// Between the reconstructed beliefs (eq. 28): the nearest support point
     /// is the one the full-belief plan would choose.
     Belief,
+    /// The cross-entropy −Σ_s b(s) log r_i(s) of the reconstructed support
+    /// belief r_i relative to the successor b (KL(b ‖ r_i) up to b's
+    /// entropy): a successor goes to a support belief that covers it, not
+    /// to a more certain one.
+    Kl,
     /// Between the compressed coordinates (the paper's averager; for E-PCA
     /// these are log-probabilities, dominated by near-impossible states).
     Coordinates,
@@ -151,6 +156,12 @@ pub struct SolveArgs {
     /// for `beliefcomp evaluate`.
     #[arg(long)]
     pub save_plan: Option<PathBuf>,
+    /// The lookahead controller caps each posterior's value by the fast
+    /// informed bound there, min(V(b'), FIB(b')) (with `--metric belief` or
+    /// `kl`): an upper bound on V* is nearer to V*(b') than a support value
+    /// above it.
+    #[arg(long)]
+    pub cap: bool,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -308,7 +319,10 @@ fn averager_name(averager: &SupportAverager) -> &'static str {
     match averager {
         SupportAverager::Grid(_) => "grid",
         SupportAverager::Knn(_) => "knn (coordinates)",
-        SupportAverager::Belief(_) => "knn (beliefs)",
+        SupportAverager::Belief(b) => match b.distance() {
+            BeliefDistance::Euclidean => "knn (beliefs)",
+            BeliefDistance::CrossEntropy => "knn (beliefs, cross-entropy)",
+        },
     }
 }
 
@@ -430,10 +444,19 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             Metric::Coordinates
         });
     let mut averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
-    if let (SupportAverager::Knn(knn), Metric::Belief) = (&averager, metric) {
-        let points = averager.points();
-        let k = knn.k();
-        averager = SupportAverager::Belief(BeliefKnn::new(compressor, points, k)?);
+    if let SupportAverager::Knn(knn) = &averager {
+        let distance = match metric {
+            Metric::Belief => Some(BeliefDistance::Euclidean),
+            Metric::Kl => Some(BeliefDistance::CrossEntropy),
+            Metric::Coordinates => None,
+        };
+        if let Some(distance) = distance {
+            let points = averager.points();
+            let k = knn.k();
+            averager = SupportAverager::Belief(
+                BeliefKnn::new(compressor, points, k)?.with_distance(distance),
+            );
+        }
     }
     if let SupportAverager::Grid(grid) = &averager
         && grid.n_points() < args.points
@@ -470,6 +493,8 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let values = plan.values();
     let start = Instant::now();
     let eval_params = args.trial.params(model, args.seed)?;
+    let bounds = Bounds::of(model);
+    let cap = cap_bound(args.cap, bounds.as_ref())?;
     if let Some(path) = &args.save_plan {
         SavedPlan {
             format: saved_plan::FORMAT.into(),
@@ -481,24 +506,28 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             averager: SavedAverager::of(&plan.averager),
             values: values.to_vec(),
             value_initial,
+            cap: args.cap,
         }
         .save(path)?;
     }
     let (eval, failures) = evaluate_plan(
-        model,
         &mdp,
         &plan.averager,
         values,
         args.trial.controller,
+        cap,
         &eval_params,
         progress,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
     let health = Health::of_evaluation(&eval, failures, value_initial, values);
-    let bounds = Bounds::of(model);
     let check = bounds
         .as_ref()
-        .map(|b| ValueCheck::new(value_initial, eval.ci95, b));
+        .map(|b| ValueCheck::new(value_initial, eval.ci95, b.fib));
+    let agreement = PlanAgreement {
+        planned: value_initial,
+        ci95: eval.ci95,
+    };
     let vi = &plan.solution.info;
     let info = &collected.info;
     let collect_seconds = collected.seconds;
@@ -544,11 +573,14 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "fib_bound": bound(|b| b.fib),
             "planned_above_bound": check.as_ref().map(|c| c.planned_above),
             "achieved_above_bound": check.as_ref().map(|c| c.achieved_above),
+            "planned_above_achieved": agreement.planned_above(),
+            "planned_below_achieved": agreement.planned_below(),
             "mean_reward": finite_or_null(eval.mean),
             "std_reward": finite_or_null(eval.std_dev),
             "ci95_low": finite_or_null(eval.ci95.0),
             "ci95_high": finite_or_null(eval.ci95.1),
             "controller": format!("{:?}", args.trial.controller).to_lowercase(),
+            "cap": args.cap,
             "trials": eval.trials.len(),
             "horizon": horizon,
             "mean_steps": eval.mean_steps,
@@ -632,25 +664,53 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             eprintln!("{line}");
         }
     }
+    if let Some(line) = agreement.explanation() {
+        eprintln!("{line}");
+    }
     health.enforce(args.trial.strict)
+}
+
+/// The fast informed bound's Q when `cap` asks for it (`--cap`).
+///
+/// # Errors
+/// `--cap` when the bounds are not available.
+pub fn cap_bound(cap: bool, bounds: Option<&Bounds>) -> anyhow::Result<Option<&pbvi::QFunction>> {
+    match (cap, bounds) {
+        (false, _) => Ok(None),
+        (true, Some(b)) => Ok(Some(&b.fib_q)),
+        (true, None) => bail!("--cap needs the fast informed bound, which did not converge"),
+    }
 }
 
 /// Runs `controller` on the plan (`values` at the support points of
 /// `averager`) over the seeded trials, with a progress bar; returns the
-/// evaluation and the controller's failure counts.
+/// evaluation and the controller's failure counts. `cap`: the upper bound
+/// the belief-metric lookahead caps posterior values with (`--cap`).
 pub fn evaluate_plan<C: Compressor>(
-    model: &Pomdp,
     mdp: &BeliefMdp<'_, Pomdp, C>,
     averager: &SupportAverager,
     values: &[f64],
     controller: ControllerChoice,
+    cap: Option<&pbvi::QFunction>,
     params: &Checked<EvaluationParams>,
     progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
+    if cap.is_some()
+        && !matches!(
+            (controller, averager),
+            (ControllerChoice::Lookahead, SupportAverager::Belief(_))
+        )
+    {
+        bail!("--cap needs the lookahead controller and --metric belief or kl");
+    }
+    let model = mdp.model();
     let bar = progress.bar("evaluate", params.trials);
     let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
-            let prototype = BeliefLookahead::new(mdp, knn, values)?;
+            let mut prototype = BeliefLookahead::new(mdp, knn, values)?;
+            if let Some(q) = cap {
+                prototype = prototype.with_upper_bound(q.clone())?;
+            }
             let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())
         }
