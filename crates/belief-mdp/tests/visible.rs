@@ -7,7 +7,7 @@ mod common;
 use belief_filter::{Controller, FilterModel, GenerativeModel, Outcome};
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
-    BeliefMdp, EvaluationParams, IdentityCompressor, PlanParams, VisibleBeliefMdp,
+    BeliefMdp, Checked, EvaluationParams, IdentityCompressor, PlanParams, VisibleBeliefMdp,
     VisibleController, VisibleSupport, evaluate, solve, solve_visible, support_averager,
 };
 use common::{tiger, training};
@@ -207,6 +207,15 @@ fn group(mdp: &BeliefMdp<'_, Mixed, IdentityCompressor>) -> KnnAverager {
     KnnAverager::new(&points, 1, KnnWeighting::Uniform).unwrap()
 }
 
+/// Planning on the training support to a 1e-12 tolerance, for exact comparisons.
+fn tight_params() -> Checked<PlanParams> {
+    let params = PlanParams {
+        tolerance: 1e-12,
+        ..PlanParams::new(SupportKind::Training, 100)
+    };
+    params.check().unwrap()
+}
+
 /// One 1-NN group of the three beliefs per pose.
 fn every_pose(
     mdp: &BeliefMdp<'_, Mixed, IdentityCompressor>,
@@ -223,12 +232,7 @@ fn flat_belief(v: usize, b: &[f64; 2]) -> Vec<f64> {
 
 #[test]
 fn mixed_planning_equals_planning_on_the_flat_product_pomdp() {
-    let params = PlanParams {
-        tolerance: 1e-12,
-        ..PlanParams::new(SupportKind::Training, 100)
-    }
-    .check()
-    .unwrap();
+    let params = tight_params();
     // Mixed: one 1-NN group of the three beliefs per pose.
     let c2 = IdentityCompressor::new(2).unwrap();
     let mixed = BeliefMdp::new(&Mixed, &c2).unwrap();
@@ -335,12 +339,7 @@ fn with_no_visible_part_the_values_are_the_plain_planners() {
 fn refinement_with_a_visible_part_only_adds_points_and_moves_v_to_the_exact_value() {
     use belief_mdp::RefineParams;
     use belief_mdp::refine::refine_visible;
-    let params = PlanParams {
-        tolerance: 1e-12,
-        ..PlanParams::new(SupportKind::Training, 100)
-    }
-    .check()
-    .unwrap();
+    let params = tight_params();
     let c2 = IdentityCompressor::new(2).unwrap();
     let mixed = BeliefMdp::new(&Mixed, &c2).unwrap();
     // A coarse support: "h unknown" and "h = 0" at every pose, no "h = 1":

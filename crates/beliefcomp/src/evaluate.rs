@@ -101,22 +101,11 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
             "plan": args.plan.display().to_string(),
             "value_initial": finite_or_null(plan.value_initial),
             "support_points": averager.n_points(),
-            "controller": format!("{:?}", args.trial.controller).to_lowercase(),
-            "mean_reward": finite_or_null(eval.mean),
-            "std_reward": finite_or_null(eval.std_dev),
-            "ci95_low": finite_or_null(eval.ci95.0),
-            "ci95_high": finite_or_null(eval.ci95.1),
-            "trials": eval.trials.len(),
-            "horizon": horizon,
-            "mean_steps": eval.mean_steps,
-            "controller_failures": health.failures,
-            "fallback_steps": health.fallbacks,
-            "fallback_share": health.fallback_share(),
-            "non_finite": health.non_finite,
             "evaluate_seconds": seconds,
             "seed": args.seed,
         });
-        println!("{out}");
+        let evaluation = crate::trials::evaluation_json(&eval, &health, &args.trial, horizon);
+        println!("{}", crate::trials::merged(out, evaluation));
     } else {
         println!(
             "plan         {}: {} support points, planned V(b0) = {:.4}",

@@ -575,21 +575,11 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "achieved_above_bound": check.as_ref().map(|c| c.achieved_above),
             "planned_above_achieved": agreement.planned_above(),
             "planned_below_achieved": agreement.planned_below(),
-            "mean_reward": finite_or_null(eval.mean),
-            "std_reward": finite_or_null(eval.std_dev),
-            "ci95_low": finite_or_null(eval.ci95.0),
-            "ci95_high": finite_or_null(eval.ci95.1),
-            "controller": format!("{:?}", args.trial.controller).to_lowercase(),
             "cap": args.cap,
-            "trials": eval.trials.len(),
-            "horizon": horizon,
-            "mean_steps": eval.mean_steps,
-            "controller_failures": health.failures,
-            "fallback_steps": health.fallbacks,
-            "fallback_share": health.fallback_share(),
-            "non_finite": health.non_finite,
             "seed": args.seed,
         });
+        let evaluation = crate::trials::evaluation_json(&eval, &health, &args.trial, horizon);
+        let fields = crate::trials::merged(fields, evaluation);
         let out = crate::trials::with_model(&args.file, model, fields);
         println!("{out}");
     } else {

@@ -1,12 +1,15 @@
-//! What `solve` and `evaluate` share: the options of the evaluation trials
-//! and the model's summary line.
+//! What `solve` and `evaluate` share: the options of the evaluation trials,
+//! the model's summary line and the JSON fields of the model and of an
+//! evaluation.
 
 use std::path::Path;
 
-use belief_mdp::{Checked, EvaluationParams};
+use belief_mdp::{Checked, Evaluation, EvaluationParams};
 use pomdp_model::Pomdp;
+use serde_json::Value;
 
-use crate::solve::ControllerChoice;
+use crate::checks::Health;
+use crate::solve::{ControllerChoice, finite_or_null};
 
 /// The options of the seeded evaluation trials.
 #[derive(clap::Args, Debug)]
@@ -62,16 +65,44 @@ pub fn print_model(file: &Path, model: &Pomdp) {
 
 /// The JSON object `fields` with the model's own fields added: file,
 /// sizes and discount.
-pub fn with_model(file: &Path, model: &Pomdp, fields: serde_json::Value) -> serde_json::Value {
-    let mut out = serde_json::json!({
+pub fn with_model(file: &Path, model: &Pomdp, fields: Value) -> Value {
+    let model = serde_json::json!({
         "file": file.display().to_string(),
         "states": model.n_states(),
         "actions": model.n_actions(),
         "observations": model.n_observations(),
         "discount": model.discount(),
     });
-    if let (Some(out), serde_json::Value::Object(fields)) = (out.as_object_mut(), fields) {
-        out.extend(fields);
+    merged(model, fields)
+}
+
+/// The JSON fields of an evaluation: returns, steps and its health.
+pub fn evaluation_json(
+    eval: &Evaluation,
+    health: &Health,
+    trial: &TrialArgs,
+    horizon: usize,
+) -> Value {
+    serde_json::json!({
+        "mean_reward": finite_or_null(eval.mean),
+        "std_reward": finite_or_null(eval.std_dev),
+        "ci95_low": finite_or_null(eval.ci95.0),
+        "ci95_high": finite_or_null(eval.ci95.1),
+        "controller": format!("{:?}", trial.controller).to_lowercase(),
+        "trials": eval.trials.len(),
+        "horizon": horizon,
+        "mean_steps": eval.mean_steps,
+        "controller_failures": health.failures,
+        "fallback_steps": health.fallbacks,
+        "fallback_share": health.fallback_share(),
+        "non_finite": health.non_finite,
+    })
+}
+
+/// The fields of two JSON objects in one (`b`'s win a clash).
+pub fn merged(mut a: Value, b: Value) -> Value {
+    if let (Some(a), Value::Object(b)) = (a.as_object_mut(), b) {
+        a.extend(b);
     }
-    out
+    a
 }
