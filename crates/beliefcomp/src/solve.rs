@@ -511,7 +511,6 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         .save(path)?;
     }
     let (eval, failures) = evaluate_plan(
-        model,
         &mdp,
         &plan.averager,
         values,
@@ -576,21 +575,11 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "achieved_above_bound": check.as_ref().map(|c| c.achieved_above),
             "planned_above_achieved": agreement.planned_above(),
             "planned_below_achieved": agreement.planned_below(),
-            "mean_reward": finite_or_null(eval.mean),
-            "std_reward": finite_or_null(eval.std_dev),
-            "ci95_low": finite_or_null(eval.ci95.0),
-            "ci95_high": finite_or_null(eval.ci95.1),
-            "controller": format!("{:?}", args.trial.controller).to_lowercase(),
             "cap": args.cap,
-            "trials": eval.trials.len(),
-            "horizon": horizon,
-            "mean_steps": eval.mean_steps,
-            "controller_failures": health.failures,
-            "fallback_steps": health.fallbacks,
-            "fallback_share": health.fallback_share(),
-            "non_finite": health.non_finite,
             "seed": args.seed,
         });
+        let evaluation = crate::trials::evaluation_json(&eval, &health, &args.trial, horizon);
+        let fields = crate::trials::merged(fields, evaluation);
         let out = crate::trials::with_model(&args.file, model, fields);
         println!("{out}");
     } else {
@@ -688,7 +677,6 @@ pub fn cap_bound(cap: bool, bounds: Option<&Bounds>) -> anyhow::Result<Option<&p
 /// evaluation and the controller's failure counts. `cap`: the upper bound
 /// the belief-metric lookahead caps posterior values with (`--cap`).
 pub fn evaluate_plan<C: Compressor>(
-    model: &Pomdp,
     mdp: &BeliefMdp<'_, Pomdp, C>,
     averager: &SupportAverager,
     values: &[f64],
@@ -705,6 +693,7 @@ pub fn evaluate_plan<C: Compressor>(
     {
         bail!("--cap needs the lookahead controller and --metric belief or kl");
     }
+    let model = mdp.model();
     let bar = progress.bar("evaluate", params.trials);
     let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
