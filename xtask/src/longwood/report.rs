@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use scenarios::navigation::{Ending, Method, NavEvaluation, PARTICLE_EVERY};
+use scenarios::navigation::{Ending, Method, NavEvaluation, NavHeuristic, PARTICLE_EVERY};
 
 use crate::longwood::Measured;
 use crate::mapnav::report::{coverage_and_cost, fmt_opt, header, perseus, policy_table, run_time};
@@ -25,6 +25,7 @@ pub fn render(m: &Measured) -> String {
     figure13(w, m);
     figure4(w, m);
     figure18(w, m);
+    after_seeing(w, m);
     run_time(w, m);
     s
 }
@@ -183,5 +184,44 @@ fn figure18(w: &mut String, m: &Measured) {
          toward the nearest wall, is to be judged on `fig18` (trial 0 with particles every \
          {} steps); `fig02` sets the conventional planner's trial 0 beside it.",
         PARTICLE_EVERY
+    );
+}
+
+/// The settings chosen after seeing results, said as the issue asks.
+fn after_seeing(w: &mut String, m: &Measured) {
+    let bins: Vec<String> = m
+        .settings
+        .policy
+        .heuristics
+        .iter()
+        .filter_map(|h| match h {
+            NavHeuristic::Amdp { entropy_bins, .. } => Some(entropy_bins.to_string()),
+            _ => None,
+        })
+        .collect();
+    let _ = writeln!(
+        w,
+        "\n## Choices made after seeing results\n\n\
+         - γ = {} for the headed problem, not the paper's 1: with γ = 1 the first quick run's \
+         nearest-neighbour belief MDP had self-loops worth −∞ and the plan declared at once.\n\
+         - the AMDP's entropy bins: {}; 12 bins did not finish in 10 minutes at the quick size.\n\
+         - `--quick` runs the headed problem at {} m cells ({} states here), after a 1 m quick \
+         run took 12 minutes.\n\
+         docs/longwood.md gives each reason in full.",
+        m.model.pomdp().discount(),
+        if bins.is_empty() {
+            "no AMDP in this run".to_string()
+        } else {
+            bins.join(", ")
+        },
+        m.settings
+            .quick
+            .resolution
+            .map_or("unchanged".to_string(), |r| r.to_string()),
+        if m.quick {
+            m.model.pomdp().n_states().to_string()
+        } else {
+            "not this run".to_string()
+        }
     );
 }
