@@ -28,7 +28,7 @@ use scenarios::wean::collect_grid_beliefs;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::files::{read_beliefs, write_atomic, write_beliefs, write_csv};
+use crate::files::{read_beliefs, write_atomic, write_beliefs, write_csv, write_timings};
 use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
 
@@ -461,6 +461,14 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
     measured
         .timings
         .push(("total".into(), start.elapsed().as_secs_f64(), false));
+    for e in &measured.policy {
+        if let Some((plan, trials)) = e.seconds {
+            let t = &mut measured.timings;
+            t.push((format!("{} planning", e.controller), plan, false));
+            t.push((format!("{} trials", e.controller), trials, false));
+        }
+    }
+    write_timings(&out.join("timings.csv"), &measured.timings)?;
     write_atomic(&out.join("report.md"), S::report(&measured).as_bytes())?;
     eprintln!(
         "{name}: wrote {} in {:.1} s",
