@@ -224,7 +224,8 @@ fn render(rows: &[Row], skipped: &[&str], data: &Path) -> String {
          Each line is one run of `beliefcomp solve FILE [options] --trials N --json` on the file \
          in `{}`: every other setting is the default (500 beliefs collected, seed 0, bases chosen \
          by held-out KL, training-belief support with 1-nearest-neighbour between beliefs up to \
-         1,000 states, lookahead controller). The return is the discounted return from b₀ \
+         1,000 states, lookahead controller with each posterior's value capped by the fast \
+         informed bound, `--cap true`). The return is the discounted return from b₀ \
          averaged over N trials of the tool's own evaluation (at most the default horizon, \
          γ^H ≤ 1e-4: 180 steps for γ = 0.95); with γ < 1 a trial goes on through the file's \
          resets (the reset row leads to b₀ and the observation that follows is filtered). \
@@ -233,6 +234,14 @@ fn render(rows: &[Row], skipped: &[&str], data: &Path) -> String {
          above (optimistic), below (pessimistic) or inside the return's 95% interval. Run time is the wall-clock time of the whole `solve` run \
          on a shared machine (see the load below), so it is an upper bound.\n",
         data.display()
+    );
+    let _ = writeln!(
+        md,
+        "Defaults chosen after seeing benchmark results: the belief metric up to 1,000 states \
+         (after Tag's numbers) and the cap by the fast informed bound (after tiger-grid's, \
+         Tag's and Hallway's); `--metric kl` stays an option (better on tiger-grid and Tag, \
+         worse on Hallway and RockSample). The measurements behind each choice are in \
+         docs/solve-audit.md.\n"
     );
     let _ = writeln!(
         md,

@@ -98,7 +98,10 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
     }
     .check()?;
     let bounds = if plan.cap { Bounds::of(model) } else { None };
-    let cap = cap_bound(plan.cap, bounds.as_ref())?;
+    let cap = cap_bound(plan.cap, args.controller, &averager, bounds.as_ref());
+    if plan.cap && cap.is_none() && args.controller == ControllerChoice::Lookahead {
+        bail!("the plan caps values by the fast informed bound, which did not converge");
+    }
     let start = Instant::now();
     let (eval, failures) = evaluate_plan(
         model,
@@ -129,6 +132,7 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
             "value_initial": finite_or_null(plan.value_initial),
             "support_points": averager.n_points(),
             "controller": format!("{:?}", args.controller).to_lowercase(),
+            "cap": cap.is_some(),
             "mean_reward": finite_or_null(eval.mean),
             "std_reward": finite_or_null(eval.std_dev),
             "ci95_low": finite_or_null(eval.ci95.0),

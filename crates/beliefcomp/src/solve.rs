@@ -163,11 +163,13 @@ pub struct SolveArgs {
     /// The online controller evaluated.
     #[arg(long, value_enum, default_value = "lookahead")]
     pub controller: ControllerChoice,
-    /// The lookahead controller caps each posterior's value by the fast
-    /// informed bound there, min(V(b'), FIB(b')) (with `--metric belief` or
-    /// `kl`): an upper bound on V* is nearer to V*(b') than a support value
-    /// above it.
-    #[arg(long)]
+    /// Whether the lookahead controller caps each posterior's value by the
+    /// fast informed bound there, min(V(b'), FIB(b')) (with `--metric belief`
+    /// or `kl`; other controllers and metrics ignore it): an upper bound on
+    /// V* is nearer to V*(b') than a support value above it. On by default
+    /// (`--cap false` turns it off), a choice made after seeing tiger-grid's
+    /// return (docs/benchmarks.md).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub cap: bool,
     /// Make controller failures, fallback steps and non-finite values an
     /// error (exit status 1) instead of a notice on stderr.
@@ -519,7 +521,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     }
     .check()?;
     let bounds = Bounds::of(model);
-    let cap = cap_bound(args.cap, bounds.as_ref())?;
+    let cap = cap_bound(args.cap, args.controller, &plan.averager, bounds.as_ref());
     if let Some(path) = &args.save_plan {
         SavedPlan {
             format: saved_plan::FORMAT.into(),
@@ -531,7 +533,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             averager: SavedAverager::of(&plan.averager),
             values: values.to_vec(),
             value_initial,
-            cap: args.cap,
+            cap: cap.is_some(),
         }
         .save(path)?;
     }
@@ -622,7 +624,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "ci95_low": finite_or_null(eval.ci95.0),
             "ci95_high": finite_or_null(eval.ci95.1),
             "controller": format!("{:?}", args.controller).to_lowercase(),
-            "cap": args.cap,
+            "cap": cap.is_some(),
             "trials": eval.trials.len(),
             "horizon": horizon,
             "mean_steps": eval.mean_steps,
@@ -699,6 +701,9 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             ),
             None => println!("bounds       not available (the bound iterations did not converge)"),
         }
+        if cap.is_some() {
+            println!("cap          posterior values capped by the fast informed bound");
+        }
         crate::checks::print_evaluation(&eval, horizon, evaluate_seconds, args.controller, &health);
     }
     if let Some(check) = &check {
@@ -712,22 +717,25 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     health.enforce(args.strict)
 }
 
-/// The fast informed bound's Q when `cap` asks for it (`--cap`).
-///
-/// # Errors
-/// `--cap` when the bounds are not available.
-pub fn cap_bound(cap: bool, bounds: Option<&Bounds>) -> anyhow::Result<Option<&pbvi::QFunction>> {
-    match (cap, bounds) {
-        (false, _) => Ok(None),
-        (true, Some(b)) => Ok(Some(&b.fib_q)),
-        (true, None) => bail!("--cap needs the fast informed bound, which did not converge"),
-    }
+/// The fast informed bound's Q when `--cap` applies: asked for, the
+/// lookahead controller on a belief-metric support, and the bound available.
+pub fn cap_bound<'b>(
+    cap: bool,
+    controller: ControllerChoice,
+    averager: &SupportAverager,
+    bounds: Option<&'b Bounds>,
+) -> Option<&'b pbvi::QFunction> {
+    let applies = cap
+        && controller == ControllerChoice::Lookahead
+        && matches!(averager, SupportAverager::Belief(_));
+    bounds.filter(|_| applies).map(|b| &b.fib_q)
 }
 
 /// Runs `controller` on the plan (`values` at the support points of
 /// `averager`) over the seeded trials, with a progress bar; returns the
 /// evaluation and the controller's failure counts. `cap`: the upper bound
-/// the belief-metric lookahead caps posterior values with (`--cap`).
+/// the belief-metric lookahead caps posterior values with ([`cap_bound`];
+/// ignored by the other controllers).
 pub fn evaluate_plan<C: Compressor>(
     model: &Pomdp,
     mdp: &BeliefMdp<'_, Pomdp, C>,
@@ -738,14 +746,6 @@ pub fn evaluate_plan<C: Compressor>(
     params: &Checked<EvaluationParams>,
     progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
-    if cap.is_some()
-        && !matches!(
-            (controller, averager),
-            (ControllerChoice::Lookahead, SupportAverager::Belief(_))
-        )
-    {
-        bail!("--cap needs the lookahead controller and --metric belief or kl");
-    }
     let bar = progress.bar("evaluate", params.trials);
     let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {

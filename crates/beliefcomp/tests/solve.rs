@@ -152,9 +152,18 @@ fn too_many_bases_are_refused_and_the_bounds_are_reported() {
 fn a_saved_plan_evaluates_to_the_same_numbers() {
     let dir = std::env::temp_dir().join(format!("beliefcomp-plan-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for (compressor, support) in [("epca", "training"), ("pca", "grid"), ("none", "training")] {
-        let plan = dir.join(format!("{compressor}.json"));
-        let out = solve(&[
+    let euclid: &[&str] = &["--metric", "belief", "--cap", "false"];
+    for (i, (compressor, support, extra)) in [
+        ("epca", "training", &[][..]),
+        ("epca", "training", euclid),
+        ("pca", "grid", &[]),
+        ("none", "training", &[]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let plan = dir.join(format!("{compressor}-{i}.json"));
+        let mut args = vec![
             "--compressor",
             compressor,
             "--bases",
@@ -166,7 +175,9 @@ fn a_saved_plan_evaluates_to_the_same_numbers() {
             "--json",
             "--save-plan",
             plan.to_str().unwrap(),
-        ]);
+        ];
+        args.extend(extra);
+        let out = solve(&args);
         assert!(
             out.status.success(),
             "{}",
@@ -197,6 +208,7 @@ fn a_saved_plan_evaluates_to_the_same_numbers() {
             "ci95_low",
             "ci95_high",
             "value_initial",
+            "cap",
         ] {
             assert_eq!(solved[key], again[key], "{compressor}: {key}");
         }
