@@ -12,7 +12,7 @@ use pomdp_model::Pomdp;
 
 use crate::checks::{Bounds, Health};
 use crate::saved_plan::{LoadedCompressor, SavedPlan};
-use crate::solve::{cap_bound, evaluate_plan, finite_or_null};
+use crate::solve::{ControllerChoice, cap_bound, evaluate_plan, finite_or_null};
 
 /// Arguments of `beliefcomp evaluate`.
 #[derive(clap::Args, Debug)]
@@ -82,7 +82,10 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
     let params = args.trial.params(model, args.seed)?;
     let horizon = params.horizon;
     let bounds = if plan.cap { Bounds::of(model) } else { None };
-    let cap = cap_bound(plan.cap, bounds.as_ref())?;
+    let cap = cap_bound(plan.cap, args.trial.controller, &averager, bounds.as_ref());
+    if plan.cap && cap.is_none() && args.trial.controller == ControllerChoice::Lookahead {
+        bail!("the plan caps values by the fast informed bound, which did not converge");
+    }
     let start = Instant::now();
     let (eval, failures) = evaluate_plan(
         &mdp,
@@ -101,6 +104,7 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
             "plan": args.plan.display().to_string(),
             "value_initial": finite_or_null(plan.value_initial),
             "support_points": averager.n_points(),
+            "cap": cap.is_some(),
             "evaluate_seconds": seconds,
             "seed": args.seed,
         });

@@ -156,11 +156,13 @@ pub struct SolveArgs {
     /// for `beliefcomp evaluate`.
     #[arg(long)]
     pub save_plan: Option<PathBuf>,
-    /// The lookahead controller caps each posterior's value by the fast
-    /// informed bound there, min(V(b'), FIB(b')) (with `--metric belief` or
-    /// `kl`): an upper bound on V* is nearer to V*(b') than a support value
-    /// above it.
-    #[arg(long)]
+    /// Whether the lookahead controller caps each posterior's value by the
+    /// fast informed bound there, min(V(b'), FIB(b')) (with `--metric belief`
+    /// or `kl`; other controllers and metrics ignore it): an upper bound on
+    /// V* is nearer to V*(b') than a support value above it. On by default
+    /// (`--cap false` turns it off), a choice made after seeing tiger-grid's
+    /// return (docs/benchmarks.md).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub cap: bool,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
@@ -494,7 +496,12 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let start = Instant::now();
     let eval_params = args.trial.params(model, args.seed)?;
     let bounds = Bounds::of(model);
-    let cap = cap_bound(args.cap, bounds.as_ref())?;
+    let cap = cap_bound(
+        args.cap,
+        args.trial.controller,
+        &plan.averager,
+        bounds.as_ref(),
+    );
     if let Some(path) = &args.save_plan {
         SavedPlan {
             format: saved_plan::FORMAT.into(),
@@ -506,7 +513,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             averager: SavedAverager::of(&plan.averager),
             values: values.to_vec(),
             value_initial,
-            cap: args.cap,
+            cap: cap.is_some(),
         }
         .save(path)?;
     }
@@ -575,7 +582,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "achieved_above_bound": check.as_ref().map(|c| c.achieved_above),
             "planned_above_achieved": agreement.planned_above(),
             "planned_below_achieved": agreement.planned_below(),
-            "cap": args.cap,
+            "cap": cap.is_some(),
             "seed": args.seed,
         });
         let evaluation = crate::trials::evaluation_json(&eval, &health, &args.trial, horizon);
@@ -641,6 +648,9 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             ),
             None => println!("bounds       not available (the bound iterations did not converge)"),
         }
+        if cap.is_some() {
+            println!("cap          posterior values capped by the fast informed bound");
+        }
         crate::checks::print_evaluation(
             &eval,
             horizon,
@@ -660,22 +670,25 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     health.enforce(args.trial.strict)
 }
 
-/// The fast informed bound's Q when `cap` asks for it (`--cap`).
-///
-/// # Errors
-/// `--cap` when the bounds are not available.
-pub fn cap_bound(cap: bool, bounds: Option<&Bounds>) -> anyhow::Result<Option<&pbvi::QFunction>> {
-    match (cap, bounds) {
-        (false, _) => Ok(None),
-        (true, Some(b)) => Ok(Some(&b.fib_q)),
-        (true, None) => bail!("--cap needs the fast informed bound, which did not converge"),
-    }
+/// The fast informed bound's Q when `--cap` applies: asked for, the
+/// lookahead controller on a belief-metric support, and the bound available.
+pub fn cap_bound<'b>(
+    cap: bool,
+    controller: ControllerChoice,
+    averager: &SupportAverager,
+    bounds: Option<&'b Bounds>,
+) -> Option<&'b pbvi::QFunction> {
+    let applies = cap
+        && controller == ControllerChoice::Lookahead
+        && matches!(averager, SupportAverager::Belief(_));
+    bounds.filter(|_| applies).map(|b| &b.fib_q)
 }
 
 /// Runs `controller` on the plan (`values` at the support points of
 /// `averager`) over the seeded trials, with a progress bar; returns the
 /// evaluation and the controller's failure counts. `cap`: the upper bound
-/// the belief-metric lookahead caps posterior values with (`--cap`).
+/// the belief-metric lookahead caps posterior values with ([`cap_bound`];
+/// ignored by the other controllers).
 pub fn evaluate_plan<C: Compressor>(
     mdp: &BeliefMdp<'_, Pomdp, C>,
     averager: &SupportAverager,
@@ -685,14 +698,6 @@ pub fn evaluate_plan<C: Compressor>(
     params: &Checked<EvaluationParams>,
     progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
-    if cap.is_some()
-        && !matches!(
-            (controller, averager),
-            (ControllerChoice::Lookahead, SupportAverager::Belief(_))
-        )
-    {
-        bail!("--cap needs the lookahead controller and --metric belief or kl");
-    }
     let model = mdp.model();
     let bar = progress.bar("evaluate", params.trials);
     let result = match (controller, averager) {

@@ -128,9 +128,18 @@ fn too_many_bases_are_refused_and_the_bounds_are_reported() {
 #[test]
 fn a_saved_plan_evaluates_to_the_same_numbers() {
     let dir = common::scratch("plan");
-    for (compressor, support) in [("epca", "training"), ("pca", "grid"), ("none", "training")] {
-        let plan = dir.join(format!("{compressor}.json"));
-        let out = solve(&[
+    let euclid: &[&str] = &["--metric", "belief", "--cap", "false"];
+    for (i, (compressor, support, extra)) in [
+        ("epca", "training", &[][..]),
+        ("epca", "training", euclid),
+        ("pca", "grid", &[]),
+        ("none", "training", &[]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let plan = dir.join(format!("{compressor}-{i}.json"));
+        let mut args = vec![
             "--compressor",
             compressor,
             "--bases",
@@ -142,8 +151,9 @@ fn a_saved_plan_evaluates_to_the_same_numbers() {
             "--json",
             "--save-plan",
             plan.to_str().unwrap(),
-        ]);
-        let solved = common::json(&out);
+        ];
+        args.extend(extra);
+        let solved = common::json(&solve(&args));
         let plan = plan.to_str().unwrap();
         let out = common::beliefcomp(&[
             "evaluate", TIGER, "--plan", plan, "--trials", "100", "--json",
@@ -155,6 +165,7 @@ fn a_saved_plan_evaluates_to_the_same_numbers() {
             "ci95_low",
             "ci95_high",
             "value_initial",
+            "cap",
         ] {
             assert_eq!(solved[key], again[key], "{compressor}: {key}");
         }
