@@ -754,7 +754,7 @@ mod tests {
     }
 
     /// The identity compressor, which fails every projection after the
-    /// first `limit` (planning needs fewer; evaluation needs many more).
+    /// first `limit`.
     #[derive(Clone)]
     struct Flaky {
         inner: IdentityCompressor,
@@ -787,7 +787,11 @@ mod tests {
         solve: SolveArgs,
     }
 
-    fn run_with(strict: bool) -> anyhow::Result<()> {
+    /// Runs the pipeline on one thread (so that the number of projections
+    /// is the same every run: the controllers' shared memo makes it depend
+    /// on the interleaving otherwise) with a compressor that fails after
+    /// `limit` projections; returns the result and the projections asked.
+    fn run_with(strict: bool, limit: usize) -> (anyhow::Result<()>, usize) {
         let tiger = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/tiger.pomdp");
         // Coordinates: the lookahead then compresses every posterior.
         let mut argv = vec![
@@ -804,30 +808,44 @@ mod tests {
             argv.push("--strict");
         }
         let args = Cli::parse_from(argv).solve;
-        let model = pomdp_model::load(&args.file)?;
-        let (beliefs, info) = collect(&args, &model)?;
-        let setup = Setup {
-            collected: Collected {
-                distinct: beliefs.distinct(),
-                beliefs: &beliefs,
-                info,
-                seconds: 0.0,
-            },
-            selection: None,
-            selection_seconds: 0.0,
-        };
+        let calls = Arc::new(AtomicUsize::new(0));
         let flaky = Flaky {
-            inner: IdentityCompressor::new(2)?,
-            calls: Arc::new(AtomicUsize::new(0)),
-            limit: 2000,
+            inner: IdentityCompressor::new(2).unwrap(),
+            calls: Arc::clone(&calls),
+            limit,
         };
-        pipeline(&args, &model, &setup, &flaky, 0.0)
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let result = pool.install(|| -> anyhow::Result<()> {
+            let model = pomdp_model::load(&args.file)?;
+            let (beliefs, info) = collect(&args, &model)?;
+            let setup = Setup {
+                collected: Collected {
+                    distinct: beliefs.distinct(),
+                    beliefs: &beliefs,
+                    info,
+                    seconds: 0.0,
+                },
+                selection: None,
+                selection_seconds: 0.0,
+            };
+            pipeline(&args, &model, &setup, &flaky, 0.0)
+        });
+        (result, calls.load(Ordering::Relaxed))
     }
 
     #[test]
     fn a_failing_compressor_is_an_error_with_strict_and_a_notice_without() {
-        let err = run_with(true).expect_err("--strict must fail");
+        let (result, total) = run_with(true, usize::MAX);
+        assert!(result.is_ok(), "a compressor that never fails: {result:?}");
+        // Only the last projection fails: it belongs to the evaluation, the
+        // last stage, so planning succeeds and one controller step fails.
+        let (result, _) = run_with(true, total - 1);
+        let err = result.expect_err("--strict must fail");
         assert!(err.to_string().contains("--strict"), "{err}");
-        assert!(run_with(false).is_ok());
+        let (result, _) = run_with(false, total - 1);
+        assert!(result.is_ok(), "without --strict: {result:?}");
     }
 }
