@@ -224,3 +224,47 @@ fn a_saved_plan_evaluates_to_the_same_numbers() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a beliefcomp plan"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Runs `solve` with `args` and returns its JSON and stderr.
+fn solve_json(args: &[&str]) -> (serde_json::Value, String) {
+    let out = solve(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{err}");
+    (serde_json::from_slice(&out.stdout).expect("one JSON object"), err)
+}
+
+#[test]
+fn a_plan_above_the_optimum_but_below_the_bounds_is_reported() {
+    // Two support points (b₀ and one more) for the full belief: the plan
+    // promises more than Tiger's optimum 19.37, yet less than its loose fast
+    // informed bound; only the achieved return shows it.
+    let (json, err) = solve_json(&[
+        "--compressor",
+        "none",
+        "--points",
+        "2",
+        "--trials",
+        "100",
+        "--json",
+    ]);
+    let planned = json["value_initial"].as_f64().unwrap();
+    assert!(planned > json["ci95_high"].as_f64().unwrap(), "{json}");
+    assert_eq!(json["planned_above_bound"], false, "{json}");
+    assert_eq!(json["planned_above_achieved"], true);
+    assert!(err.contains("optimistic"), "{err}");
+    // The Table-1 link with one basis and the old ridge collapses every
+    // belief (docs/solve-audit.md, point 1): the plan never opens a door.
+    let (json, err) = solve_json(&[
+        "--compressor",
+        "epca-unnormalised",
+        "--bases",
+        "1",
+        "--ridge",
+        "1e-5",
+        "--trials",
+        "100",
+        "--json",
+    ]);
+    assert_eq!(json["planned_below_achieved"], true, "{json}");
+    assert!(err.contains("pessimistic"), "{err}");
+}
