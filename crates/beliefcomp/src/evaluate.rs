@@ -12,7 +12,7 @@ use pomdp_model::Pomdp;
 
 use crate::checks::{Bounds, Health};
 use crate::saved_plan::{LoadedCompressor, SavedPlan};
-use crate::solve::{ControllerChoice, cap_bound, evaluate_plan, finite_or_null};
+use crate::solve::{ControllerChoice, ControllerSetup, cap_bound, evaluate_plan, finite_or_null};
 
 /// Arguments of `beliefcomp evaluate`.
 #[derive(clap::Args, Debug)]
@@ -108,8 +108,10 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
         &mdp,
         &averager,
         &plan.values,
-        args.controller,
-        cap,
+        ControllerSetup {
+            choice: args.controller,
+            cap,
+        },
         &params,
         crate::progress::Progress::new(args.quiet),
     )?;

@@ -542,8 +542,10 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         &mdp,
         &plan.averager,
         values,
-        args.controller,
-        cap,
+        ControllerSetup {
+            choice: args.controller,
+            cap,
+        },
         &eval_params,
         progress,
     )?;
@@ -731,21 +733,33 @@ pub fn cap_bound<'b>(
     bounds.filter(|_| applies).map(|b| &b.fib_q)
 }
 
-/// Runs `controller` on the plan (`values` at the support points of
-/// `averager`) over the seeded trials, with a progress bar; returns the
-/// evaluation and the controller's failure counts. `cap`: the upper bound
-/// the belief-metric lookahead caps posterior values with ([`cap_bound`];
+/// The controller an evaluation runs: its kind and the upper bound the
+/// belief-metric lookahead caps posterior values with ([`cap_bound`];
 /// ignored by the other controllers).
+#[derive(Clone, Copy)]
+pub struct ControllerSetup<'q> {
+    /// The controller.
+    pub choice: ControllerChoice,
+    /// The cap, if any.
+    pub cap: Option<&'q pbvi::QFunction>,
+}
+
+/// Runs the controller on the plan (`values` at the support points of
+/// `averager`) over the seeded trials, with a progress bar; returns the
+/// evaluation and the controller's failure counts.
 pub fn evaluate_plan<C: Compressor>(
     model: &Pomdp,
     mdp: &BeliefMdp<'_, Pomdp, C>,
     averager: &SupportAverager,
     values: &[f64],
-    controller: ControllerChoice,
-    cap: Option<&pbvi::QFunction>,
+    setup: ControllerSetup<'_>,
     params: &Checked<EvaluationParams>,
     progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
+    let ControllerSetup {
+        choice: controller,
+        cap,
+    } = setup;
     let bar = progress.bar("evaluate", params.trials);
     let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
@@ -866,7 +880,11 @@ mod tests {
         let flaky = Flaky {
             inner: IdentityCompressor::new(2)?,
             calls: Arc::new(AtomicUsize::new(0)),
-            limit: 2000,
+            // Planning projects b₀ once, the 500 training beliefs once each and
+            // at most 5 points × 3 actions × 2 observations successors: 531
+            // calls at most. The evaluation's decisions are memoised, so it
+            // makes only a few hundred more; every one past the limit fails.
+            limit: 531,
         };
         pipeline(&args, &model, &setup, &flaky, 0.0)
     }

@@ -230,7 +230,10 @@ fn solve_json(args: &[&str]) -> (serde_json::Value, String) {
     let out = solve(args);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{err}");
-    (serde_json::from_slice(&out.stdout).expect("one JSON object"), err)
+    (
+        serde_json::from_slice(&out.stdout).expect("one JSON object"),
+        err,
+    )
 }
 
 #[test]
