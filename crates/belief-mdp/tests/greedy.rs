@@ -8,9 +8,9 @@ use belief_filter::Controller;
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
     BeliefMdp, CompressedController, CompressedModelController, ControllerFailures,
-    EvaluationParams, IdentityCompressor, PlanParams, evaluate, solve, support_averager,
+    EvaluationParams, IdentityCompressor, evaluate,
 };
-use common::{tiger, training};
+use common::tiger;
 use fvi::Averager;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -20,10 +20,7 @@ fn at_a_support_point_the_action_values_are_the_planners_q() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanParams::new(SupportKind::Grid, 50).check().unwrap();
-    let averager =
-        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let plan = solve(&mdp, averager, &settings).unwrap();
+    let (plan, _) = common::plan(&model, &mdp, SupportKind::Grid, 50);
     let v = plan.values();
     let controller = CompressedModelController::new(&mdp, &plan.averager, v).unwrap();
     for i in (0..plan.averager.n_points()).step_by(7) {
@@ -50,10 +47,7 @@ fn the_paper_controller_plays_tiger_well_and_counts_no_failures() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanParams::new(SupportKind::Grid, 200).check().unwrap();
-    let averager =
-        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let plan = solve(&mdp, averager, &settings).unwrap();
+    let (plan, _) = common::plan(&model, &mdp, SupportKind::Grid, 200);
     let v = plan.values();
     let prototype = CompressedModelController::new(&mdp, &plan.averager, v).unwrap();
     let mut one = prototype.clone();
@@ -92,10 +86,7 @@ fn failure_counts_are_shared_by_clones() {
     let model = tiger(0.95);
     let c = IdentityCompressor::new(2).unwrap();
     let mdp = BeliefMdp::new(&model, &c).unwrap();
-    let settings = PlanParams::new(SupportKind::Grid, 20).check().unwrap();
-    let averager =
-        support_averager(&training(&model), mdp.initial_coordinates(), &settings).unwrap();
-    let plan = solve(&mdp, averager, &settings).unwrap();
+    let (plan, _) = common::plan(&model, &mdp, SupportKind::Grid, 20);
     let v = plan.values();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
 
@@ -114,4 +105,50 @@ fn failure_counts_are_shared_by_clones() {
     let actions = 3; // listen, open-left, open-right
     assert_eq!(f.failures, 1 + actions);
     assert_eq!(f.fallbacks, 1);
+}
+
+#[test]
+fn the_memo_shared_by_clones_changes_no_result_and_counts_every_failure() {
+    // Tiger's beliefs recur across trials, so the shared prototype answers
+    // most steps from its memo; a fresh controller per trial has none to
+    // share. Both must give the same trials bit for bit.
+    let model = tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    let (plan, _) = common::plan(&model, &mdp, SupportKind::Grid, 50);
+    let v = plan.values();
+    let params = EvaluationParams {
+        trials: 300,
+        horizon: 30,
+        seed: 3,
+    }
+    .check()
+    .unwrap();
+    let paper = CompressedModelController::new(&mdp, &plan.averager, v).unwrap();
+    let fresh = || CompressedModelController::new(&mdp, &plan.averager, v).unwrap();
+    assert_eq!(
+        evaluate(&model, || paper.clone(), &params).unwrap(),
+        evaluate(&model, fresh, &params).unwrap()
+    );
+    let lookahead = CompressedController::new(&mdp, &plan.averager, v).unwrap();
+    let fresh = || CompressedController::new(&mdp, &plan.averager, v).unwrap();
+    assert_eq!(
+        evaluate(&model, || lookahead.clone(), &params).unwrap(),
+        evaluate(&model, fresh, &params).unwrap()
+    );
+
+    // A step answered from the memo counts its failures again.
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let prototype = CompressedController::new(&mdp, &plan.averager, v).unwrap();
+    for _ in 0..2 {
+        let mut clone = prototype.clone();
+        assert_eq!(clone.act(&(), &[0.2, 0.3, 0.5], &mut rng), 0);
+    }
+    assert_eq!(
+        prototype.failures(),
+        ControllerFailures {
+            failures: 2 * 4,
+            fallbacks: 2
+        }
+    );
 }

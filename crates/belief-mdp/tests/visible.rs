@@ -7,7 +7,7 @@ mod common;
 use belief_filter::{Controller, FilterModel, GenerativeModel, Outcome};
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
-    BeliefMdp, EvaluationParams, IdentityCompressor, PlanParams, VisibleBeliefMdp,
+    BeliefMdp, Checked, EvaluationParams, IdentityCompressor, PlanParams, VisibleBeliefMdp,
     VisibleController, VisibleSupport, evaluate, solve, solve_visible, support_averager,
 };
 use common::{tiger, training};
@@ -207,6 +207,22 @@ fn group(mdp: &BeliefMdp<'_, Mixed, IdentityCompressor>) -> KnnAverager {
     KnnAverager::new(&points, 1, KnnWeighting::Uniform).unwrap()
 }
 
+/// Planning on the training support to a 1e-12 tolerance, for exact comparisons.
+fn tight_params() -> Checked<PlanParams> {
+    let params = PlanParams {
+        tolerance: 1e-12,
+        ..PlanParams::new(SupportKind::Training, 100)
+    };
+    params.check().unwrap()
+}
+
+/// One 1-NN group of the three beliefs per pose.
+fn every_pose(
+    mdp: &BeliefMdp<'_, Mixed, IdentityCompressor>,
+) -> VisibleSupport<usize, KnnAverager> {
+    VisibleSupport::new((0..POSES).map(|v| (v, group(mdp))).collect()).unwrap()
+}
+
 fn flat_belief(v: usize, b: &[f64; 2]) -> Vec<f64> {
     let mut x = vec![0.0; 2 * POSES];
     x[2 * v] = b[0];
@@ -216,17 +232,11 @@ fn flat_belief(v: usize, b: &[f64; 2]) -> Vec<f64> {
 
 #[test]
 fn mixed_planning_equals_planning_on_the_flat_product_pomdp() {
-    let params = PlanParams {
-        tolerance: 1e-12,
-        ..PlanParams::new(SupportKind::Training, 100)
-    }
-    .check()
-    .unwrap();
+    let params = tight_params();
     // Mixed: one 1-NN group of the three beliefs per pose.
     let c2 = IdentityCompressor::new(2).unwrap();
     let mixed = BeliefMdp::new(&Mixed, &c2).unwrap();
-    let groups = (0..POSES).map(|v| (v, group(&mixed))).collect();
-    let support = VisibleSupport::new(groups).unwrap();
+    let support = every_pose(&mixed);
     let vmdp = VisibleBeliefMdp::new(&mixed, &support).unwrap();
     let plan = solve_visible(&vmdp, &params, &|_| {}).unwrap();
     // Flat: the nine product beliefs, 1-NN.
@@ -267,8 +277,7 @@ fn the_mixed_controller_plays_the_plan_without_failures() {
     let params = PlanParams::new(SupportKind::Training, 100).check().unwrap();
     let c2 = IdentityCompressor::new(2).unwrap();
     let mixed = BeliefMdp::new(&Mixed, &c2).unwrap();
-    let groups = (0..POSES).map(|v| (v, group(&mixed))).collect();
-    let support = VisibleSupport::new(groups).unwrap();
+    let support = every_pose(&mixed);
     let vmdp = VisibleBeliefMdp::new(&mixed, &support).unwrap();
     let plan = solve_visible(&vmdp, &params, &|_| {}).unwrap();
     let controller = VisibleController::new(&vmdp, &plan.solution.values).unwrap();
@@ -330,12 +339,7 @@ fn with_no_visible_part_the_values_are_the_plain_planners() {
 fn refinement_with_a_visible_part_only_adds_points_and_moves_v_to_the_exact_value() {
     use belief_mdp::RefineParams;
     use belief_mdp::refine::refine_visible;
-    let params = PlanParams {
-        tolerance: 1e-12,
-        ..PlanParams::new(SupportKind::Training, 100)
-    }
-    .check()
-    .unwrap();
+    let params = tight_params();
     let c2 = IdentityCompressor::new(2).unwrap();
     let mixed = BeliefMdp::new(&Mixed, &c2).unwrap();
     // A coarse support: "h unknown" and "h = 0" at every pose, no "h = 1":

@@ -133,13 +133,9 @@ pub struct SolveArgs {
     /// Probability of a random action while collecting beliefs.
     #[arg(long, default_value_t = 0.5)]
     pub explore: f64,
-    /// Number of evaluation trials.
-    #[arg(long, default_value_t = 1000)]
-    pub trials: usize,
-    /// Steps per trial at most (default: the first H with γ^H ≤ 1e-4 when
-    /// γ < 1, 1,000 when γ = 1).
-    #[arg(long)]
-    pub horizon: Option<usize>,
+    /// The evaluation trials.
+    #[command(flatten)]
+    pub trial: crate::trials::TrialArgs,
     /// Master seed (belief collection, compression and evaluation).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -160,9 +156,6 @@ pub struct SolveArgs {
     /// for `beliefcomp evaluate`.
     #[arg(long)]
     pub save_plan: Option<PathBuf>,
-    /// The online controller evaluated.
-    #[arg(long, value_enum, default_value = "lookahead")]
-    pub controller: ControllerChoice,
     /// Whether the lookahead controller caps each posterior's value by the
     /// fast informed bound there, min(V(b'), FIB(b')) (with `--metric belief`
     /// or `kl`; other controllers and metrics ignore it): an upper bound on
@@ -171,10 +164,6 @@ pub struct SolveArgs {
     /// return (docs/benchmarks.md).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub cap: bool,
-    /// Make controller failures, fallback steps and non-finite values an
-    /// error (exit status 1) instead of a notice on stderr.
-    #[arg(long)]
-    pub strict: bool,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -368,10 +357,10 @@ fn check_bases(args: &SolveArgs, model: &Pomdp, l: usize) -> anyhow::Result<()> 
 /// the number of bases, is `None` while it is still to be chosen (the grid
 /// is then counted with one basis).
 fn check_settings(args: &SolveArgs, model: &Pomdp, l: Option<usize>) -> anyhow::Result<()> {
-    if args.samples == 0 || args.trials == 0 || args.points == 0 {
+    if args.samples == 0 || args.trial.trials == 0 || args.points == 0 {
         bail!("--samples, --trials and --points must be at least 1");
     }
-    if args.horizon == Some(0) {
+    if args.trial.horizon == Some(0) {
         bail!("--horizon must be at least 1");
     }
     if let Some(l) = l {
@@ -379,15 +368,8 @@ fn check_settings(args: &SolveArgs, model: &Pomdp, l: Option<usize>) -> anyhow::
     }
     let l = l.unwrap_or(1);
     // Refuses a horizon whose simulation would not end in our lifetime.
-    let horizon = args
-        .horizon
-        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
-    EvaluationParams {
-        trials: args.trials,
-        horizon,
-        seed: args.seed,
-    }
-    .check()?;
+    let horizon = args.trial.horizon(model);
+    args.trial.params(model, args.seed)?;
     if args.refine > 0 {
         RefineParams::new(args.refine, horizon, args.seed).check()?;
     }
@@ -494,9 +476,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let bar = progress.bar("build", averager.n_points() * model.n_actions());
     let mut plan = solve_observed(&mdp, averager, &settings, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let horizon = args
-        .horizon
-        .unwrap_or_else(|| EvaluationParams::default_horizon(model.discount()));
+    let horizon = args.trial.horizon(model);
     let start = Instant::now();
     let mut rounds = Vec::new();
     if args.refine > 0 && !plan.is_unbounded() {
@@ -514,14 +494,14 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let value_initial = plan.value_at(mdp.initial_coordinates())?;
     let values = plan.values();
     let start = Instant::now();
-    let eval_params = EvaluationParams {
-        trials: args.trials,
-        horizon,
-        seed: args.seed,
-    }
-    .check()?;
+    let eval_params = args.trial.params(model, args.seed)?;
     let bounds = Bounds::of(model);
-    let cap = cap_bound(args.cap, args.controller, &plan.averager, bounds.as_ref());
+    let cap = cap_bound(
+        args.cap,
+        args.trial.controller,
+        &plan.averager,
+        bounds.as_ref(),
+    );
     if let Some(path) = &args.save_plan {
         SavedPlan {
             format: saved_plan::FORMAT.into(),
@@ -538,30 +518,16 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         .save(path)?;
     }
     let (eval, failures) = evaluate_plan(
-        model,
         &mdp,
         &plan.averager,
         values,
-        ControllerSetup {
-            choice: args.controller,
-            cap,
-        },
+        args.trial.controller,
+        cap,
         &eval_params,
         progress,
     )?;
     let evaluate_seconds = start.elapsed().as_secs_f64();
-    let steps: usize = eval.trials.iter().map(|t| t.steps).sum();
-    let health = Health::new(
-        failures.failures,
-        failures.fallbacks,
-        steps,
-        &[
-            ("planned V(b0)", value_initial),
-            ("mean return", eval.mean),
-            ("return standard deviation", eval.std_dev),
-        ],
-        values,
-    );
+    let health = Health::of_evaluation(&eval, failures, value_initial, values);
     let check = bounds
         .as_ref()
         .map(|b| ValueCheck::new(value_initial, eval.ci95, b.fib));
@@ -574,12 +540,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let collect_seconds = collected.seconds;
     if args.json {
         let bound = |f: fn(&Bounds) -> f64| bounds.as_ref().map(f);
-        let out = serde_json::json!({
-            "file": args.file.display().to_string(),
-            "states": model.n_states(),
-            "actions": model.n_actions(),
-            "observations": model.n_observations(),
-            "discount": model.discount(),
+        let fields = serde_json::json!({
             "episodic": args.episodic,
             "compressor": format!("{:?}", args.compressor).to_lowercase(),
             "bases": compressor.n_bases(),
@@ -621,31 +582,15 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "achieved_above_bound": check.as_ref().map(|c| c.achieved_above),
             "planned_above_achieved": agreement.planned_above(),
             "planned_below_achieved": agreement.planned_below(),
-            "mean_reward": finite_or_null(eval.mean),
-            "std_reward": finite_or_null(eval.std_dev),
-            "ci95_low": finite_or_null(eval.ci95.0),
-            "ci95_high": finite_or_null(eval.ci95.1),
-            "controller": format!("{:?}", args.controller).to_lowercase(),
             "cap": cap.is_some(),
-            "trials": eval.trials.len(),
-            "horizon": horizon,
-            "mean_steps": eval.mean_steps,
-            "controller_failures": health.failures,
-            "fallback_steps": health.fallbacks,
-            "fallback_share": health.fallback_share(),
-            "non_finite": health.non_finite,
             "seed": args.seed,
         });
+        let evaluation = crate::trials::evaluation_json(&eval, &health, &args.trial, horizon);
+        let fields = crate::trials::merged(fields, evaluation);
+        let out = crate::trials::with_model(&args.file, model, fields);
         println!("{out}");
     } else {
-        println!(
-            "model        {}: {} states, {} actions, {} observations, discount {}",
-            args.file.display(),
-            model.n_states(),
-            model.n_actions(),
-            model.n_observations(),
-            model.discount()
-        );
+        crate::trials::print_model(&args.file, model);
         println!(
             "beliefs      {} collected ({} distinct) in {} episodes ({} resets, {} absorbed, {} at the horizon), {collect_seconds:.3} s",
             beliefs.len(),
@@ -706,7 +651,13 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         if cap.is_some() {
             println!("cap          posterior values capped by the fast informed bound");
         }
-        crate::checks::print_evaluation(&eval, horizon, evaluate_seconds, args.controller, &health);
+        crate::checks::print_evaluation(
+            &eval,
+            horizon,
+            evaluate_seconds,
+            args.trial.controller,
+            &health,
+        );
     }
     if let Some(check) = &check {
         for line in check.explanations() {
@@ -716,7 +667,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     if let Some(line) = agreement.explanation() {
         eprintln!("{line}");
     }
-    health.enforce(args.strict)
+    health.enforce(args.trial.strict)
 }
 
 /// The fast informed bound's Q when `--cap` applies: asked for, the
@@ -733,33 +684,21 @@ pub fn cap_bound<'b>(
     bounds.filter(|_| applies).map(|b| &b.fib_q)
 }
 
-/// The controller an evaluation runs: its kind and the upper bound the
-/// belief-metric lookahead caps posterior values with ([`cap_bound`];
-/// ignored by the other controllers).
-#[derive(Clone, Copy)]
-pub struct ControllerSetup<'q> {
-    /// The controller.
-    pub choice: ControllerChoice,
-    /// The cap, if any.
-    pub cap: Option<&'q pbvi::QFunction>,
-}
-
-/// Runs the controller on the plan (`values` at the support points of
+/// Runs `controller` on the plan (`values` at the support points of
 /// `averager`) over the seeded trials, with a progress bar; returns the
-/// evaluation and the controller's failure counts.
+/// evaluation and the controller's failure counts. `cap`: the upper bound
+/// the belief-metric lookahead caps posterior values with ([`cap_bound`];
+/// ignored by the other controllers).
 pub fn evaluate_plan<C: Compressor>(
-    model: &Pomdp,
     mdp: &BeliefMdp<'_, Pomdp, C>,
     averager: &SupportAverager,
     values: &[f64],
-    setup: ControllerSetup<'_>,
+    controller: ControllerChoice,
+    cap: Option<&pbvi::QFunction>,
     params: &Checked<EvaluationParams>,
     progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
-    let ControllerSetup {
-        choice: controller,
-        cap,
-    } = setup;
+    let model = mdp.model();
     let bar = progress.bar("evaluate", params.trials);
     let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
