@@ -110,12 +110,7 @@ fn for_columns<R: Send>(
 pub(crate) fn evaluate<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (f64, Vec<f64>) {
     let (d, l) = (p.d, s.l);
     let utb = p.ut_b(&st.u, l);
-    let State {
-        u,
-        bt,
-        offsets,
-        means,
-    } = st;
+    let (u, bt, offsets, means) = st.split();
     let per_col: Vec<(f64, f64)> = for_columns(means, d, p.n, |j, col| {
         let x = augmented(bt, offsets, l, j);
         let pot = column_potential::<F>(u, d, &x, col);
@@ -146,13 +141,7 @@ pub(crate) fn b_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (usize
     kmat[d * ps..d * (ps + l)].copy_from_slice(&st.u);
     kmat[d * (ps + l)..].fill(1.0);
     let utb = p.ut_b(&st.u, l);
-    let State {
-        u,
-        bt,
-        offsets,
-        means,
-    } = st;
-    let u: &[f64] = u;
+    let (u, bt, offsets, means) = st.split();
     let mut blocks: Vec<Option<&mut [f64]>> = if means.is_empty() {
         (0..p.n.div_ceil(COL_BLOCK)).map(|_| None).collect()
     } else {
@@ -615,12 +604,7 @@ pub(crate) fn offset_step<F: Family>(p: &Problem, st: &mut State, col_sums: &[f6
     let d = p.d;
     let l = st.u.len() / d;
     let stored = !st.means.is_empty();
-    let State {
-        u,
-        bt,
-        offsets,
-        means,
-    } = st;
+    let (u, bt, offsets, means) = st.split();
     let results: Vec<(f64, f64)> = for_columns(means, d, p.n, |j, col| {
         let mass = p.col_mass[j];
         let delta = F::offset_shift(mass, col_sums[j], d);

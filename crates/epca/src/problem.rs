@@ -141,6 +141,13 @@ pub(crate) struct State {
     pub means: Vec<f64>,
 }
 
+impl State {
+    /// U (read-only) beside B̃, the offsets and the means, for the half-steps.
+    pub(crate) fn split(&mut self) -> (&[f64], &mut [f64], &mut [f64], &mut [f64]) {
+        (&self.u, &mut self.bt, &mut self.offsets, &mut self.means)
+    }
+}
+
 /// (λ/2) ‖x‖².
 pub(crate) fn half_ridge(x: &[f64], ridge: f64) -> f64 {
     0.5 * ridge * x.iter().map(|v| v * v).sum::<f64>()
