@@ -27,7 +27,11 @@ pub fn check_pomdp(data: &[u8]) {
     assert_eq!(back, model, "saved-model round trip");
     // Writing fails only for names the grammar cannot express.
     if let Ok(text) = format::to_pomdp_string(&model) {
-        let back = format::read_pomdp_with(text.as_bytes(), "written.pomdp", &limits())
+        // Read back under the default cap: the written form spells out
+        // every entry a wildcard stood for, so the reader's size estimate
+        // of it can pass the 1 MiB cap that the compact input stayed under
+        // (fuzz regression of 22 Dec; test in pomdp-model/tests/roundtrip.rs).
+        let back = format::read_pomdp_with(text.as_bytes(), "written.pomdp", &ReadLimits::default())
             .expect("written text reads back");
         assert_eq!(back, model, "text round trip");
     }

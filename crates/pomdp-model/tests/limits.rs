@@ -358,3 +358,19 @@ fn a_reward_reduction_of_1e9_terms_is_refused_not_run() {
     let enough = ReadLimits::default().reward_terms(1_000_000);
     assert!(format::read_pomdp_with(medium.as_bytes(), "m.pomdp", &enough).is_ok());
 }
+
+/// Fuzz regression (`pomdp_text`, 22 Dec 2026): a 433-byte file whose
+/// wildcards (`T: open-left : *uniform` on 96 states) read under a 1 MiB
+/// cap writes back as one entry per line; that text reads back to the same
+/// model (under the default cap: its size estimate is above 1 MiB).
+#[test]
+fn a_wildcard_model_under_a_small_cap_writes_back_and_reads_back_identical() {
+    let data = include_bytes!("data/fuzz-rewritten-over-cap.pomdp");
+    let small = ReadLimits::with_max_bytes(1 << 20).reward_terms(1_000_000);
+    let model =
+        format::read_pomdp_with(&data[..], "fuzz.pomdp", &small).expect("reads under 1 MiB");
+    let text = format::to_pomdp_string(&model).expect("writes");
+    let back = format::read_pomdp_with(text.as_bytes(), "written.pomdp", &ReadLimits::default())
+        .expect("reads back");
+    assert_eq!(back, model);
+}
