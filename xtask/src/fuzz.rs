@@ -90,6 +90,10 @@ pub fn run(root: &Path, args: &FuzzArgs) -> Result<()> {
                 stats.peak_rss_mb,
                 if stats.ok { "no failure" } else { "FAILED" }
             ),
+            None if stats.ok => println!(
+                "   no final statistics in the log after {} executions, corpus {} inputs",
+                stats.executions, stats.corpus
+            ),
             None => println!(
                 "   FAILED after {} executions (libFuzzer stopped at the failure), corpus {} inputs",
                 stats.executions, stats.corpus
@@ -155,7 +159,11 @@ fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<S
         .status()
         .context("cannot run cargo fuzz build")?;
     ensure!(built.success(), "cargo fuzz build {target} failed");
-    // libFuzzer writes the job's output to fuzz-0.log in the working folder.
+    // libFuzzer writes the job's output to fuzz-0.log in the working folder:
+    // one folder per target, so that runs of two targets at once keep
+    // their logs apart.
+    let job_dir = logs.join(format!("job-{target}"));
+    fs::create_dir_all(&job_dir).with_context(|| format!("cannot create {}", job_dir.display()))?;
     let status = Command::new("nice")
         .args([
             "-n",
@@ -174,10 +182,10 @@ fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<S
         .arg(seeds)
         .arg("--")
         .args(&libfuzzer)
-        .current_dir(&logs)
+        .current_dir(&job_dir)
         .status()
         .context("cannot run cargo fuzz")?;
-    let job_log = logs.join("fuzz-0.log");
+    let job_log = job_dir.join("fuzz-0.log");
     let log_path = logs.join(format!("{target}.log"));
     fs::rename(&job_log, &log_path).with_context(|| {
         format!(
