@@ -116,6 +116,18 @@ pub fn write_timings(path: &Path, timings: &[(String, f64, bool)]) -> Result<()>
     )
 }
 
+/// Ends a run: the stage times to `timings.csv`, then `report.md`, which
+/// holds no wall-clock seconds, so two runs with one seed write the same
+/// report (issue 16).
+pub fn write_timings_and_report(
+    out: &Path,
+    timings: &[(String, f64, bool)],
+    report: &str,
+) -> Result<()> {
+    write_timings(&out.join("timings.csv"), timings)?;
+    write_atomic(&out.join("report.md"), report.as_bytes())
+}
+
 /// Writes a CSV file atomically: the header line, then one line per row.
 pub fn write_csv(path: &Path, header: &str, rows: impl IntoIterator<Item = String>) -> Result<()> {
     let mut text = String::from(header);

@@ -28,7 +28,9 @@ use scenarios::wean::collect_grid_beliefs;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::files::{read_beliefs, write_atomic, write_beliefs, write_csv, write_timings};
+use crate::files::{
+    read_beliefs, write_atomic, write_beliefs, write_csv, write_timings_and_report,
+};
 use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
 
@@ -468,8 +470,7 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
             t.push((format!("{} trials", e.controller), trials, false));
         }
     }
-    write_timings(&out.join("timings.csv"), &measured.timings)?;
-    write_atomic(&out.join("report.md"), S::report(&measured).as_bytes())?;
+    write_timings_and_report(out, &measured.timings, &S::report(&measured))?;
     eprintln!(
         "{name}: wrote {} in {:.1} s",
         out.display(),

@@ -22,7 +22,7 @@ use scenarios::people::{
 use scenarios::toy::{error_row, fit_epca, fit_pca};
 use serde::{Deserialize, Serialize};
 
-use crate::files::{read_beliefs, write_atomic, write_beliefs, write_csv};
+use crate::files::{read_beliefs, write_beliefs, write_csv, write_timings_and_report};
 use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
 use crate::wean::{MapChoice, choose_map, read_error_rows};
@@ -507,7 +507,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     measured
         .timings
         .push(("total".into(), start.elapsed().as_secs_f64(), false));
-    write_atomic(&out.join("report.md"), report::render(&measured).as_bytes())?;
+    write_timings_and_report(out, &measured.timings, &report::render(&measured))?;
     eprintln!(
         "people: wrote {} in {:.1} s",
         out.display(),

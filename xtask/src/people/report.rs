@@ -267,14 +267,8 @@ pub fn render(m: &Measured) -> String {
 
     let _ = writeln!(
         r,
-        "\n## Timings\n\n| stage | seconds | resumed |\n|---|---|---|"
+        "\nWall-clock seconds per stage are in `timings.csv`, not here, so that two runs \
+         with one seed write the same report."
     );
-    for (stage, secs, resumed) in &m.timings {
-        let _ = writeln!(
-            r,
-            "| {stage} | {secs:.1} | {} |",
-            if *resumed { "yes" } else { "no" }
-        );
-    }
     r
 }

@@ -24,7 +24,7 @@ use scenarios::{Toy, ToyExperiment};
 use serde::{Deserialize, Serialize};
 
 use crate::files::{
-    read_beliefs, save_atomic, write_atomic, write_beliefs, write_csv, write_timings,
+    read_beliefs, save_atomic, write_atomic, write_beliefs, write_csv, write_timings_and_report,
 };
 use crate::progress;
 use crate::stage::{CodeFingerprint, Stages};
@@ -587,11 +587,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     measured
         .timings
         .push(("total".into(), start.elapsed().as_secs_f64(), false));
-    write_atomic(
-        &out.join("report.md"),
-        report::render(&measured)?.as_bytes(),
-    )?;
-    write_timings(&out.join("timings.csv"), &measured.timings)?;
+    write_timings_and_report(out, &measured.timings, &report::render(&measured)?)?;
     eprintln!(
         "toy: wrote {} in {:.1} s",
         out.display(),
