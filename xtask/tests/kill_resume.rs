@@ -130,7 +130,10 @@ fn differing(a: &Path, b: &Path) -> Vec<String> {
 fn assert_same(a: &Path, b: &Path, timed: &[String]) {
     let (fa, fb) = (files(a), files(b));
     for k in differing(a, b) {
-        assert!(timed.contains(&k), "{k} differs");
+        // The toy report's planning times are rounded: two clean runs on an
+        // idle machine can print the same ones, so report.md is always
+        // compared without them.
+        assert!(timed.contains(&k) || k == "report.md", "{k} differs");
         if k.starts_with("policy/") {
             assert_eq!(untimed_json(&fa[&k]), untimed_json(&fb[&k]), "{k}");
         } else if k == "report.md" {
