@@ -1,4 +1,4 @@
-//! `cargo xtask fuzz [TARGET] [--time S]`: runs the cargo-fuzz targets of
+//! `cargo xtask fuzz [TARGET] [--time S] [--runs N]`: runs the cargo-fuzz targets of
 //! `fuzz/` one at a time (nightly toolchain, `nice -n 15`, one libFuzzer
 //! job), after making their seed corpora, and prints what each run did.
 //!
@@ -56,11 +56,16 @@ pub struct FuzzArgs {
     /// Seconds per target (libFuzzer's -max_total_time).
     #[arg(long, default_value_t = 300)]
     time: u64,
+    /// Stop each target after this many executions (libFuzzer's -runs),
+    /// or at `--time`, whichever comes first.
+    #[arg(long)]
+    runs: Option<u64>,
 }
 
 /// Runs the chosen targets.
 pub fn run(root: &Path, args: &FuzzArgs) -> Result<()> {
     ensure!(args.time > 0, "--time must be at least 1 second");
+    ensure!(args.runs != Some(0), "--runs must be at least 1");
     let probe = Command::new("cargo")
         .args(["+nightly", "fuzz", "--version"])
         .output();
@@ -79,8 +84,14 @@ pub fn run(root: &Path, args: &FuzzArgs) -> Result<()> {
     for target in targets {
         let seeds = fuzz.join("seeds").join(target);
         let n = make_seeds(root, target, &seeds)?;
-        println!("== fuzz {target}: {n} seeds, {} s", args.time);
-        let stats = run_target(&fuzz, target, &seeds, args.time)?;
+        match args.runs {
+            Some(runs) => println!(
+                "== fuzz {target}: {n} seeds, {runs} executions or {} s",
+                args.time
+            ),
+            None => println!("== fuzz {target}: {n} seeds, {} s", args.time),
+        }
+        let stats = run_target(&fuzz, target, &seeds, args.time, args.runs)?;
         match stats.seconds {
             Some(s) => println!(
                 "   {} executions in {s} s ({} per s), corpus {} inputs, peak RSS {} MB, {}",
@@ -122,8 +133,15 @@ struct Stats {
     ok: bool,
 }
 
-/// Builds and runs `target` for `seconds`; parses the final statistics of its log.
-fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<Stats> {
+/// Builds and runs `target` for `seconds` (or `runs` executions, if given
+/// and reached first); parses the final statistics of its log.
+fn run_target(
+    fuzz: &Path,
+    target: &str,
+    seeds: &Path,
+    seconds: u64,
+    runs: Option<u64>,
+) -> Result<Stats> {
     let corpus = fuzz.join("corpus").join(target);
     let artifacts = fuzz.join("artifacts").join(target);
     let logs = fuzz.join("logs");
@@ -140,6 +158,9 @@ fn run_target(fuzz: &Path, target: &str, seeds: &Path, seconds: u64) -> Result<S
         "-print_final_stats=1".to_owned(),
         format!("-artifact_prefix={}/", artifacts.display()),
     ];
+    if let Some(runs) = runs {
+        libfuzzer.push(format!("-runs={runs}"));
+    }
     let dict = match target {
         "pomdp_text" => Some("pomdp.dict"),
         "compress_csv" => Some("csv.dict"),

@@ -11,13 +11,20 @@
 //! section 8) and fitted at each: Figure 23's curve, fit time vs number of
 //! states, as `DIR/fit-time-scale.csv` and `DIR/fig23-scale.{png,svg}`
 //! ([`fit_time_curve`] does the work for any beliefs on a grid).
+//!
+//! With `--ranks K` (the `mpi` feature, under `mpirun -np K`) the fit runs
+//! across K processes (`epca`'s `fit_distributed`, docs/distributed.md) and
+//! rank 0 prints the same report, whose `mean_kl` equals the one-process
+//! run's bit for bit.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use epca::{Epca, EpcaModel, Exponential, FittedModel, SparseDistributions};
+use epca::{
+    Compressor, Epca, EpcaModel, EpcaValidParams, Exponential, FittedModel, SparseDistributions,
+};
 use serde::Serialize;
 
 use crate::files::write_csv;
@@ -51,6 +58,10 @@ pub struct ScaleArgs {
     /// Folder for the curve's CSV and plot.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Fit across this many MPI ranks (build with `--features mpi` and run
+    /// under `mpirun -np K`; K must be the number of ranks started).
+    #[arg(long, default_value_t = 1)]
+    ranks: usize,
 }
 
 /// One timed fit.
@@ -64,6 +75,8 @@ pub struct ScaleRun {
     pub bases: usize,
     /// Sweeps run.
     pub sweeps: usize,
+    /// Processes the fit ran across (1 without `--ranks`).
+    pub ranks: usize,
     /// Wall time of the fit (data already in memory), seconds.
     pub seconds: f64,
     /// Peak resident memory of this process so far (VmHWM), bytes.
@@ -86,21 +99,33 @@ pub fn run(args: &ScaleArgs) -> Result<()> {
     if !args.blocks.is_empty() && args.out.is_none() {
         bail!("--blocks writes a CSV and a plot: give --out DIR");
     }
+    if args.ranks == 0 || (args.ranks > 1 && !args.blocks.is_empty()) {
+        bail!("--ranks must be at least 1, and --blocks runs in one process only");
+    }
     let t = Instant::now();
     let data = epca::grid_blobs(side, side, args.beliefs, args.seed)?;
     let generated = t.elapsed().as_secs_f64();
     if args.blocks.is_empty() {
-        let r = fit_timed(&data, args.bases, args.sweeps, args.seed)?;
+        let r = if args.ranks == 1 {
+            fit_timed(&data, args.bases, args.sweeps, args.seed)?
+        } else {
+            match distributed(&data, args)? {
+                Some(r) => r,
+                // Only rank 0 reports.
+                None => return Ok(()),
+            }
+        };
         if args.json {
             println!("{}", serde_json::to_string(&r)?);
         } else {
             println!(
-                "{} states ({side} × {side}), {} beliefs ({} non-zero entries, made in {generated:.1} s), {} bases, {} sweeps: fit {:.2} s, peak RSS {}, mean KL {:.6}",
+                "{} states ({side} × {side}), {} beliefs ({} non-zero entries, made in {generated:.1} s), {} bases, {} sweeps, {} rank(s): fit {:.2} s, peak RSS {}, mean KL {:.6}",
                 r.states,
                 r.beliefs,
                 data.nnz(),
                 r.bases,
                 r.sweeps,
+                r.ranks,
                 r.seconds,
                 r.peak_rss_bytes.map_or("unknown".into(), |b| format!(
                     "{:.2} GiB",
@@ -127,6 +152,35 @@ pub fn run(args: &ScaleArgs) -> Result<()> {
     Ok(())
 }
 
+/// The fit of a scale run: exactly `sweeps` sweeps, no polishing.
+fn scale_params(bases: usize, sweeps: usize, seed: u64) -> Result<EpcaValidParams<Exponential>> {
+    Ok(Epca::params(bases)
+        .max_iterations(sweeps)
+        .tolerance(0.0)
+        .refine_steps(0)
+        .seed(seed)
+        .check()?)
+}
+
+/// The report of a fit that took `seconds` on `ranks` processes.
+fn report(
+    model: &EpcaModel<Exponential>,
+    data: &SparseDistributions,
+    seconds: f64,
+    ranks: usize,
+) -> Result<ScaleRun> {
+    Ok(ScaleRun {
+        states: data.n_rows(),
+        beliefs: data.n_cols(),
+        bases: model.n_bases(),
+        sweeps: model.info().iterations,
+        ranks,
+        seconds,
+        peak_rss_bytes: peak_rss_bytes(),
+        mean_kl: mean_kl(model, data)?,
+    })
+}
+
 /// Fits E-PCA with `bases` bases for exactly `sweeps` sweeps and measures it.
 ///
 /// # Errors
@@ -137,24 +191,51 @@ pub fn fit_timed(
     sweeps: usize,
     seed: u64,
 ) -> Result<ScaleRun> {
-    let params = Epca::params(bases)
-        .max_iterations(sweeps)
-        .tolerance(0.0)
-        .refine_steps(0)
-        .seed(seed)
-        .check()?;
+    let params = scale_params(bases, sweeps, seed)?;
     let t = Instant::now();
     let model = params.fit_sparse(data, |_| {})?;
+    report(&model, data, t.elapsed().as_secs_f64(), 1)
+}
+
+/// The fit across `args.ranks` MPI ranks, each keeping its own columns of
+/// `data` (every rank generates the same seeded beliefs); `Some` report on
+/// rank 0, `None` on the others. The time runs from a barrier after the
+/// data is cut to the end of the fit on rank 0.
+#[cfg(feature = "mpi")]
+fn distributed(data: &SparseDistributions, args: &ScaleArgs) -> Result<Option<ScaleRun>> {
+    use mpi::traits::{Communicator, CommunicatorCollectives};
+    let universe = mpi::initialize().context("MPI could not be initialised")?;
+    let world = universe.world();
+    let (rank, size) = (world.rank() as usize, world.size() as usize);
+    if size != args.ranks {
+        bail!(
+            "--ranks {} but this run has {size} MPI ranks: start it with mpirun -np {}",
+            args.ranks,
+            args.ranks
+        );
+    }
+    let shard = epca::Shard::from_sparse(data, rank, size)?;
+    let params = scale_params(args.bases, args.sweeps, args.seed)?;
+    world.barrier();
+    let t = Instant::now();
+    let model = params.fit_distributed(&shard, &world, |_| {})?;
     let seconds = t.elapsed().as_secs_f64();
-    Ok(ScaleRun {
-        states: data.n_rows(),
-        beliefs: data.n_cols(),
-        bases,
-        sweeps: model.info().iterations,
-        seconds,
-        peak_rss_bytes: peak_rss_bytes(),
-        mean_kl: mean_kl(&model, data)?,
-    })
+    if rank != 0 {
+        return Ok(None);
+    }
+    report(&model, data, seconds, size).map(Some)
+}
+
+/// Without the `mpi` feature there is no other rank to fit with.
+#[cfg(not(feature = "mpi"))]
+fn distributed(_data: &SparseDistributions, args: &ScaleArgs) -> Result<Option<ScaleRun>> {
+    bail!(
+        "--ranks {} needs the mpi feature: cargo build --release -p xtask --features mpi, then \
+         mpirun -np {} target/release/xtask scale --ranks {} (docs/distributed.md)",
+        args.ranks,
+        args.ranks,
+        args.ranks
+    )
 }
 
 /// Figure 23's curve: `data` (beliefs on a `width`-wide grid) summed over

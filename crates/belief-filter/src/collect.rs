@@ -118,6 +118,11 @@ impl CollectParams {
     }
 
     /// Checks the parameters for a model with `n_hidden` hidden states.
+    ///
+    /// # Errors
+    /// [`FilterError::InvalidParameter`] for no samples (`samples`), a zero
+    /// horizon (`horizon`) or absorbing flags that are not one per hidden
+    /// state (`absorbing`).
     pub fn check(self, n_hidden: usize) -> Result<Self, FilterError> {
         if self.samples == 0 {
             return Err(FilterError::InvalidParameter {
@@ -160,6 +165,11 @@ pub struct CollectInfo {
 /// Runs `controller` on `model` from the initial belief, filtering exactly,
 /// until `params.samples` beliefs are collected (the first is the initial
 /// belief), restarting episodes as [`CollectParams`] says.
+///
+/// # Errors
+/// As [`CollectParams::check`], and the filter's errors on a step (such
+/// as [`FilterError::ImpossibleObservation`] for a model whose simulation
+/// and filter disagree).
 pub fn collect_episodes<M: GenerativeModel>(
     model: &M,
     controller: &mut dyn Controller<M::Visible>,
@@ -214,6 +224,9 @@ pub fn collect_episodes<M: GenerativeModel>(
 /// initial belief). Where the model resets, the episode restarts from the
 /// initial belief and a fresh true state; episodes end nowhere else (see
 /// [`collect_episodes`] for horizons and absorbing states).
+///
+/// # Errors
+/// As [`collect_episodes`] (`n_steps = 0` is no error: an empty set).
 pub fn collect_beliefs<M: GenerativeModel>(
     model: &M,
     controller: &mut dyn Controller<M::Visible>,

@@ -7,6 +7,9 @@
 //! The filter works through the small [`FilterModel`] trait, which a tabular
 //! POMDP implements directly and a structured model (a known robot pose beside
 //! a hidden person) implements without tables.
+// `# Errors` and `# Panics` sections on every public function that needs
+// one (CI's clippy runs with `-D warnings`).
+#![warn(clippy::missing_errors_doc, clippy::missing_panics_doc)]
 
 mod collect;
 mod error;

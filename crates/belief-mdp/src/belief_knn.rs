@@ -96,6 +96,13 @@ impl PartialEq for BeliefKnn {
 impl BeliefKnn {
     /// The averager over `points` (coordinates of `compressor`) with `k`
     /// neighbours (at least 1, at most the number of points).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::NoPoints`] for no points,
+    /// [`BeliefMdpError::InvalidParameter`] (`neighbours`) for `k` out of
+    /// range, [`BeliefMdpError::SizeMismatch`] for a point of another
+    /// dimension, and [`BeliefMdpError::Compression`] when a point does not
+    /// reconstruct.
     pub fn new<C: Compressor + Clone + 'static>(
         compressor: &C,
         points: Vec<Vec<f64>>,
@@ -209,7 +216,7 @@ impl BeliefKnn {
     }
 
     /// The k nearest support points to `belief`, nearest first.
-    fn nearest(&self, belief: &[f64]) -> Vec<usize> {
+    pub(crate) fn nearest(&self, belief: &[f64]) -> Vec<usize> {
         // Posteriors are sparse: the dot products run over their non-zeros only.
         let support: Vec<(usize, f64)> = belief
             .iter()
@@ -327,12 +334,17 @@ impl Averager for BeliefSpace<'_> {
 /// With [`BeliefLookahead::with_upper_bound`] each posterior's value is
 /// capped by an upper bound U on V*, `min(V(b'), U(b'))`: where the nearest
 /// support belief is more certain than b' and promises more than any policy
-/// can get from b', the bound is nearer to V*(b') than the promise.
+/// can get from b', the bound is nearer to V*(b') than the promise. With
+/// [`BeliefLookahead::with_residual`] as well, the posterior's value is
+/// `min(U(b') + V_nn − U(r_nn), U(b'))` ([`crate::CapRule::Residual`]):
+/// the neighbour lends its residual below the bound, not its value.
 pub struct BeliefLookahead<'a, 'm, M: GenerativeModel, C> {
     mdp: &'a BeliefMdp<'m, M, C>,
     averager: &'a BeliefKnn,
     values: &'a [f64],
     upper: Option<Arc<QFunction>>,
+    /// `V_j − U(r_j)` at each support point, under the residual rule.
+    residuals: Option<Arc<[f64]>>,
     counts: Arc<[AtomicUsize; 2]>,
 }
 
@@ -343,6 +355,7 @@ impl<M: GenerativeModel, C> Clone for BeliefLookahead<'_, '_, M, C> {
             averager: self.averager,
             values: self.values,
             upper: self.upper.clone(),
+            residuals: self.residuals.clone(),
             counts: Arc::clone(&self.counts),
         }
     }
@@ -350,18 +363,16 @@ impl<M: GenerativeModel, C> Clone for BeliefLookahead<'_, '_, M, C> {
 
 impl<'a, 'm, M: GenerativeModel<Visible = ()>, C: Compressor> BeliefLookahead<'a, 'm, M, C> {
     /// A controller greedy on `values` (one per support point of `averager`).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::SizeMismatch`] when `values` is not one per support
+    /// point, or the support beliefs are not over the model's hidden states.
     pub fn new(
         mdp: &'a BeliefMdp<'m, M, C>,
         averager: &'a BeliefKnn,
         values: &'a [f64],
     ) -> Result<Self, BeliefMdpError> {
-        if values.len() != averager.n_points() {
-            return Err(BeliefMdpError::SizeMismatch {
-                what: "values vs support points",
-                expected: averager.n_points(),
-                found: values.len(),
-            });
-        }
+        BeliefMdpError::check_values(values, averager.n_points())?;
         if averager.beliefs[0].len() != mdp.model().n_hidden() {
             return Err(BeliefMdpError::SizeMismatch {
                 what: "support beliefs vs the model's hidden states",
@@ -374,6 +385,7 @@ impl<'a, 'm, M: GenerativeModel<Visible = ()>, C: Compressor> BeliefLookahead<'a
             averager,
             values,
             upper: None,
+            residuals: None,
             counts: Arc::default(),
         })
     }
@@ -396,12 +408,43 @@ impl<'a, 'm, M: GenerativeModel<Visible = ()>, C: Compressor> BeliefLookahead<'a
         Ok(self)
     }
 
-    /// V at posterior `b`: the support value, capped by the upper bound.
+    /// Values posteriors by [`crate::CapRule::Residual`]: the bound at the
+    /// posterior plus the nearest support points' residuals `V_j − U(r_j)`,
+    /// capped by the bound (as [`crate::solve_capped_with`] plans).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::InvalidParameter`] without an upper bound
+    /// ([`BeliefLookahead::with_upper_bound`] first).
+    pub fn with_residual(mut self) -> Result<Self, BeliefMdpError> {
+        let Some(q) = &self.upper else {
+            return Err(BeliefMdpError::InvalidParameter {
+                name: "residual",
+                reason: "the residual rule needs an upper bound (with_upper_bound first)".into(),
+            });
+        };
+        let residuals: Vec<f64> = self
+            .values
+            .iter()
+            .enumerate()
+            .map(|(j, v)| v - q.value(self.averager.belief(j)))
+            .collect();
+        self.residuals = Some(residuals.into());
+        Ok(self)
+    }
+
+    /// V at posterior `b`: the support value capped by the upper bound, or
+    /// under the residual rule the bound less the neighbours' residual.
     fn posterior_value(&self, b: &[f64]) -> f64 {
-        let v = self.averager.value_of_belief(b, self.values);
-        match &self.upper {
-            Some(q) => v.min(q.value(b)),
-            None => v,
+        match (&self.upper, &self.residuals) {
+            (Some(q), Some(d)) => {
+                let u = q.value(b);
+                (u + self.averager.value_of_belief(b, d)).min(u)
+            }
+            (Some(q), None) => self
+                .averager
+                .value_of_belief(b, self.values)
+                .min(q.value(b)),
+            (None, _) => self.averager.value_of_belief(b, self.values),
         }
     }
 

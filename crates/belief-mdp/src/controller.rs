@@ -110,14 +110,7 @@ pub(crate) fn check_plan<M: GenerativeModel, C: Compressor, A: Averager>(
             found: averager.dim(),
         });
     }
-    if values.len() != averager.n_points() {
-        return Err(BeliefMdpError::SizeMismatch {
-            what: "values vs support points",
-            expected: averager.n_points(),
-            found: values.len(),
-        });
-    }
-    Ok(())
+    BeliefMdpError::check_values(values, averager.n_points())
 }
 
 /// Which rule a [`PlanController`] values the actions by: the one thing in

@@ -75,11 +75,62 @@ pub enum BeliefMdpError {
         /// The visible part, as `Debug` prints it.
         visible: String,
     },
+    /// In a build or evaluation split across processes
+    /// ([`crate::distributed`]), another rank failed first (it holds the
+    /// lowest failing support point or trial); every other rank reports its
+    /// error's text.
+    #[error("rank {rank} failed: {message}")]
+    OnAnotherRank {
+        /// The rank whose error this is.
+        rank: usize,
+        /// Its error, as displayed there.
+        message: String,
+    },
+    /// A message between ranks larger than an MPI count (`int`) holds.
+    #[error("a message of {numbers} numbers between ranks exceeds the {limit} an MPI count holds")]
+    MessageTooLarge {
+        /// The numbers one rank would send.
+        numbers: u64,
+        /// The largest count MPI takes.
+        limit: u64,
+    },
 }
 
 impl BeliefMdpError {
     /// Wraps a compressor's own error.
     pub fn compression(error: impl std::error::Error + Send + Sync + 'static) -> Self {
         Self::Compression(Box::new(error))
+    }
+
+    /// [`BeliefMdpError::SizeMismatch`] unless there is one value per
+    /// support point (`n_points`).
+    pub(crate) fn check_values(values: &[f64], n_points: usize) -> Result<(), Self> {
+        if values.len() == n_points {
+            Ok(())
+        } else {
+            Err(Self::SizeMismatch {
+                what: "values vs support points",
+                expected: n_points,
+                found: values.len(),
+            })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::BeliefMdpError;
+
+    #[test]
+    fn one_value_per_support_point_or_a_size_mismatch() {
+        assert!(BeliefMdpError::check_values(&[1.0, 2.0], 2).is_ok());
+        match BeliefMdpError::check_values(&[1.0], 3) {
+            Err(BeliefMdpError::SizeMismatch {
+                what,
+                expected: 3,
+                found: 1,
+            }) => assert_eq!(what, "values vs support points"),
+            other => panic!("expected a size mismatch, got {other:?}"),
+        }
     }
 }

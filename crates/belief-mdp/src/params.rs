@@ -5,6 +5,7 @@
 use std::ops::Deref;
 
 use fvi::GridMode;
+use serde::{Deserialize, Serialize};
 
 use crate::BeliefMdpError;
 use crate::support::SupportKind;
@@ -164,7 +165,12 @@ impl EvaluationParams {
 }
 
 /// How to refine the support points ([`crate::refine::refine`]).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// With serde, every field but the seed is read and written (a settings
+/// file names the rules; the caller derives the seed of a run and sets it
+/// before `check()`), and an unknown field is an error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RefineParams {
     /// Refinement rounds at most (0 only converts a grid support to k-NN).
     pub rounds: usize,
@@ -178,7 +184,8 @@ pub struct RefineParams {
     pub min_visits: usize,
     /// New support points per round at most (at least 1).
     pub max_new_points: usize,
-    /// Master seed of the simulated episodes.
+    /// Master seed of the simulated episodes (not read from a file: 0 there).
+    #[serde(skip)]
     pub seed: u64,
 }
 

@@ -244,6 +244,45 @@ where
     M: GenerativeModel<Visible = ()>,
     C: Compressor,
 {
+    solve_with(mdp, averager, params, on_row, &InOneProcess)
+}
+
+/// How the tabular MDP is built: in this process ([`InOneProcess`]) or
+/// across ranks ([`crate::distributed`]); the rows are the same bits.
+pub(crate) trait TabularBuilder {
+    /// Table 2 steps 2-3 over `averager`'s support points.
+    fn build<M, A>(&self, mdp: &M, averager: &A) -> Result<TabularMdp, BeliefMdpError>
+    where
+        M: ContinuousMdp + ?Sized,
+        A: Averager + ?Sized;
+}
+
+/// fvi's builder, in parallel on this process's rayon pool.
+struct InOneProcess;
+
+impl TabularBuilder for InOneProcess {
+    fn build<M, A>(&self, mdp: &M, averager: &A) -> Result<TabularMdp, BeliefMdpError>
+    where
+        M: ContinuousMdp + ?Sized,
+        A: Averager + ?Sized,
+    {
+        Ok(build_tabular(mdp, averager, &BuildParams::default())?)
+    }
+}
+
+/// [`solve_observed`] with the tabular MDP built by `builder`.
+pub(crate) fn solve_with<M, C, B>(
+    mdp: &BeliefMdp<'_, M, C>,
+    averager: SupportAverager,
+    params: &Checked<PlanParams>,
+    on_row: &(dyn Fn() + Sync),
+    builder: &B,
+) -> Result<Plan, BeliefMdpError>
+where
+    M: GenerativeModel<Visible = ()>,
+    C: Compressor,
+    B: TabularBuilder,
+{
     let start = Instant::now();
     let tabular = match &averager {
         SupportAverager::Belief(knn) => {
@@ -252,7 +291,7 @@ where
                 on_row,
                 exact: true,
             };
-            build_tabular(&rows, &BeliefSpace(knn), &BuildParams::default())?
+            builder.build(&rows, &BeliefSpace(knn))?
         }
         _ => {
             let rows = ObservedRows {
@@ -260,7 +299,7 @@ where
                 on_row,
                 exact: false,
             };
-            build_tabular(&rows, &averager, &BuildParams::default())?
+            builder.build(&rows, &averager)?
         }
     };
     let build_seconds = start.elapsed().as_secs_f64();

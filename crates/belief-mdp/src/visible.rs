@@ -352,13 +352,7 @@ where
         mdp: &'p VisibleBeliefMdp<'s, 'm, M, C, A>,
         values: &'p [f64],
     ) -> Result<Self, BeliefMdpError> {
-        if values.len() != mdp.support.n_points() {
-            return Err(BeliefMdpError::SizeMismatch {
-                what: "values vs support points",
-                expected: mdp.support.n_points(),
-                found: values.len(),
-            });
-        }
+        BeliefMdpError::check_values(values, mdp.support.n_points())?;
         Ok(Self {
             mdp,
             values,

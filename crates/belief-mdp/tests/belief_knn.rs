@@ -36,35 +36,23 @@ fn an_upper_bound_over_other_states_is_refused() {
     let mdp = BeliefMdp::new(&tiger, &c).unwrap();
     let knn = BeliefKnn::new(&c, vec![vec![0.5], vec![1.0]], 1).unwrap();
     let values = [0.0, 0.0];
-    let gamma = tiger.discount();
-    let (q, _) = mdp_q(
-        &tiger,
-        gamma,
-        Resets::for_discount(gamma),
-        &QParams::default(),
-    )
-    .unwrap();
-    assert!(
-        BeliefLookahead::new(&mdp, &knn, &values)
-            .unwrap()
-            .with_upper_bound(q)
-            .is_ok()
-    );
-    let three = pomdp_model::load(format!("{dir}/../../../shared/data/pomdp/4x3.95.POMDP"));
-    if let Ok(other) = three {
-        let gamma = other.discount();
+    // The lookahead with the fully observed MDP's Q of `model` as its cap.
+    let capped_by = |model: &pomdp_model::Pomdp| {
+        let gamma = model.discount();
         let (q, _) = mdp_q(
-            &other,
+            model,
             gamma,
             Resets::for_discount(gamma),
             &QParams::default(),
         )
         .unwrap();
-        assert!(
-            BeliefLookahead::new(&mdp, &knn, &values)
-                .unwrap()
-                .with_upper_bound(q)
-                .is_err()
-        );
+        BeliefLookahead::new(&mdp, &knn, &values)
+            .unwrap()
+            .with_upper_bound(q)
+    };
+    assert!(capped_by(&tiger).is_ok());
+    let three = pomdp_model::load(format!("{dir}/../../../shared/data/pomdp/4x3.95.POMDP"));
+    if let Ok(other) = three {
+        assert!(capped_by(&other).is_err());
     }
 }

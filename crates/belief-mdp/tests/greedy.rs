@@ -61,13 +61,7 @@ fn the_paper_controller_plays_tiger_well_and_counts_no_failures() {
     let eval = evaluate(
         &model,
         || prototype.clone(),
-        &EvaluationParams {
-            trials: 2000,
-            horizon: EvaluationParams::default_horizon(0.95),
-            seed: 7,
-        }
-        .check()
-        .unwrap(),
+        &common::trials(2000, EvaluationParams::default_horizon(0.95), 7),
     )
     .unwrap();
     let v0 = plan.value_at(&[0.5]).unwrap();

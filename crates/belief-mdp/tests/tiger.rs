@@ -178,13 +178,7 @@ fn tiger_oracle_value_policy_and_simulation() {
     let eval = evaluate(
         &model,
         || CompressedController::new(&mdp, &plan.averager, values).unwrap(),
-        &EvaluationParams {
-            trials: 10_000,
-            horizon: EvaluationParams::default_horizon(0.95),
-            seed: 2026,
-        }
-        .check()
-        .unwrap(),
+        &common::trials(10_000, EvaluationParams::default_horizon(0.95), 2026),
     )
     .unwrap();
     let (lo, hi) = eval.ci95;
@@ -200,21 +194,11 @@ fn tiger_oracle_value_policy_and_simulation() {
 fn evaluation_does_not_depend_on_the_thread_count() {
     let model = tiger(0.95);
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::on_threads(threads, || {
             evaluate(
                 &model,
                 || MdpGreedyExplorer::new(&model, 0.3).unwrap(),
-                &EvaluationParams {
-                    trials: 300,
-                    horizon: 50,
-                    seed: 11,
-                }
-                .check()
-                .unwrap(),
+                &common::trials(300, 50, 11),
             )
             .unwrap()
         })
@@ -225,13 +209,7 @@ fn evaluation_does_not_depend_on_the_thread_count() {
     let other = evaluate(
         &model,
         || MdpGreedyExplorer::new(&model, 0.3).unwrap(),
-        &EvaluationParams {
-            trials: 300,
-            horizon: 50,
-            seed: 12,
-        }
-        .check()
-        .unwrap(),
+        &common::trials(300, 50, 12),
     )
     .unwrap();
     assert_ne!(one.trials, other.trials);
@@ -244,13 +222,7 @@ fn episodic_trials_end_at_the_reset() {
     let eval = evaluate(
         &model,
         || MdpGreedyExplorer::new(&model, 0.0).unwrap(),
-        &EvaluationParams {
-            trials: 2000,
-            horizon: 10,
-            seed: 3,
-        }
-        .check()
-        .unwrap(),
+        &common::trials(2000, 10, 3),
     )
     .unwrap();
     assert!(eval.trials.iter().all(|t| t.steps == 1 && t.ended));
@@ -332,17 +304,7 @@ fn an_impossible_observation_is_an_error() {
         .build()
         .unwrap();
     let model = LyingSensor(inner);
-    let result = evaluate(
-        &model,
-        || Always(0),
-        &EvaluationParams {
-            trials: 4,
-            horizon: 5,
-            seed: 0,
-        }
-        .check()
-        .unwrap(),
-    );
+    let result = evaluate(&model, || Always(0), &common::trials(4, 5, 0));
     assert!(matches!(
         result,
         Err(BeliefMdpError::ImpossibleObservation {
@@ -361,11 +323,7 @@ fn the_built_mdp_and_values_do_not_depend_on_the_thread_count() {
     let settings = PlanParams::new(SupportKind::Both, 120).check().unwrap();
     let points = training(&model);
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::on_threads(threads, || {
             let averager = support_averager(&points, mdp.initial_coordinates(), &settings).unwrap();
             let plan = solve(&mdp, averager, &settings).unwrap();
             (plan.tabular, plan.solution.values)

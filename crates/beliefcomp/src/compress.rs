@@ -63,6 +63,11 @@ pub struct CompressArgs {
     /// Read one distribution per row instead of per column.
     #[arg(long)]
     pub rows: bool,
+    /// Fit across the ranks of `mpirun` (the `mpi` feature): `--input` is a
+    /// folder written by `beliefcomp shard`, each rank reads its own files,
+    /// and only bases.csv and coordinates.csv are written (docs/distributed.md).
+    #[arg(long)]
+    pub distributed: bool,
 }
 
 /// A fitted model of either kind.
@@ -124,10 +129,39 @@ fn print_row(l: usize, e: &ReconstructionErrors) {
     );
 }
 
+/// Writes `bases.csv` (dim × l) and `coordinates.csv` (n × l) to `out`.
+pub(crate) fn write_model_csvs(
+    out: &Path,
+    basis: &[f64],
+    coords: &[f64],
+    dim: usize,
+    l: usize,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let names = |prefix: &str| (1..=l).map(|a| format!("{prefix}{a}")).collect::<Vec<_>>();
+    let n = coords.len() / l;
+    write_atomic(
+        &out.join("bases.csv"),
+        &matrix_csv(&names("basis_"), dim, |i, a| basis[a * dim + i]),
+    )?;
+    write_atomic(
+        &out.join("coordinates.csv"),
+        &matrix_csv(&names("coord_"), n, |j, a| coords[j * l + a]),
+    )?;
+    println!(
+        "wrote bases.csv ({dim} states x {l} bases) and coordinates.csv ({n} distributions x {l}) to {}",
+        out.display()
+    );
+    Ok(())
+}
+
 /// Runs `beliefcomp compress`.
 pub fn run(args: &CompressArgs) -> anyhow::Result<()> {
     if args.bases == 0 {
         bail!("--bases must be at least 1");
+    }
+    if args.distributed {
+        return crate::distributed::compress(args);
     }
     let max = args.max_bases.unwrap_or(args.bases);
     if max == 0 {
@@ -194,22 +228,16 @@ pub fn run(args: &CompressArgs) -> anyhow::Result<()> {
         None => Model::fit(args.method, args.bases, args.seed, dist)
             .with_context(|| format!("fitting {} bases", args.bases))?,
     };
-    let l = args.bases;
-    let names = |prefix: &str| (1..=l).map(|a| format!("{prefix}{a}")).collect::<Vec<_>>();
-    let basis = model.basis();
-    let coords = model.fitted().training_coordinates();
     write_atomic(&args.out.join("errors.csv"), &csv)?;
-    write_atomic(
-        &args.out.join("bases.csv"),
-        &matrix_csv(&names("basis_"), dim, |i, a| basis[a * dim + i]),
-    )?;
-    write_atomic(
-        &args.out.join("coordinates.csv"),
-        &matrix_csv(&names("coord_"), n, |j, a| coords[j * l + a]),
-    )?;
     println!(
-        "wrote {} (errors for 1..{max} bases), bases.csv ({dim} states x {l} bases) and coordinates.csv ({n} distributions x {l})",
+        "wrote {} (errors for 1..{max} bases)",
         args.out.join("errors.csv").display()
     );
-    Ok(())
+    write_model_csvs(
+        &args.out,
+        model.basis(),
+        model.fitted().training_coordinates(),
+        dim,
+        args.bases,
+    )
 }

@@ -82,7 +82,13 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
     let params = args.trial.params(model, args.seed)?;
     let horizon = params.horizon;
     let bounds = if plan.cap { Bounds::of(model) } else { None };
-    let cap = cap_bound(plan.cap, args.trial.controller, &averager, bounds.as_ref());
+    let cap = cap_bound(
+        plan.cap,
+        args.trial.controller,
+        &averager,
+        bounds.as_ref(),
+        model.discount(),
+    );
     if plan.cap && cap.is_none() && args.trial.controller == ControllerChoice::Lookahead {
         bail!("the plan caps values by the fast informed bound, which did not converge");
     }
@@ -92,7 +98,14 @@ fn evaluate_with<C: Compressor + Clone + 'static>(
         &averager,
         &plan.values,
         args.trial.controller,
-        cap,
+        cap.map(|q| {
+            let rule = if plan.residual {
+                belief_mdp::CapRule::Residual
+            } else {
+                belief_mdp::CapRule::Min
+            };
+            (q, rule)
+        }),
         &params,
         crate::progress::Progress::new(args.quiet),
     )?;

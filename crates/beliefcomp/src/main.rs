@@ -8,6 +8,7 @@ mod check;
 mod checks;
 mod compress;
 mod convert;
+mod distributed;
 mod evaluate;
 mod memory;
 mod perseus;
@@ -37,6 +38,8 @@ enum Command {
     Convert(convert::ConvertArgs),
     /// Compress distributions from a CSV file with PCA or E-PCA.
     Compress(compress::CompressArgs),
+    /// Write distributions from a CSV file as shards for `compress --distributed`.
+    Shard(distributed::ShardArgs),
     /// Collect beliefs, compress, build the belief MDP, solve it and evaluate the policy.
     Solve(solve::SolveArgs),
     /// Re-evaluate a plan saved by `solve --save-plan` on a model.
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Check(args) => check::run(args),
         Command::Convert(args) => convert::run(args),
         Command::Compress(args) => compress::run(args),
+        Command::Shard(args) => distributed::shard(args),
         Command::Solve(args) => solve::run(args),
         Command::Evaluate(args) => evaluate::run(args),
     };

@@ -74,6 +74,10 @@ pub struct SavedPlan {
     /// bound (`--cap`; absent in older plans: no).
     #[serde(default)]
     pub cap: bool,
+    /// Whether the capped values follow the residual rule (`--cap-rule
+    /// residual`; absent in older plans: no).
+    #[serde(default)]
+    pub residual: bool,
 }
 
 /// A compressor read back from a plan.

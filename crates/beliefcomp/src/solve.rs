@@ -9,11 +9,11 @@ use belief_filter::{BeliefSet, CollectInfo, CollectParams};
 use belief_mdp::refine::refine;
 use belief_mdp::support::{self, SupportKind};
 use belief_mdp::{
-    BeliefDistance, BeliefKnn, BeliefLookahead, BeliefMdp, Checked, CompressedController,
+    BeliefDistance, BeliefKnn, BeliefLookahead, BeliefMdp, CapRule, Checked, CompressedController,
     CompressedModelController, ControllerFailures, Evaluation, EvaluationParams,
     IdentityCompressor, PlanParams, RefineParams, SupportAverager, absorbing_states,
-    collect_covering_observed, default_collect_horizon, estimated_bytes, evaluate, solve_observed,
-    support_averager,
+    collect_covering_observed, default_collect_horizon, estimated_bytes, evaluate,
+    solve_capped_with, solve_observed, support_averager,
 };
 use epca::{Compressor, Distributions, Epca, Pca};
 
@@ -83,6 +83,26 @@ pub enum Metric {
     Coordinates,
 }
 
+/// How a capped posterior value is formed (`--cap-rule`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CapChoice {
+    /// min(V(nn(b')), U(b')): the nearest support belief's value, capped.
+    Min,
+    /// min(U(b') + V(r) − U(r), U(b')) for r = nn(b'): the bound at the
+    /// posterior less the neighbour's residual below the bound.
+    Residual,
+}
+
+impl CapChoice {
+    /// The plan's and controller's rule.
+    pub fn rule(self) -> CapRule {
+        match self {
+            Self::Min => CapRule::Min,
+            Self::Residual => CapRule::Residual,
+        }
+    }
+}
+
 /// Arguments of `beliefcomp solve`.
 ///
 /// Beliefs are collected by the default explorer: with probability
@@ -111,11 +131,13 @@ pub struct SolveArgs {
     #[arg(long, value_enum, default_value = "training")]
     pub support: SupportChoice,
     /// Distance of the k-nearest-neighbour averager (training / both
-    /// supports). Default: between beliefs up to 1,000 states (each support
-    /// point holds its reconstructed belief of |S| entries), between
-    /// coordinates above.
-    #[arg(long, value_enum)]
-    pub metric: Option<Metric>,
+    /// supports). Each support point holds its reconstructed belief of |S|
+    /// entries; a posterior is compared over its non-zeros only. (The
+    /// default was between coordinates above 1,000 states until
+    /// RockSample(5,7), 3,201 states, scored exactly 0 with them: see
+    /// docs/solve-audit.md, point 13.)
+    #[arg(long, value_enum, default_value = "belief")]
+    pub metric: Metric,
     /// The E-PCA ridge λ (eq. 26/27); it also pulls projections towards the
     /// origin, i.e. reconstructions towards less certain beliefs.
     #[arg(long, default_value_t = 1e-8)]
@@ -156,14 +178,23 @@ pub struct SolveArgs {
     /// for `beliefcomp evaluate`.
     #[arg(long)]
     pub save_plan: Option<PathBuf>,
-    /// Whether the lookahead controller caps each posterior's value by the
-    /// fast informed bound there, min(V(b'), FIB(b')) (with `--metric belief`
-    /// or `kl`; other controllers and metrics ignore it): an upper bound on
-    /// V* is nearer to V*(b') than a support value above it. On by default
+    /// Whether each posterior's value is capped by the fast informed bound
+    /// there, min(V(b'), FIB(b')), in the plan's value iteration and in the
+    /// lookahead controller alike (with `--metric belief` or `kl` and γ < 1;
+    /// other controllers and metrics ignore it): an upper bound on V* is
+    /// nearer to V*(b') than a support value above it. On by default
     /// (`--cap false` turns it off), a choice made after seeing tiger-grid's
-    /// return (docs/benchmarks.md).
+    /// return (docs/benchmarks.md, docs/solve-audit.md point 12).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub cap: bool,
+    /// With the cap, what a posterior b' takes from its nearest support
+    /// belief r: its value, min(V(r), U(b')), or its residual below the
+    /// bound, min(U(b') + V(r) − U(r), U(b')), so that the bound at b' says
+    /// where b' is and the neighbour only how loose the bound is there
+    /// (docs/solve-audit.md, point 14). The default is the residual rule,
+    /// chosen after seeing Hallway's and Tag's returns at seeds 0 and 2.
+    #[arg(long, value_enum, default_value = "residual")]
+    pub cap_rule: CapChoice,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -180,11 +211,6 @@ pub struct SolveArgs {
     #[command(flatten)]
     pub perseus: crate::perseus::PerseusArgs,
 }
-
-/// Above this many states the default metric is between coordinates.
-/// (Raised from 300 to 1,000 after Tag's 870 states measured -16.9 ± 0.7
-/// over 500 trials with beliefs, -18.0 ± 1.5 over 50 with coordinates.)
-const BELIEF_METRIC_MAX_STATES: usize = 1000;
 
 /// Runs `beliefcomp solve`.
 pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
@@ -438,16 +464,9 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     settings.grid_mode = GridMode::Multilinear;
     settings.neighbours = args.neighbours;
     let settings = settings.check()?;
-    let metric = args
-        .metric
-        .unwrap_or(if model.n_states() <= BELIEF_METRIC_MAX_STATES {
-            Metric::Belief
-        } else {
-            Metric::Coordinates
-        });
     let mut averager = support_averager(&training, mdp.initial_coordinates(), &settings)?;
     if let SupportAverager::Knn(knn) = &averager {
-        let distance = match metric {
+        let distance = match args.metric {
             Metric::Belief => Some(BeliefDistance::Euclidean),
             Metric::Kl => Some(BeliefDistance::CrossEntropy),
             Metric::Coordinates => None,
@@ -472,9 +491,30 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             compressor.n_bases()
         );
     }
+    let bounds = Bounds::of(model);
+    let cap = cap_bound(
+        args.cap,
+        args.trial.controller,
+        &averager,
+        bounds.as_ref(),
+        model.discount(),
+    );
+    if cap.is_some() && args.refine > 0 {
+        bail!(
+            "--refine re-solves the plan without the cap by the fast informed bound: \
+             use --cap false with --refine"
+        );
+    }
     let progress = Progress::new(args.quiet);
     let bar = progress.bar("build", averager.n_points() * model.n_actions());
-    let mut plan = solve_observed(&mdp, averager, &settings, &|| bar.inc(1))?;
+    let mut plan = match (cap, averager) {
+        (Some(q), SupportAverager::Belief(knn)) => {
+            solve_capped_with(&mdp, knn, q, args.cap_rule.rule(), &settings, &|| {
+                bar.inc(1)
+            })?
+        }
+        (_, averager) => solve_observed(&mdp, averager, &settings, &|| bar.inc(1))?,
+    };
     bar.finish_and_clear();
     let horizon = args.trial.horizon(model);
     let start = Instant::now();
@@ -495,13 +535,6 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
     let values = plan.values();
     let start = Instant::now();
     let eval_params = args.trial.params(model, args.seed)?;
-    let bounds = Bounds::of(model);
-    let cap = cap_bound(
-        args.cap,
-        args.trial.controller,
-        &plan.averager,
-        bounds.as_ref(),
-    );
     if let Some(path) = &args.save_plan {
         SavedPlan {
             format: saved_plan::FORMAT.into(),
@@ -514,6 +547,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             values: values.to_vec(),
             value_initial,
             cap: cap.is_some(),
+            residual: cap.is_some() && args.cap_rule == CapChoice::Residual,
         }
         .save(path)?;
     }
@@ -522,7 +556,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
         &plan.averager,
         values,
         args.trial.controller,
-        cap,
+        cap.map(|q| (q, args.cap_rule.rule())),
         &eval_params,
         progress,
     )?;
@@ -583,6 +617,7 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             "planned_above_achieved": agreement.planned_above(),
             "planned_below_achieved": agreement.planned_below(),
             "cap": cap.is_some(),
+            "cap_rule": cap.map(|_| format!("{:?}", args.cap_rule).to_lowercase()),
             "seed": args.seed,
         });
         let evaluation = crate::trials::evaluation_json(&eval, &health, &args.trial, horizon);
@@ -649,7 +684,10 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
             None => println!("bounds       not available (the bound iterations did not converge)"),
         }
         if cap.is_some() {
-            println!("cap          posterior values capped by the fast informed bound");
+            println!(
+                "cap          posterior values capped by the fast informed bound ({:?} rule)",
+                args.cap_rule
+            );
         }
         crate::checks::print_evaluation(
             &eval,
@@ -671,15 +709,18 @@ fn pipeline<C: Compressor + Clone + SaveCompressor + 'static>(
 }
 
 /// The fast informed bound's Q when `--cap` applies: asked for, the
-/// lookahead controller on a belief-metric support, and the bound available.
+/// lookahead controller on a belief-metric support, γ < 1 (the capped
+/// value iteration needs a contraction) and the bound available.
 pub fn cap_bound<'b>(
     cap: bool,
     controller: ControllerChoice,
     averager: &SupportAverager,
     bounds: Option<&'b Bounds>,
+    discount: f64,
 ) -> Option<&'b pbvi::QFunction> {
     let applies = cap
         && controller == ControllerChoice::Lookahead
+        && discount < 1.0
         && matches!(averager, SupportAverager::Belief(_));
     bounds.filter(|_| applies).map(|b| &b.fib_q)
 }
@@ -687,14 +728,14 @@ pub fn cap_bound<'b>(
 /// Runs `controller` on the plan (`values` at the support points of
 /// `averager`) over the seeded trials, with a progress bar; returns the
 /// evaluation and the controller's failure counts. `cap`: the upper bound
-/// the belief-metric lookahead caps posterior values with ([`cap_bound`];
-/// ignored by the other controllers).
+/// the belief-metric lookahead caps posterior values with ([`cap_bound`])
+/// and the rule it forms them by (ignored by the other controllers).
 pub fn evaluate_plan<C: Compressor>(
     mdp: &BeliefMdp<'_, Pomdp, C>,
     averager: &SupportAverager,
     values: &[f64],
     controller: ControllerChoice,
-    cap: Option<&pbvi::QFunction>,
+    cap: Option<(&pbvi::QFunction, CapRule)>,
     params: &Checked<EvaluationParams>,
     progress: Progress,
 ) -> anyhow::Result<(Evaluation, ControllerFailures)> {
@@ -703,8 +744,11 @@ pub fn evaluate_plan<C: Compressor>(
     let result = match (controller, averager) {
         (ControllerChoice::Lookahead, SupportAverager::Belief(knn)) => {
             let mut prototype = BeliefLookahead::new(mdp, knn, values)?;
-            if let Some(q) = cap {
+            if let Some((q, rule)) = cap {
                 prototype = prototype.with_upper_bound(q.clone())?;
+                if rule == CapRule::Residual {
+                    prototype = prototype.with_residual()?;
+                }
             }
             let eval = evaluate(model, || TrialTicker::new(prototype.clone(), &bar), params)?;
             (eval, prototype.failures())

@@ -288,3 +288,54 @@ fn malformed_csv_is_a_clear_error_with_its_line() {
         "{stderr}"
     );
 }
+
+#[test]
+fn shard_writes_a_manifest_and_one_file_per_block_of_columns() {
+    let dir = common::scratch("shard");
+    let input = dir.join("blobs.csv");
+    std::fs::write(&input, blob_csv()).unwrap();
+    let out = dir.join("blobs.shards");
+    let (input_s, out_s) = (input.to_str().unwrap(), out.to_str().unwrap());
+    let args = [
+        "shard",
+        "--input",
+        input_s,
+        "--out",
+        out_s,
+        "--columns-per-file",
+        "4",
+    ];
+    let stdout = common::succeeded(&common::beliefcomp(&args));
+    assert!(
+        stdout.contains("10 distributions over 12 states"),
+        "{stdout}"
+    );
+    let manifest = std::fs::read_to_string(out.join("manifest.txt")).unwrap();
+    assert!(
+        manifest.contains("rows 12") && manifest.contains("columns 10"),
+        "{manifest}"
+    );
+    // 10 columns, 4 per file: files 0, 1 and 2.
+    for k in 0..3 {
+        assert!(
+            out.join(format!("columns-{k:06}.bin")).is_file(),
+            "file {k}"
+        );
+    }
+    assert!(!out.join("columns-000003.bin").exists());
+    // Without a folder of shards, --distributed says what it reads.
+    let (ok, _, stderr) = compress(&[
+        "--distributed",
+        "--input",
+        input_s,
+        "--method",
+        "epca",
+        "--bases",
+        "2",
+    ]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("beliefcomp shard") || stderr.contains("mpi feature"),
+        "{stderr}"
+    );
+}

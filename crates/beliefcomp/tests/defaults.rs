@@ -88,9 +88,11 @@ files! {
     rocksample_5_7 => "RockSample_5_7.pomdp.gz",
 }
 
-/// 12,545 states: minutes even at this budget on a shared machine.
+/// 12,545 states: 39.6 s at this budget (22 Dec 2026, 2 cores at load ~6,
+/// `cargo test --release -p beliefcomp --test defaults -- --ignored`),
+/// more than all the other files together.
 #[test]
-#[ignore = "RockSample(7,8) has 12,545 states: run with --ignored when minutes are available"]
+#[ignore = "RockSample(7,8) has 12,545 states (about 40 s): run with --ignored"]
 fn rocksample_7_8() {
     run("RockSample_7_8.pomdp.gz");
 }

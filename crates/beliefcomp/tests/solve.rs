@@ -10,6 +10,9 @@ fn solve(args: &[&str]) -> Output {
     common::beliefcomp(&[&["solve", TIGER], args].concat())
 }
 
+/// No compression, support points on a regular grid.
+const NONE_ON_A_GRID: &[&str] = &["--compressor", "none", "--support", "grid"];
+
 /// Runs `solve` and checks that it fails saying `expected`.
 fn refused(args: &[&str], expected: &str) {
     let err = common::failed(&solve(args));
@@ -18,15 +21,7 @@ fn refused(args: &[&str], expected: &str) {
 
 #[test]
 fn tiger_without_compression_reaches_the_optimal_value() {
-    let out = solve(&[
-        "--compressor",
-        "none",
-        "--support",
-        "grid",
-        "--points",
-        "200",
-        "--json",
-    ]);
+    let out = solve(&[NONE_ON_A_GRID, &["--points", "200", "--json"]].concat());
     let json = common::json(&out);
     let number = |key: &str| {
         json[key]
@@ -87,19 +82,10 @@ fn a_grid_needs_two_points_per_axis() {
 
 #[test]
 fn refinement_adds_support_points_and_reports_each_round() {
-    let out = solve(&[
-        "--compressor",
-        "none",
-        "--support",
-        "grid",
-        "--points",
-        "4",
-        "--refine",
-        "3",
-        "--trials",
-        "100",
-        "--json",
-    ]);
+    let refine = [
+        "--points", "4", "--refine", "3", "--trials", "100", "--json",
+    ];
+    let out = solve(&[NONE_ON_A_GRID, &refine].concat());
     let json = common::json(&out);
     let rounds = json["refine_rounds"].as_array().expect("refine_rounds");
     assert!(!rounds.is_empty());
@@ -129,9 +115,11 @@ fn too_many_bases_are_refused_and_the_bounds_are_reported() {
 fn a_saved_plan_evaluates_to_the_same_numbers() {
     let dir = common::scratch("plan");
     let euclid: &[&str] = &["--metric", "belief", "--cap", "false"];
+    let min_rule: &[&str] = &["--cap-rule", "min"];
     for (i, (compressor, support, extra)) in [
         ("epca", "training", &[][..]),
         ("epca", "training", euclid),
+        ("epca", "training", min_rule),
         ("pca", "grid", &[]),
         ("none", "training", &[]),
     ]
@@ -191,10 +179,15 @@ fn solve_json(args: &[&str]) -> (serde_json::Value, String) {
 fn a_plan_above_the_optimum_but_below_the_bounds_is_reported() {
     // Two support points (b₀ and one more) for the full belief: the plan
     // promises more than Tiger's optimum 19.37, yet less than its loose fast
-    // informed bound; only the achieved return shows it.
+    // informed bound; only the achieved return shows it. With the min rule:
+    // the default residual rule takes b₀'s gap below the bound instead of
+    // the certain support belief's value, and its plan here is not
+    // optimistic (planned 14.52 against 13.79-24.66).
     let (json, err) = solve_json(&[
         "--compressor",
         "none",
+        "--cap-rule",
+        "min",
         "--points",
         "2",
         "--trials",

@@ -8,20 +8,29 @@
 //! Kᵀ D_{·j}, with K the |S| × l(l+1)/2 row-wise Kronecker product of U with
 //! itself; all columns at once are Kᵀ D. The U step (eq. 27) is the same with
 //! B̃ᵀ in place of U.
+//!
+//! Each half-step runs on the blocks this rank owns ([`Problem::cols`],
+//! [`Problem::rows`]: all of them in one process) and then shares what it
+//! updated through the [`Collective`]; block sums are added in block order
+//! across ranks, so any number of ranks gives the same bits.
+
+use std::ops::Range;
 
 use faer::linalg::matmul::matmul;
 use faer::prelude::{Reborrow, ReborrowMut};
 use faer::{Accum, MatMut, MatRef, Par};
 use rayon::prelude::*;
 
+use crate::comm::Collective;
 use crate::family::Family;
 use crate::linalg::{newton_direction, packed_kron_columns, packed_len, unpack_into};
 use crate::problem::{Problem, State, backtrack, dot, half_ridge};
+use crate::vexp::Affine;
 
 /// Columns per block in the B̃ step.
-const COL_BLOCK: usize = 32;
+pub(crate) const COL_BLOCK: usize = 32;
 /// Rows per block in the U step.
-const ROW_BLOCK: usize = 128;
+pub(crate) const ROW_BLOCK: usize = 128;
 /// Rows per chunk of a column block's passes over U and the means: a chunk
 /// of K (ROW_CHUNK × q) and of the block's means (ROW_CHUNK × COL_BLOCK)
 /// together take about half of a 1 MiB L2.
@@ -55,7 +64,7 @@ fn column_potential<F: Family>(u: &[f64], d: usize, x: &[f64], out: &mut [f64]) 
             } else {
                 &mut out[..rows]
             };
-            F::affine_means(&u[r0..], d, x, dst, None)
+            F::affine_means(Affine::new(&u[r0..], d, x), dst, None)
         })
         .sum()
 }
@@ -68,7 +77,7 @@ fn column_sum<F: Family>(u: &[f64], d: usize, x: &[f64], col: &mut [f64]) -> f64
     }
     row_chunks(d)
         .map(|(r0, rows)| {
-            F::affine_means(&u[r0..], d, x, &mut col[..rows], None);
+            F::affine_means(Affine::new(&u[r0..], d, x), &mut col[..rows], None);
             col[..rows].iter().sum::<f64>()
         })
         .sum()
@@ -81,18 +90,18 @@ fn augmented(bt: &[f64], offsets: &[f64], l: usize, j: usize) -> Vec<f64> {
     x
 }
 
-/// Runs `f(j, out)` for every column j in parallel and collects the results
-/// in column order; `out` is column j of the stored means, or a scratch of
+/// Runs `f(j, out)` for every owned column j in parallel and collects the
+/// results in column order; `out` is column j of the stored means (stored
+/// only in one process, where every column is owned), or a scratch of
 /// `ROW_CHUNK.min(d)` entries when the means are streamed (`means` empty).
 fn for_columns<R: Send>(
     means: &mut [f64],
     d: usize,
-    n: usize,
+    cols: Range<usize>,
     f: impl Fn(usize, &mut [f64]) -> R + Sync + Send,
 ) -> Vec<R> {
     if means.is_empty() {
-        (0..n)
-            .into_par_iter()
+        cols.into_par_iter()
             .map_init(|| vec![0.0; ROW_CHUNK.min(d)], |scratch, j| f(j, scratch))
             .collect()
     } else {
@@ -106,32 +115,45 @@ fn for_columns<R: Send>(
 
 /// Evaluates the whole state: means = f(U B̃ + 1cᵀ) (when stored) and the
 /// penalised objective (without the constant Σ F*). Also returns column sums
-/// of the means.
-pub(crate) fn evaluate<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (f64, Vec<f64>) {
-    let (d, l) = (p.d, s.l);
+/// of the means of the owned columns.
+pub(crate) fn evaluate<F: Family>(
+    p: &Problem,
+    st: &mut State,
+    s: Sweep,
+    comm: &dyn Collective,
+) -> (f64, Vec<f64>) {
+    let (d, l, c0) = (p.d, s.l, p.cols.start);
     let utb = p.ut_b(&st.u, l);
     let (u, bt, offsets, means) = st.split();
-    let per_col: Vec<(f64, f64)> = for_columns(means, d, p.n, |j, col| {
+    let per_col: Vec<(f64, f64)> = for_columns(means, d, p.cols.clone(), |j, col| {
         let x = augmented(bt, offsets, l, j);
+        let jj = j - c0;
         let pot = column_potential::<F>(u, d, &x, col);
         let sum = if F::POTENTIAL_IS_MEAN {
             pot
         } else {
             column_sum::<F>(u, d, &x, col)
         };
-        let obj = pot - dot(&utb[j * l..(j + 1) * l], &x[..l]) - p.col_mass[j] * x[l];
+        let obj = pot - dot(&utb[jj * l..(jj + 1) * l], &x[..l]) - p.col_mass[jj] * x[l];
         (obj, sum)
     });
-    let total = per_col.iter().map(|v| v.0).sum::<f64>()
+    let local: Vec<f64> = per_col.iter().map(|v| v.0).collect();
+    let total = comm.gather(&local, &p.col_counts(1)).iter().sum::<f64>()
         + half_ridge(&st.u, s.ridge)
         + half_ridge(&st.bt, s.ridge);
     (total, per_col.iter().map(|v| v.1).collect())
 }
 
-/// The B̃ half-step: one guarded Newton step (eq. 26) for every column.
-/// Returns how many columns backtracked and Σ_j of the columns' penalised
-/// objectives (without the ridge on U and Σ F*).
-pub(crate) fn b_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (usize, f64) {
+/// The B̃ half-step: one guarded Newton step (eq. 26) for every owned
+/// column, then B̃ and the offsets gathered from every rank. Returns how
+/// many columns backtracked and Σ_j of the columns' penalised objectives
+/// (without the ridge on U and Σ F*).
+pub(crate) fn b_step<F: Family>(
+    p: &Problem,
+    st: &mut State,
+    s: Sweep,
+    comm: &dyn Collective,
+) -> (usize, f64) {
     let (d, l) = (p.d, s.l);
     let ps = packed_len(l);
     let q = ps + l + 1;
@@ -141,28 +163,40 @@ pub(crate) fn b_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> (usize
     kmat[d * ps..d * (ps + l)].copy_from_slice(&st.u);
     kmat[d * (ps + l)..].fill(1.0);
     let utb = p.ut_b(&st.u, l);
+    let own = p.cols.clone();
     let (u, bt, offsets, means) = st.split();
     let mut blocks: Vec<Option<&mut [f64]>> = if means.is_empty() {
-        (0..p.n.div_ceil(COL_BLOCK)).map(|_| None).collect()
+        (0..own.len().div_ceil(COL_BLOCK)).map(|_| None).collect()
     } else {
         means.chunks_mut(d * COL_BLOCK).map(Some).collect()
     };
-    bt.par_chunks_mut(l * COL_BLOCK)
-        .zip(offsets.par_chunks_mut(COL_BLOCK))
+    let results: Vec<(usize, f64)> = bt[own.start * l..own.end * l]
+        .par_chunks_mut(l * COL_BLOCK)
+        .zip(offsets[own.clone()].par_chunks_mut(COL_BLOCK))
         .zip(blocks.par_iter_mut())
         .enumerate()
         .map(|(blk, ((bt_c, off_c), m_c))| {
             let cols = ColumnBlock {
-                j0: blk * COL_BLOCK,
+                j0: own.start + blk * COL_BLOCK,
                 bt: bt_c,
                 offsets: off_c,
                 means: m_c.as_deref_mut(),
             };
             b_block::<F>(p, s, u, &kmat, &utb, cols)
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .fold((0, 0.0), |(b, v), (bb, vv)| (b + bb, v + vv))
+        .collect();
+    let mut total = [0.0];
+    comm.chain(&mut total, &mut |t| {
+        for r in &results {
+            t[0] += r.1;
+        }
+    });
+    let backtracked = comm.sum(results.iter().map(|r| r.0 as u64).sum());
+    let all_bt = comm.gather(&bt[own.start * l..own.end * l], &p.col_counts(l));
+    bt.copy_from_slice(&all_bt);
+    let all_offsets = comm.gather(&offsets[own], &p.col_counts(1));
+    offsets.copy_from_slice(&all_offsets);
+    (backtracked as usize, total[0])
 }
 
 /// One block of columns of the B̃ step: its coordinates, offsets and, when
@@ -213,7 +247,7 @@ fn block_products<F: Family>(
                 for jj in 0..cc {
                     let x = augmented(cols.bt, cols.offsets, l, jj);
                     let dst = &mut scratch[jj * rows..(jj + 1) * rows];
-                    F::affine_means(&u[r0..], d, &x, dst, None);
+                    F::affine_means(Affine::new(&u[r0..], d, &x), dst, None);
                 }
                 MatRef::from_column_major_slice(&scratch[..rows * cc], rows, cc)
             }
@@ -262,7 +296,8 @@ fn b_block<F: Family>(
     let ps = packed_len(l);
     let q = ps + l + 1;
     let cc = cols.offsets.len();
-    let j0 = cols.j0;
+    // The block's first column within the owned ones (utb, masses).
+    let j0 = cols.j0 - p.cols.start;
     let k = l + usize::from(s.normalized);
     let mut scratch = if cols.means.is_none() {
         vec![0.0; ROW_CHUNK.min(d) * cc]
@@ -360,8 +395,14 @@ struct RowBlock {
     backtracked: usize,
 }
 
-/// The U half-step: one guarded Newton step (eq. 27) for every row of U.
-pub(crate) fn u_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> UStep {
+/// The U half-step: one guarded Newton step (eq. 27) for every owned row of
+/// U, then U gathered from every rank.
+pub(crate) fn u_step<F: Family>(
+    p: &Problem,
+    st: &mut State,
+    s: Sweep,
+    comm: &dyn Collective,
+) -> UStep {
     let (d, n, l) = (p.d, p.n, s.l);
     let ps = packed_len(l);
     let q = ps + l + 1;
@@ -390,19 +431,24 @@ pub(crate) fn u_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> UStep 
         xaug: &xaug,
         bbt: &bbt,
     };
+    let own = p.rows.clone();
     let blocks: Vec<RowBlock> = if st.means.is_empty() {
         // Streamed: the block's means (rc × n, in L2) from U and B̃.
-        (0..d.div_ceil(ROW_BLOCK))
+        (own.start / ROW_BLOCK..own.end.div_ceil(ROW_BLOCK))
             .into_par_iter()
             .map_init(
                 || vec![0.0; ROW_BLOCK.min(d) * n],
                 |buf, blk| {
                     let i0 = blk * ROW_BLOCK;
-                    let rc = ROW_BLOCK.min(d - i0);
+                    let rc = ROW_BLOCK.min(own.end - i0);
                     let mut m = MatMut::from_column_major_slice_mut(&mut buf[..rc * n], rc, n);
                     for j in 0..n {
                         let x = &xaug[j * (l + 1)..(j + 1) * (l + 1)];
-                        F::affine_means(&st.u[i0..], d, x, col_segment(&mut m, j), None);
+                        F::affine_means(
+                            Affine::new(&st.u[i0..], d, x),
+                            col_segment(&mut m, j),
+                            None,
+                        );
                     }
                     u_block::<F>(p, s, i0, &inputs, m)
                 },
@@ -415,25 +461,49 @@ pub(crate) fn u_step<F: Family>(p: &Problem, st: &mut State, s: Sweep) -> UStep 
             .map(|(blk, m)| u_block::<F>(p, s, blk * ROW_BLOCK, &inputs, m))
             .collect()
     };
-    let mut out = UStep {
-        row_total: 0.0,
-        col_sums: vec![0.0; if s.normalized { n } else { 0 }],
-        backtracked: 0,
-    };
     for (blk, b) in blocks.iter().enumerate() {
-        let i0 = blk * ROW_BLOCK;
+        let i0 = own.start + blk * ROW_BLOCK;
         for (ii, row) in b.new_rows.chunks_exact(l).enumerate() {
             for (a, &v) in row.iter().enumerate() {
                 st.u[a * d + i0 + ii] = v;
             }
         }
-        out.row_total += b.objectives.iter().sum::<f64>();
-        for (c, v) in out.col_sums.iter_mut().zip(&b.col_sums) {
-            *c += v;
-        }
-        out.backtracked += b.backtracked;
     }
-    out
+    // [Σ objectives, column sums…], added block by block in block order.
+    let mut sums = vec![0.0; 1 + if s.normalized { n } else { 0 }];
+    comm.chain(&mut sums, &mut |t| {
+        for b in &blocks {
+            t[0] += b.objectives.iter().sum::<f64>();
+            for (c, v) in t[1..].iter_mut().zip(&b.col_sums) {
+                *c += v;
+            }
+        }
+    });
+    gather_rows(p, &mut st.u, l, comm);
+    let backtracked = comm.sum(blocks.iter().map(|b| b.backtracked as u64).sum());
+    UStep {
+        row_total: sums[0],
+        col_sums: sums.split_off(1),
+        backtracked: backtracked as usize,
+    }
+}
+
+/// U (d × l, column-major) with every rank's rows: each rank sends its rows
+/// basis by basis.
+fn gather_rows(p: &Problem, u: &mut [f64], l: usize, comm: &dyn Collective) {
+    let d = p.d;
+    let local: Vec<f64> = (0..l)
+        .flat_map(|a| u[a * d + p.rows.start..a * d + p.rows.end].iter().copied())
+        .collect();
+    let all = comm.gather(&local, &p.row_counts(l));
+    let mut rest = &all[..];
+    for rows in p.row_ranges() {
+        let (part, tail) = rest.split_at(l * rows.len());
+        for (a, seg) in part.chunks_exact(rows.len().max(1)).enumerate() {
+            u[a * d + rows.start..a * d + rows.end].copy_from_slice(seg);
+        }
+        rest = tail;
+    }
 }
 
 fn col_segment<'m>(
@@ -516,7 +586,7 @@ fn u_block<F: Family>(
         for (a, xa) in x_old.iter_mut().enumerate() {
             *xa = u[a * d + i];
         }
-        let bb = &bbt[i * (l + 1)..(i + 1) * (l + 1)];
+        let bb = &bbt[(i - p.rows.start) * (l + 1)..(i - p.rows.start + 1) * (l + 1)];
         baselines[ii] = pots[ii] - dot(x_old, &bb[..l]) - bb[l] + half_ridge(x_old, s.ridge);
         for (c, pc) in packed.iter_mut().enumerate() {
             *pc = g[c * rc + ii];
@@ -543,13 +613,15 @@ fn u_block<F: Family>(
     let mut trial = vec![0.0; rc];
     for j in 0..n {
         let x = &xaug[j * (l + 1)..(j + 1) * (l + 1)];
-        F::affine_means(&ublock, rc, x, col_segment(&mut m, j), Some(&mut trial));
+        let theta = Affine::new(&ublock, rc, x);
+        F::affine_means(theta, col_segment(&mut m, j), Some(&mut trial));
     }
     let mut objectives = vec![0.0; rc];
     let mut backtracked = 0;
     let mut theta = vec![0.0; n];
     for ii in 0..rc {
-        let bb = &bbt[(i0 + ii) * (l + 1)..(i0 + ii + 1) * (l + 1)];
+        let i = i0 + ii - p.rows.start;
+        let bb = &bbt[i * (l + 1)..(i + 1) * (l + 1)];
         let objective =
             |x: &[f64], pot: f64| pot - dot(x, &bb[..l]) - bb[l] + half_ridge(x, s.ridge);
         let x = &mut new_rows[ii * l..(ii + 1) * l];
@@ -598,21 +670,28 @@ fn u_block<F: Family>(
 }
 
 /// The offset step of the normalised link: c_j ← c_j + δ_j with δ_j the exact
-/// minimiser (the reconstruction's mass then equals m_j). Returns the
+/// minimiser (the reconstruction's mass then equals m_j), for the owned
+/// columns (`col_sums` theirs), then gathered from every rank. Returns the
 /// change of the objective (≤ 0).
-pub(crate) fn offset_step<F: Family>(p: &Problem, st: &mut State, col_sums: &[f64]) -> f64 {
-    let d = p.d;
+pub(crate) fn offset_step<F: Family>(
+    p: &Problem,
+    st: &mut State,
+    col_sums: &[f64],
+    comm: &dyn Collective,
+) -> f64 {
+    let (d, c0) = (p.d, p.cols.start);
     let l = st.u.len() / d;
     let stored = !st.means.is_empty();
     let (u, bt, offsets, means) = st.split();
-    let results: Vec<(f64, f64)> = for_columns(means, d, p.n, |j, col| {
-        let mass = p.col_mass[j];
-        let delta = F::offset_shift(mass, col_sums[j], d);
+    let results: Vec<(f64, f64)> = for_columns(means, d, p.cols.clone(), |j, col| {
+        let mass = p.col_mass[j - c0];
+        let col_sum = col_sums[j - c0];
+        let delta = F::offset_shift(mass, col_sum, d);
         if !delta.is_finite() {
             return (0.0, 0.0);
         }
         let potential_change = if stored {
-            let old_pot = F::potential_sum(col, col_sums[j]);
+            let old_pot = F::potential_sum(col, col_sum);
             let mut sum = 0.0;
             for v in col.iter_mut() {
                 *v = F::shift_mean(*v, delta);
@@ -622,7 +701,7 @@ pub(crate) fn offset_step<F: Family>(p: &Problem, st: &mut State, col_sums: &[f6
         } else {
             let mut x = augmented(bt, offsets, l, j);
             let old_pot = if F::POTENTIAL_IS_MEAN {
-                col_sums[j]
+                col_sum
             } else {
                 column_potential::<F>(u, d, &x, col)
             };
@@ -631,8 +710,11 @@ pub(crate) fn offset_step<F: Family>(p: &Problem, st: &mut State, col_sums: &[f6
         };
         (potential_change - mass * delta, delta)
     });
-    for (c, r) in offsets.iter_mut().zip(&results) {
-        *c += r.1;
+    // (change, δ) of every column, in column order.
+    let local: Vec<f64> = results.iter().flat_map(|r| [r.0, r.1]).collect();
+    let all = comm.gather(&local, &p.col_counts(2));
+    for (c, r) in offsets.iter_mut().zip(all.chunks_exact(2)) {
+        *c += r[1];
     }
-    results.iter().map(|r| r.0).sum()
+    all.chunks_exact(2).map(|r| r[0]).sum()
 }

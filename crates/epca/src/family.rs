@@ -2,6 +2,7 @@
 //! potential F, whose derivative f is the link (eq. 4), and the Bregman
 //! divergence B_{F*}(b ‖ θ) = F(θ) − b·θ + F*(b) (eq. 5) as the loss.
 
+use crate::vexp::Affine;
 use crate::{recon, vexp};
 
 /// An exponential family for E-PCA: reconstruction b ≈ f(U b̃) (eq. 4) with
@@ -36,6 +37,7 @@ pub trait Family:
 /// nameable outside the crate.
 pub(crate) mod kernels {
     use super::Family;
+    use crate::vexp::Affine;
 
     /// The fit's view of a family (see the module documentation).
     pub trait Kernels {
@@ -66,23 +68,16 @@ pub(crate) mod kernels {
             total
         }
 
-        /// `out ← f(basis · x[..l] + x[l])` for augmented coordinates `x`
-        /// (l coefficients, then the offset; basis: `out.len()` rows,
-        /// column-major, column a starting at `a * stride`); returns Σ F(θ)
-        /// and, when given, adds F(θ_i) to `acc[i]`.
-        fn affine_means(
-            basis: &[f64],
-            stride: usize,
-            x: &[f64],
-            out: &mut [f64],
-            acc: Option<&mut [f64]>,
-        ) -> f64
+        /// `out ← f(θ)` for the affine θ (as many rows as `out`); returns
+        /// Σ F(θ) and, when given, adds F(θ_i) to `acc[i]`.
+        fn affine_means(theta: Affine<'_>, out: &mut [f64], acc: Option<&mut [f64]>) -> f64
         where
             Self: Family,
         {
-            let (coeffs, offset) = x.split_at(x.len() - 1);
+            let (coeffs, offset) = theta.split();
+            let Affine { basis, stride, .. } = theta;
             let rows = out.len();
-            out.fill(offset[0]);
+            out.fill(offset);
             for (a, &c) in coeffs.iter().enumerate() {
                 for (o, &u) in out.iter_mut().zip(&basis[a * stride..a * stride + rows]) {
                     *o = u.mul_add(c, *o);
@@ -161,14 +156,8 @@ impl Kernels for Exponential {
     }
 
     /// The vectorised affine exponential.
-    fn affine_means(
-        basis: &[f64],
-        stride: usize,
-        x: &[f64],
-        out: &mut [f64],
-        acc: Option<&mut [f64]>,
-    ) -> f64 {
-        vexp::affine_exp(basis, stride, x, out, acc)
+    fn affine_means(theta: Affine<'_>, out: &mut [f64], acc: Option<&mut [f64]>) -> f64 {
+        vexp::affine_exp(theta, out, acc)
     }
 
     /// δ = ln(Σ b / Σ e^θ).

@@ -6,12 +6,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::batched::{self, Sweep};
+use crate::comm::{Collective, SingleProcess, check_message_sizes};
 use crate::family::Family;
 use crate::model::EpcaData;
 use crate::params::{EpcaValidParams, FitInfo, IterationReport, StopReason};
 use crate::problem::{Problem, State, half_ridge};
 use crate::unbatched;
-use crate::{Distributions, EpcaError, EpcaModel, SparseDistributions};
+use crate::{Distributions, EpcaError, EpcaModel, Shard, SparseDistributions};
 
 /// Which implementation of a sweep to run.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -39,7 +40,14 @@ impl<F: Family> EpcaValidParams<F> {
         data: Distributions<'_>,
         observer: impl FnMut(&IterationReport),
     ) -> Result<EpcaModel<F>, EpcaError> {
-        run(self, Problem::new::<F>(data), observer, Path::Batched, None)
+        run(
+            self,
+            Problem::new::<F>(data),
+            observer,
+            Path::Batched,
+            None,
+            &SingleProcess,
+        )
     }
 
     /// Like [`EpcaValidParams::fit_with_observer`], for data given by its
@@ -60,7 +68,47 @@ impl<F: Family> EpcaValidParams<F> {
             observer,
             Path::Batched,
             None,
+            &SingleProcess,
         )
+    }
+
+    /// Fits E-PCA across the ranks of `comm`, each calling this with its own
+    /// `shard` ([`Shard::read`] or [`Shard::from_sparse`] for its rank):
+    /// rank r runs the B̃ step (eq. 26) on its share of the column blocks
+    /// and the U step (eq. 27) on its share of the row blocks; B̃ and the
+    /// offsets are gathered after the first, U after the second, and block
+    /// sums are added in block order across ranks. Every rank returns the
+    /// same model, equal bit for bit to [`EpcaValidParams::fit_sparse`] of
+    /// the whole data with streamed means (`max_stored_means(0)`; for the
+    /// exponential link of eq. 6 stored means give the same bits too),
+    /// whatever the number of ranks. The means are always streamed here.
+    /// `observer` is called on every rank with the same reports.
+    ///
+    /// # Errors
+    /// As [`EpcaValidParams::fit`]; [`EpcaError::InvalidParameter`] when the
+    /// shard was cut for another rank or number of ranks than `comm`'s, or
+    /// a message would exceed an MPI count (2³¹ − 1 numbers).
+    pub fn fit_distributed(
+        &self,
+        shard: &Shard,
+        comm: &impl Collective,
+        observer: impl FnMut(&IterationReport),
+    ) -> Result<EpcaModel<F>, EpcaError> {
+        let (rank, ranks) = shard.rank_of();
+        if (rank, ranks) != (comm.rank(), comm.size()) {
+            return Err(EpcaError::InvalidParameter {
+                name: "shard",
+                reason: format!(
+                    "the shard is rank {rank} of {ranks}, but this process is rank {} of {}",
+                    comm.rank(),
+                    comm.size()
+                ),
+            });
+        }
+        let (d, n) = (shard.n_rows(), shard.n_cols());
+        check_message_sizes(d, n, self.n_bases())?;
+        let p = Problem::from_columns::<F>(d, n, |j| shard.column(j), comm);
+        run(&self.streamed(), p, observer, Path::Batched, None, comm)
     }
 
     /// Like [`EpcaValidParams::fit`], with the first start warm: the bases
@@ -113,6 +161,7 @@ impl<F: Family> EpcaValidParams<F> {
             |_| {},
             Path::Batched,
             Some(previous),
+            &SingleProcess,
         )
     }
 
@@ -133,6 +182,7 @@ impl<F: Family> EpcaValidParams<F> {
             observer,
             Path::Unbatched,
             None,
+            &SingleProcess,
         )
     }
 }
@@ -169,6 +219,7 @@ fn run_start<F: Family>(
     restart: usize,
     path: Path,
     observer: &mut dyn FnMut(&IterationReport),
+    comm: &dyn Collective,
 ) -> (State, Vec<f64>, f64, f64, StopReason) {
     let s = Sweep {
         l: params.n_bases(),
@@ -179,9 +230,9 @@ fn run_start<F: Family>(
     // Initial objective (and, for footnote 5, optimal initial offsets).
     let mut objective = match path {
         Path::Batched => {
-            let (value, sums) = batched::evaluate::<F>(p, &mut st, s);
+            let (value, sums) = batched::evaluate::<F>(p, &mut st, s, comm);
             if s.normalized {
-                value + batched::offset_step::<F>(p, &mut st, &sums)
+                value + batched::offset_step::<F>(p, &mut st, &sums, comm)
             } else {
                 value
             }
@@ -200,11 +251,12 @@ fn run_start<F: Family>(
     for iteration in 1..=params.max_iterations() {
         let (columns, rows, mut value) = match path {
             Path::Batched => {
-                let (columns, _) = batched::b_step::<F>(p, &mut st, s);
-                let u = batched::u_step::<F>(p, &mut st, s);
+                let (columns, _) = batched::b_step::<F>(p, &mut st, s, comm);
+                let u = batched::u_step::<F>(p, &mut st, s, comm);
                 let mut value = u.row_total + half_ridge(&st.bt, s.ridge);
                 if s.normalized {
-                    value += batched::offset_step::<F>(p, &mut st, &u.col_sums);
+                    let own = &u.col_sums[p.cols.clone()];
+                    value += batched::offset_step::<F>(p, &mut st, own, comm);
                 }
                 (columns, u.backtracked, value)
             }
@@ -244,7 +296,7 @@ fn run_start<F: Family>(
     // the objective), so that projecting a training column reproduces them.
     for _ in 0..params.refine_steps() {
         let column_total = match path {
-            Path::Batched => batched::b_step::<F>(p, &mut st, s).1,
+            Path::Batched => batched::b_step::<F>(p, &mut st, s, comm).1,
             Path::Unbatched => unbatched::b_step::<F>(p, &mut st, s).1,
         };
         let value = column_total + half_ridge(&st.u, s.ridge) + p.dual_constant;
@@ -301,6 +353,7 @@ fn run<F: Family>(
     mut observer: impl FnMut(&IterationReport),
     path: Path,
     warm: Option<&EpcaModel<F>>,
+    comm: &dyn Collective,
 ) -> Result<EpcaModel<F>, EpcaError> {
     let (d, n, l) = (p.d, p.n, params.n_bases());
     if l > d {
@@ -324,7 +377,7 @@ fn run<F: Family>(
             _ => st,
         };
         let (st, history, last, divergence, stop) =
-            run_start(params, &p, st, restart, path, &mut observer);
+            run_start(params, &p, st, restart, path, &mut observer, comm);
         finals.push(last);
         if best.as_ref().is_none_or(|b| last < b.2) {
             best = Some((st, history, last, divergence, stop, restart));

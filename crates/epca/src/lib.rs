@@ -42,8 +42,12 @@
 //! row-wise Kronecker product of U with itself times e^{U B̃}), a vectorised
 //! exponential, rayon, and sparse data terms; the result does not depend on
 //! the number of threads.
+// `# Errors` and `# Panics` sections on every public function that needs
+// one (CI's clippy runs with `-D warnings`).
+#![warn(clippy::missing_errors_doc, clippy::missing_panics_doc)]
 
 mod batched;
+mod comm;
 mod compressor;
 mod data;
 mod error;
@@ -58,6 +62,7 @@ mod pca;
 mod problem;
 mod recon;
 mod selection;
+mod shard;
 mod sparse;
 mod synthetic;
 mod unbatched;
@@ -66,6 +71,7 @@ mod vexp;
 #[cfg(test)]
 mod tests;
 
+pub use comm::{Collective, SingleProcess};
 pub use compressor::Compressor;
 pub use data::Distributions;
 pub use error::EpcaError;
@@ -82,6 +88,7 @@ pub use recon::RECONSTRUCTION_FLOOR;
 pub use selection::{
     ErrorRow, ReconstructionErrors, SelectionEntry, Summary, error_table, reconstruction_errors,
 };
+pub use shard::Shard;
 pub use sparse::SparseDistributions;
 pub use synthetic::grid_blobs;
 pub use vexp::exp_in_place;

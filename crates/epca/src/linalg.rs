@@ -2,9 +2,26 @@
 //! product of the issue, keeping only a ≤ b) and a guarded l × l Cholesky
 //! solve.
 
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+
 /// Number of packed entries of a symmetric k × k matrix.
 pub(crate) fn packed_len(k: usize) -> usize {
     k * (k + 1) / 2
+}
+
+/// `out = aᵀ v` on the calling thread (`a` is rows × cols, `v` has `rows`
+/// entries, `out` has `cols`): with `a` = K of [`packed_kron_columns`] it
+/// packs Σ_i v_i x_i x_iᵀ, with `a` = [U | 1] it is the gradient's Σ_i v_i x_i.
+pub(crate) fn transpose_times(a: MatRef<'_, f64>, v: &[f64], out: &mut [f64]) {
+    matmul(
+        MatMut::from_column_major_slice_mut(out, a.ncols(), 1),
+        Accum::Replace,
+        a.transpose(),
+        MatRef::from_column_major_slice(v, a.nrows(), 1),
+        1.0,
+        Par::Seq,
+    );
 }
 
 /// Writes the packed row-wise Kronecker product of the `k` columns `cols`
@@ -114,6 +131,17 @@ pub(crate) fn newton_direction(h: &[f64], n: usize, g: &[f64]) -> Option<Vec<f64
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn transpose_times_is_the_transposed_product() {
+        // a = [[1, 2], [3, 4], [5, 6]] (3 × 2), column-major.
+        let a = [1.0, 3.0, 5.0, 2.0, 4.0, 6.0];
+        let v = [1.0, -1.0, 2.0];
+        let mut out = [f64::NAN; 2];
+        transpose_times(MatRef::from_column_major_slice(&a, 3, 2), &v, &mut out);
+        // aᵀ v = [1 − 3 + 10, 2 − 4 + 12].
+        assert_eq!(out, [8.0, 10.0]);
+    }
 
     #[test]
     fn solves_spd_and_regularises_singular_systems() {

@@ -5,16 +5,18 @@ use std::io::{Read, Write};
 use std::marker::PhantomData;
 use std::path::Path;
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par, Side};
+use faer::{MatRef, Side};
 use serde::{Deserialize, Serialize};
 
 use crate::data::{validate_coordinates, validate_distribution};
 use crate::family::{Family, Kernels};
 use crate::fitted::FittedModel;
-use crate::linalg::{newton_direction, packed_kron_columns, packed_len, unpack_into};
+use crate::linalg::{
+    newton_direction, packed_kron_columns, packed_len, transpose_times, unpack_into,
+};
 use crate::params::FitInfo;
 use crate::problem::{backtrack, dot, half_ridge};
+use crate::vexp::Affine;
 use crate::{Compressor, EpcaError, io, recon};
 
 /// Newton iterations allowed when projecting one distribution.
@@ -123,13 +125,8 @@ impl<F: Family> EpcaModel<F> {
 
     /// θ = U x[..l] + x[l] into `means`, then f(θ); returns Σ F(θ).
     fn means_at(&self, x: &[f64], means: &mut [f64]) -> f64 {
-        F::affine_means(
-            &self.data.basis,
-            self.data.dim,
-            &x[..=self.data.n_bases],
-            means,
-            None,
-        )
+        let theta = Affine::new(&self.data.basis, self.data.dim, &x[..=self.data.n_bases]);
+        F::affine_means(theta, means, None)
     }
 
     /// A starting point for projecting `b` without a warm start: the
@@ -154,23 +151,9 @@ impl<F: Family> EpcaModel<F> {
         }
         let kref = MatRef::from_column_major_slice(&self.kmat, d, q);
         let mut g = vec![0.0; q];
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut g, q, 1),
-            Accum::Replace,
-            kref.transpose(),
-            MatRef::from_column_major_slice(&w, d, 1),
-            1.0,
-            Par::Seq,
-        );
+        transpose_times(kref, &w, &mut g);
         let mut rhs = vec![0.0; l + 1];
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut rhs, l + 1, 1),
-            Accum::Replace,
-            kref.subcols(ps, l + 1).transpose(),
-            MatRef::from_column_major_slice(&wt, d, 1),
-            1.0,
-            Par::Seq,
-        );
+        transpose_times(kref.subcols(ps, l + 1), &wt, &mut rhs);
         let mut h = vec![0.0; k * k];
         unpack_into(&g[..ps], l, &mut h, k);
         for a in 0..l {
@@ -423,25 +406,11 @@ impl<F: Family> Compressor for EpcaModel<F> {
                 weights = means.iter().map(|&m| F::variance(m)).collect();
                 &weights
             };
-            matmul(
-                MatMut::from_column_major_slice_mut(&mut g, q, 1),
-                Accum::Replace,
-                kref.transpose(),
-                MatRef::from_column_major_slice(w, d, 1),
-                1.0,
-                Par::Seq,
-            );
+            transpose_times(kref, w, &mut g);
             if F::VARIANCE_IS_MEAN {
                 gm.copy_from_slice(&g[ps..]);
             } else {
-                matmul(
-                    MatMut::from_column_major_slice_mut(&mut gm, l + 1, 1),
-                    Accum::Replace,
-                    kref.subcols(ps, l + 1).transpose(),
-                    MatRef::from_column_major_slice(&means, d, 1),
-                    1.0,
-                    Par::Seq,
-                );
+                transpose_times(kref.subcols(ps, l + 1), &means, &mut gm);
             }
             unpack_into(&g[..ps], l, &mut h, k);
             let mut grad = vec![0.0; k];

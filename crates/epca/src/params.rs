@@ -195,6 +195,14 @@ impl<F: Family> EpcaParams<F> {
 pub struct EpcaValidParams<F: Family>(EpcaParams<F>);
 
 impl<F: Family> EpcaValidParams<F> {
+    /// The same parameters with the means never stored (a distributed fit:
+    /// stored means would be split between the ranks' columns and rows).
+    pub(crate) fn streamed(&self) -> Self {
+        let mut p = self.clone();
+        p.0.max_stored_means = 0;
+        p
+    }
+
     /// Number of bases l.
     pub fn n_bases(&self) -> usize {
         self.0.n_bases

@@ -269,25 +269,44 @@ fn tail_exp<S: Simd>(
     exp_lanes(simd, t)
 }
 
-/// `out ← exp(clamp(basis · x[..l] + x[l]))` fused in one pass, for
+/// The natural parameters θ = basis · x[..l] + x[l] of one column, for
 /// augmented coordinates `x` (l coefficients, then the offset) and `basis`
-/// a column-major matrix of `out.len()` rows whose column a starts at
-/// `a * stride` (a block of rows of a taller matrix); returns the sum of the
-/// results and, when given, adds them to `acc`.
-pub(crate) fn affine_exp(
-    basis: &[f64],
-    stride: usize,
-    x: &[f64],
-    out: &mut [f64],
-    acc: Option<&mut [f64]>,
-) -> f64 {
-    let (coeffs, offset) = x.split_at(x.len() - 1);
+/// a column-major matrix whose column a starts at `a * stride` (a block of
+/// rows of a taller matrix; as many rows as the output it is written to).
+#[derive(Debug, Clone, Copy)]
+pub struct Affine<'a> {
+    /// The basis block, column-major.
+    pub(crate) basis: &'a [f64],
+    /// Where column a starts: `a * stride`.
+    pub(crate) stride: usize,
+    /// l coefficients, then the offset.
+    pub(crate) x: &'a [f64],
+}
+
+impl<'a> Affine<'a> {
+    /// θ of `basis` (column a at `a * stride`) and augmented coordinates `x`.
+    pub(crate) fn new(basis: &'a [f64], stride: usize, x: &'a [f64]) -> Self {
+        Self { basis, stride, x }
+    }
+
+    /// The coefficients and the offset.
+    pub(crate) fn split(&self) -> (&'a [f64], f64) {
+        let (coeffs, offset) = self.x.split_at(self.x.len() - 1);
+        (coeffs, offset[0])
+    }
+}
+
+/// `out ← exp(clamp(θ))` for the affine θ fused in one pass; returns the
+/// sum of the results and, when given, adds them to `acc`.
+pub(crate) fn affine_exp(theta: Affine<'_>, out: &mut [f64], acc: Option<&mut [f64]>) -> f64 {
+    let (coeffs, offset) = theta.split();
+    let Affine { basis, stride, .. } = theta;
     debug_assert!(coeffs.is_empty() || basis.len() >= (coeffs.len() - 1) * stride + out.len());
     Arch::new().dispatch(AffineExp {
         basis,
         stride,
         coeffs,
-        offset: offset[0],
+        offset,
         out,
         acc,
     })
@@ -358,13 +377,8 @@ mod tests {
         let coeffs = [0.5, -1.5];
         let mut out = vec![0.0; 37];
         let mut acc = vec![1.0; 37];
-        let s = affine_exp(
-            &basis,
-            37,
-            &[coeffs[0], coeffs[1], 0.25],
-            &mut out,
-            Some(&mut acc),
-        );
+        let x = [coeffs[0], coeffs[1], 0.25];
+        let s = affine_exp(Affine::new(&basis, 37, &x), &mut out, Some(&mut acc));
         let mut plain: Vec<f64> = (0..37)
             .map(|i| 0.25 + 0.5 * basis[i] + -1.5 * basis[37 + i])
             .collect();
@@ -382,7 +396,7 @@ mod tests {
         let cs: Vec<f64> = (0..many).map(|a| a as f64 * 0.3 - 1.0).collect();
         let mut o2 = vec![0.0; 37];
         let augmented: Vec<f64> = cs.iter().copied().chain([-0.5]).collect();
-        affine_exp(&wide, 37, &augmented, &mut o2, None);
+        affine_exp(Affine::new(&wide, 37, &augmented), &mut o2, None);
         for (i, &v) in o2.iter().enumerate() {
             let t: f64 = -0.5 + (0..many).map(|a| wide[a * 37 + i] * cs[a]).sum::<f64>();
             assert!(ulps(v, t.exp()) <= 4, "{v} vs {}", t.exp());

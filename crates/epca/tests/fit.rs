@@ -551,3 +551,43 @@ fn one_state_and_one_belief_give_a_result_or_an_error_never_nan() {
         }
     }
 }
+
+#[test]
+fn one_process_distributed_fit_is_the_streamed_sparse_fit() {
+    // Several column and row blocks; the MPI test (tests/mpi.rs) runs the
+    // same comparison across 2 and 4 ranks.
+    let data = epca::grid_blobs(40, 20, 70, 4).unwrap();
+    let shard = epca::Shard::from_sparse(&data, 0, 1).unwrap();
+    for normalized in [false, true] {
+        let params = Epca::params(3)
+            .normalized(normalized)
+            .max_iterations(6)
+            .seed(9)
+            .check()
+            .unwrap();
+        let one = params
+            .fit_distributed(&shard, &epca::SingleProcess, |_| {})
+            .unwrap();
+        let sparse = Epca::params(3)
+            .normalized(normalized)
+            .max_iterations(6)
+            .seed(9)
+            .max_stored_means(0)
+            .check()
+            .unwrap()
+            .fit_sparse(&data, |_| {})
+            .unwrap();
+        assert!(one.basis() == sparse.basis());
+        assert!(one.coordinates() == sparse.coordinates());
+        assert!(one.offsets() == sparse.offsets());
+        assert_eq!(one.info(), sparse.info());
+    }
+    let other = epca::Shard::from_sparse(&data, 1, 2).unwrap();
+    assert!(matches!(
+        Epca::params(3)
+            .check()
+            .unwrap()
+            .fit_distributed(&other, &epca::SingleProcess, |_| {}),
+        Err(EpcaError::InvalidParameter { name: "shard", .. })
+    ));
+}

@@ -1,5 +1,6 @@
 //! Table 2, steps 2-3: the tabular MDP (T̃*, R̃*) over an averager's support points.
 
+use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
@@ -7,7 +8,7 @@ use rayon::prelude::*;
 use crate::FviError;
 use crate::averager::Averager;
 use crate::mdp::ContinuousMdp;
-use crate::tabular::{ROW_TOLERANCE, RowAssembler, TabularMdp};
+use crate::tabular::{ROW_TOLERANCE, RowAssembler, TabularMdp, TabularPart};
 
 /// Settings of [`build_tabular`].
 #[derive(Debug, Clone, PartialEq)]
@@ -77,20 +78,79 @@ where
     A: Averager + ?Sized,
 {
     crate::mdp::check_dimensions(mdp, averager)?;
+    check_build(mdp, params)?;
     let n_actions = mdp.n_actions();
-    if n_actions == 0 {
+    let n_states = averager.n_points();
+    let rows = build_rows(mdp, averager, params, 0..n_states, progress)?;
+    Ok(rows.finish(n_states, n_actions))
+}
+
+/// The rows of the support points in `points` only, as [`build_tabular`]
+/// computes them: one process's share of a build split across processes
+/// (belief-mdp's distributed build). [`TabularMdp::from_parts`] joins the
+/// parts of `0..n_points()` into the tabular MDP [`build_tabular`] returns,
+/// bit for bit, since every row is computed alone and in a fixed order.
+/// `progress(done)` counts the points of this part.
+///
+/// # Errors
+/// As [`build_tabular`]; a range past `n_points()` is
+/// [`FviError::SizeMismatch`].
+pub fn build_tabular_part<M, A>(
+    mdp: &M,
+    averager: &A,
+    params: &BuildParams,
+    points: Range<usize>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<TabularPart, FviError>
+where
+    M: ContinuousMdp + ?Sized,
+    A: Averager + ?Sized,
+{
+    crate::mdp::check_dimensions(mdp, averager)?;
+    if points.end > averager.n_points() || points.start > points.end {
+        return Err(FviError::SizeMismatch {
+            what: "end of a part's support points vs support points",
+            expected: averager.n_points(),
+            found: points.end,
+        });
+    }
+    check_build(mdp, params)?;
+    let rows = build_rows(mdp, averager, params, points.clone(), progress)?;
+    Ok(rows.into_part(points))
+}
+
+/// The checks of [`build_tabular_observed`] that need no support point.
+fn check_build<M: ContinuousMdp + ?Sized>(mdp: &M, params: &BuildParams) -> Result<(), FviError> {
+    if mdp.n_actions() == 0 {
         return Err(FviError::NoActions);
     }
     if !(params.tolerance.is_finite() && params.tolerance >= 0.0) {
-        return Err(FviError::Parameter {
+        return Err(FviError::InvalidParameter {
             name: "tolerance",
             value: params.tolerance.to_string(),
             reason: "must be a finite number >= 0",
         });
     }
-    let n_states = averager.n_points();
+    Ok(())
+}
+
+/// The rows of `points`, in parallel over the points, joined in point
+/// order (the error of the lowest failing point, then action).
+fn build_rows<M, A>(
+    mdp: &M,
+    averager: &A,
+    params: &BuildParams,
+    points: Range<usize>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<RowAssembler, FviError>
+where
+    M: ContinuousMdp + ?Sized,
+    A: Averager + ?Sized,
+{
+    let n_actions = mdp.n_actions();
     let done = AtomicUsize::new(0);
-    let blocks: Vec<Result<RowAssembler, FviError>> = (0..n_states)
+    let n_rows = points.len() * n_actions;
+    let blocks: Vec<Result<RowAssembler, FviError>> = points
         .into_par_iter()
         .map_init(
             || (Vec::new(), Vec::new()),
@@ -106,11 +166,11 @@ where
             },
         )
         .collect();
-    let mut all = RowAssembler::with_capacity(n_states * n_actions, 0);
+    let mut all = RowAssembler::with_capacity(n_rows, 0);
     for block in blocks {
         all.append(block?);
     }
-    Ok(all.finish(n_states, n_actions))
+    Ok(all)
 }
 
 /// Evaluates the model at support point `i` for action `a`, checks it, and

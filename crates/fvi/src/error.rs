@@ -121,9 +121,10 @@ pub enum FviError {
     /// A discount outside [0, 1].
     #[error("discount {0} is outside [0, 1]")]
     Discount(f64),
-    /// An unusable solver parameter.
+    /// An unusable solver parameter (found on entry, as in the workspace's
+    /// other crates' `InvalidParameter`).
     #[error("invalid parameter {name} = {value}: {reason}")]
-    Parameter {
+    InvalidParameter {
         /// The parameter's name.
         name: &'static str,
         /// Its value, as text.

@@ -8,6 +8,21 @@ use crate::averager::{Averager, assert_query};
 /// tabular MDP stores column indices as `u32`).
 pub const MAX_POINTS: usize = u32::MAX as usize;
 
+/// [`FviError::EmptyPointSet`] for no points, [`FviError::TooManyPoints`]
+/// (naming `what`) for more than [`MAX_POINTS`].
+pub(crate) fn check_point_count(n: usize, what: &str) -> Result<(), FviError> {
+    if n == 0 {
+        return Err(FviError::EmptyPointSet);
+    }
+    if n > MAX_POINTS {
+        return Err(FviError::TooManyPoints {
+            what: what.to_string(),
+            limit: MAX_POINTS,
+        });
+    }
+    Ok(())
+}
+
 /// How a [`GridAverager`] places its nodes and weighs a point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum GridMode {
@@ -307,5 +322,26 @@ impl Averager for GridAverager {
             .zip(x)
             .map(|(axis, &xd)| axis.nearest(xd, self.mode) * axis.stride)
             .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_count_is_at_least_one_and_at_most_max_points() {
+        assert!(check_point_count(1, "x").is_ok());
+        assert!(check_point_count(MAX_POINTS, "x").is_ok());
+        assert!(matches!(
+            check_point_count(0, "x"),
+            Err(FviError::EmptyPointSet)
+        ));
+        match check_point_count(MAX_POINTS + 1, "the kd-tree") {
+            Err(FviError::TooManyPoints { what, limit }) => {
+                assert_eq!((what.as_str(), limit), ("the kd-tree", MAX_POINTS));
+            }
+            other => panic!("expected TooManyPoints, got {other:?}"),
+        }
     }
 }

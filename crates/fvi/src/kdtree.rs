@@ -2,7 +2,7 @@
 
 use crate::FviError;
 use crate::averager::{assert_query, check_point, squared_distance};
-use crate::grid::MAX_POINTS;
+use crate::grid::check_point_count;
 
 /// Points per leaf: below this a linear scan beats further splitting.
 const LEAF_SIZE: usize = 16;
@@ -44,7 +44,7 @@ impl KdTree {
     ///
     /// # Errors
     /// `dim = 0`, a length that is not a multiple of `dim`, an empty set,
-    /// a non-finite coordinate, or more than [`MAX_POINTS`] points.
+    /// a non-finite coordinate, or more than [`MAX_POINTS`](crate::MAX_POINTS) points.
     pub fn new(dim: usize, points: &[f64]) -> Result<Self, FviError> {
         if dim == 0 {
             return Err(FviError::ZeroDimension);
@@ -60,15 +60,7 @@ impl KdTree {
             });
         }
         let n = points.len() / dim;
-        if n == 0 {
-            return Err(FviError::EmptyPointSet);
-        }
-        if n > MAX_POINTS {
-            return Err(FviError::TooManyPoints {
-                what: "the kd-tree".to_string(),
-                limit: MAX_POINTS,
-            });
-        }
+        check_point_count(n, "the kd-tree")?;
         for (i, p) in points.chunks_exact(dim).enumerate() {
             check_point(p, dim, || format!("support point {i}"))?;
         }

@@ -55,6 +55,9 @@
 //! row and every value is computed by one thread in a fixed order and
 //! reductions are maxima, so results are identical bit for bit whatever the
 //! number of threads.
+// `# Errors` and `# Panics` sections on every public function that needs
+// one (CI's clippy runs with `-D warnings`).
+#![warn(clippy::missing_errors_doc, clippy::missing_panics_doc)]
 
 mod averager;
 mod bellman;
@@ -70,13 +73,13 @@ mod unbounded;
 mod vi;
 
 pub use averager::Averager;
-pub use build::{BuildParams, build_tabular, build_tabular_observed};
+pub use build::{BuildParams, build_tabular, build_tabular_observed, build_tabular_part};
 pub use error::FviError;
 pub use grid::{GridAverager, GridMode, MAX_POINTS};
 pub use kdtree::KdTree;
 pub use knn::{KnnAverager, KnnWeighting};
 pub use mdp::{ActionModel, ContinuousMdp};
 pub use policy::{Lookahead, lookahead, nearest_action};
-pub use tabular::{LOAD_TOLERANCE, ROW_TOLERANCE, TabularMdp, TabularRow};
+pub use tabular::{LOAD_TOLERANCE, ROW_TOLERANCE, TabularMdp, TabularPart, TabularRow};
 pub use unbounded::Divergence;
 pub use vi::{StopReason, ViInfo, ViParams, ViSolution, value_iteration, value_iteration_from};

@@ -1,7 +1,9 @@
 //! The sparse tabular MDP (T̃*, R̃*) over the support points (section 6).
 
+use std::ops::Range;
+
 use crate::FviError;
-use crate::grid::MAX_POINTS;
+use crate::grid::check_point_count;
 
 /// How far a row's probabilities plus its terminal probability may be from 1.
 pub const ROW_TOLERANCE: f64 = 1e-9;
@@ -46,15 +48,7 @@ impl TabularMdp {
     /// probability outside [0, 1], or a row whose total is not 1 within
     /// [`ROW_TOLERANCE`].
     pub fn new(n_states: usize, n_actions: usize, rows: Vec<TabularRow>) -> Result<Self, FviError> {
-        if n_states == 0 {
-            return Err(FviError::EmptyPointSet);
-        }
-        if n_states > MAX_POINTS {
-            return Err(FviError::TooManyPoints {
-                what: "the tabular MDP".to_string(),
-                limit: MAX_POINTS,
-            });
-        }
+        check_point_count(n_states, "the tabular MDP")?;
         if n_actions == 0 {
             return Err(FviError::NoActions);
         }
@@ -168,6 +162,129 @@ impl TabularMdp {
     }
 }
 
+/// The rows of a contiguous range of support points, in the tabular MDP's
+/// compressed-row form: what [`build_tabular_part`](crate::build_tabular_part)
+/// returns and [`TabularMdp::from_parts`] joins (one process's share of a
+/// build split across processes).
+///
+/// Rows are numbered as in [`TabularMdp`]: point-major, then action; a
+/// row's columns are increasing and distinct.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TabularPart {
+    /// The support points whose rows these are.
+    pub points: Range<usize>,
+    /// R̃*(i, a) by row (eq. 31-32).
+    pub rewards: Vec<f64>,
+    /// The terminal probability by row.
+    pub terminal: Vec<f64>,
+    /// The number of entries of each row.
+    pub row_lengths: Vec<usize>,
+    /// The columns j of the entries, row after row.
+    pub columns: Vec<u32>,
+    /// T̃*(i, a, j) of the entries (eq. 36), row after row.
+    pub probabilities: Vec<f64>,
+}
+
+impl TabularMdp {
+    /// Joins parts covering the support points `0..n_states` in order into
+    /// the tabular MDP: the parts of [`build_tabular_part`](crate::build_tabular_part)
+    /// give the [`build_tabular`](crate::build_tabular) result bit for bit.
+    ///
+    /// The structure is checked (sizes, columns increasing and in range,
+    /// probabilities and rewards finite, terminal probabilities in [0, 1]);
+    /// the row totals are not checked again, since the builder checked each
+    /// action model against its own tolerance.
+    ///
+    /// # Errors
+    /// No states or actions, too many states, parts that do not cover
+    /// `0..n_states` in order or whose arrays have the wrong lengths
+    /// ([`FviError::SizeMismatch`]), or an invalid entry.
+    pub fn from_parts(
+        n_states: usize,
+        n_actions: usize,
+        parts: Vec<TabularPart>,
+    ) -> Result<Self, FviError> {
+        check_point_count(n_states, "the tabular MDP")?;
+        if n_actions == 0 {
+            return Err(FviError::NoActions);
+        }
+        let mut all = RowAssembler::with_capacity(n_states * n_actions, 0);
+        let mut next = 0;
+        for part in parts {
+            if part.points.start != next || part.points.end < part.points.start {
+                return Err(FviError::SizeMismatch {
+                    what: "first support point of a part vs the end of the part before",
+                    expected: next,
+                    found: part.points.start,
+                });
+            }
+            let rows = part.points.len() * n_actions;
+            let entries = part.columns.len();
+            for (what, found, expected) in [
+                ("a part's rewards vs its rows", part.rewards.len(), rows),
+                (
+                    "a part's terminal probabilities vs its rows",
+                    part.terminal.len(),
+                    rows,
+                ),
+                (
+                    "a part's row lengths vs its rows",
+                    part.row_lengths.len(),
+                    rows,
+                ),
+                (
+                    "a part's entries vs its row lengths",
+                    part.row_lengths.iter().sum(),
+                    entries,
+                ),
+                (
+                    "a part's probabilities vs its columns",
+                    part.probabilities.len(),
+                    entries,
+                ),
+            ] {
+                if found != expected {
+                    return Err(FviError::SizeMismatch {
+                        what,
+                        expected,
+                        found,
+                    });
+                }
+            }
+            let mut at = 0;
+            for (r, &len) in part.row_lengths.iter().enumerate() {
+                let state = part.points.start + r / n_actions;
+                let location = || format!("state {state}, action {}", r % n_actions);
+                check_reward(part.rewards[r], &location)?;
+                check_terminal(part.terminal[r], &location)?;
+                let cols = &part.columns[at..at + len];
+                if cols.windows(2).any(|w| w[0] >= w[1])
+                    || cols.iter().any(|&j| j as usize >= n_states)
+                {
+                    return Err(FviError::InvalidTransition {
+                        location: location(),
+                        reason: "columns are not increasing and within range".to_string(),
+                    });
+                }
+                for &q in &part.probabilities[at..at + len] {
+                    check_probability(q, &location)?;
+                }
+                at += len;
+            }
+            next = part.points.end;
+            all.append(RowAssembler::from_part(part));
+        }
+        if next != n_states {
+            return Err(FviError::SizeMismatch {
+                what: "support points covered by the parts vs states",
+                expected: n_states,
+                found: next,
+            });
+        }
+        Ok(all.finish(n_states, n_actions))
+    }
+}
+
 /// Accumulates rows into the CSR arrays of a [`TabularMdp`].
 pub(crate) struct RowAssembler {
     rewards: Vec<f64>,
@@ -221,6 +338,35 @@ impl RowAssembler {
             .extend(other.row_ptr[1..].iter().map(|&p| p + base));
         self.cols.extend(other.cols);
         self.probs.extend(other.probs);
+    }
+
+    /// These rows as the part of the support points `points`.
+    pub(crate) fn into_part(self, points: Range<usize>) -> TabularPart {
+        TabularPart {
+            points,
+            rewards: self.rewards,
+            terminal: self.terminal,
+            row_lengths: self.row_ptr.windows(2).map(|w| w[1] - w[0]).collect(),
+            columns: self.cols,
+            probabilities: self.probs,
+        }
+    }
+
+    /// A part's rows (already checked) as an assembler.
+    fn from_part(part: TabularPart) -> Self {
+        let mut row_ptr = Vec::with_capacity(part.row_lengths.len() + 1);
+        row_ptr.push(0);
+        row_ptr.extend(part.row_lengths.iter().scan(0, |at, &len| {
+            *at += len;
+            Some(*at)
+        }));
+        Self {
+            rewards: part.rewards,
+            terminal: part.terminal,
+            row_ptr,
+            cols: part.columns,
+            probs: part.probabilities,
+        }
     }
 
     pub(crate) fn finish(self, n_states: usize, n_actions: usize) -> TabularMdp {

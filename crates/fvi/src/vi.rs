@@ -47,14 +47,14 @@ impl ViParams {
     fn check(&self) -> Result<(), FviError> {
         check_gamma(self.gamma)?;
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
-            return Err(FviError::Parameter {
+            return Err(FviError::InvalidParameter {
                 name: "tolerance",
                 value: self.tolerance.to_string(),
                 reason: "must be a finite number >= 0",
             });
         }
         if self.max_iterations == 0 {
-            return Err(FviError::Parameter {
+            return Err(FviError::InvalidParameter {
                 name: "max_iterations",
                 value: "0".to_string(),
                 reason: "must be at least 1",

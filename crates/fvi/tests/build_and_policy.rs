@@ -6,7 +6,7 @@ use common::Walk;
 use fvi::{
     ActionModel, Averager, BuildParams, ContinuousMdp, FviError, GridAverager, KnnAverager,
     KnnWeighting, StopReason, TabularMdp, ViParams, build_tabular, build_tabular_observed,
-    lookahead, nearest_action, value_iteration,
+    build_tabular_part, lookahead, nearest_action, value_iteration,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -206,7 +206,7 @@ fn invalid_action_models_are_errors() {
     assert!((row_total(&built, 0, 0) - 0.9999).abs() < 1e-12);
     assert!(matches!(
         build_tabular(&Fixed(ok, 1), &avg, &BuildParams { tolerance: -1.0 }),
-        Err(FviError::Parameter { .. })
+        Err(FviError::InvalidParameter { .. })
     ));
 }
 
@@ -295,5 +295,94 @@ fn lookahead_input_errors() {
     assert!(matches!(
         nearest_action(&avg, &[0, 1], &[0.2, 0.2]),
         Err(FviError::SizeMismatch { .. })
+    ));
+}
+
+#[test]
+fn parts_joined_in_order_give_the_whole_build_bit_for_bit() {
+    let walk = Walk { fail_above: None };
+    for avg in averagers() {
+        let whole = build_tabular(&walk, avg.as_ref(), &BuildParams::default()).unwrap();
+        let n = avg.n_points();
+        // Cuts of one, two and four parts, one of them empty.
+        for cuts in [vec![0, n], vec![0, n / 3, n], vec![0, 0, 5, n / 2, n]] {
+            let parts: Vec<_> = cuts
+                .windows(2)
+                .map(|w| {
+                    build_tabular_part(
+                        &walk,
+                        avg.as_ref(),
+                        &BuildParams::default(),
+                        w[0]..w[1],
+                        &|_| {},
+                    )
+                    .unwrap()
+                })
+                .collect();
+            let joined = TabularMdp::from_parts(n, 4, parts).unwrap();
+            assert_eq!(joined.nnz(), whole.nnz(), "cuts {cuts:?}");
+            for i in 0..n {
+                for a in 0..4 {
+                    let bits = |m: &TabularMdp| {
+                        let row: Vec<(usize, u64)> =
+                            m.transitions(i, a).map(|(j, p)| (j, p.to_bits())).collect();
+                        (
+                            m.reward(i, a).to_bits(),
+                            m.terminal_probability(i, a).to_bits(),
+                            row,
+                        )
+                    };
+                    assert_eq!(bits(&joined), bits(&whole), "cuts {cuts:?}, row ({i}, {a})");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn parts_that_do_not_cover_the_points_in_order_are_refused() {
+    let walk = Walk { fail_above: None };
+    let avg = KnnAverager::nearest_neighbour(&random_points(3, 20)).unwrap();
+    let part = |r: std::ops::Range<usize>| {
+        build_tabular_part(&walk, &avg, &BuildParams::default(), r, &|_| {}).unwrap()
+    };
+    let gap = TabularMdp::from_parts(20, 4, vec![part(0..5), part(6..20)]);
+    assert!(matches!(
+        gap,
+        Err(FviError::SizeMismatch {
+            expected: 5,
+            found: 6,
+            ..
+        })
+    ));
+    let short = TabularMdp::from_parts(20, 4, vec![part(0..19)]);
+    assert!(matches!(
+        short,
+        Err(FviError::SizeMismatch {
+            expected: 20,
+            found: 19,
+            ..
+        })
+    ));
+    let mut damaged = part(0..20);
+    damaged.probabilities.pop();
+    assert!(matches!(
+        TabularMdp::from_parts(20, 4, vec![damaged]),
+        Err(FviError::SizeMismatch { .. })
+    ));
+    let mut out_of_range = part(0..20);
+    out_of_range.columns[0] = 20;
+    assert!(matches!(
+        TabularMdp::from_parts(20, 4, vec![out_of_range]),
+        Err(FviError::InvalidTransition { .. })
+    ));
+    let past = build_tabular_part(&walk, &avg, &BuildParams::default(), 15..21, &|_| {});
+    assert!(matches!(
+        past,
+        Err(FviError::SizeMismatch {
+            expected: 20,
+            found: 21,
+            ..
+        })
     ));
 }

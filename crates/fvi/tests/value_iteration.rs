@@ -299,14 +299,14 @@ fn parameter_and_input_errors() {
     ));
     assert!(matches!(
         value_iteration(&mdp, &ViParams::new(0.9).tolerance(-1.0)),
-        Err(FviError::Parameter {
+        Err(FviError::InvalidParameter {
             name: "tolerance",
             ..
         })
     ));
     assert!(matches!(
         value_iteration(&mdp, &ViParams::new(0.9).max_iterations(0)),
-        Err(FviError::Parameter {
+        Err(FviError::InvalidParameter {
             name: "max_iterations",
             ..
         })

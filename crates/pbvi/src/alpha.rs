@@ -114,6 +114,9 @@ impl AlphaVectors {
     }
 
     /// Adds a vector whose plan starts with `action`.
+    ///
+    /// # Panics
+    /// If `alpha` does not have one entry per state.
     pub fn push(&mut self, alpha: &[f64], action: usize) {
         assert_eq!(
             alpha.len(),

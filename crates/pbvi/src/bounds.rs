@@ -73,6 +73,9 @@ impl Bounds {
 }
 
 /// Computes all three bounds of `pomdp`.
+///
+/// # Errors
+/// As [`mdp_q`] and [`fast_informed_q`].
 pub fn upper_bounds(pomdp: &Pomdp, params: &BoundsParams) -> Result<Bounds, PbviError> {
     let (mdp, mdp_info) = mdp_q(pomdp, params)?;
     let (fib, fib_info) = fast_informed_q(pomdp, params)?;

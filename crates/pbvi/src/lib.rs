@@ -11,6 +11,9 @@
 //! Resets are treated as `belief_mdp::evaluate` scores a controller
 //! ([`ends_episode`]): with γ < 1 the problem goes on from b₀, with γ = 1 the
 //! episode ends in an absorbing zero-reward state.
+// `# Errors` and `# Panics` sections on every public function that needs
+// one (CI's clippy runs with `-D warnings`).
+#![warn(clippy::missing_errors_doc, clippy::missing_panics_doc)]
 
 mod alpha;
 mod backup;

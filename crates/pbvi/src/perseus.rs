@@ -83,6 +83,9 @@ impl Default for PerseusParams {
 
 impl PerseusParams {
     /// Returns the parameters if every one is in range.
+    ///
+    /// # Errors
+    /// [`PbviError::InvalidParameter`] naming the first field out of range.
     pub fn check(self) -> Result<Self, PbviError> {
         let bad = |name, reason: String| Err(PbviError::InvalidParameter { name, reason });
         if self.max_iterations == 0 {
@@ -167,6 +170,10 @@ pub struct PerseusInfo {
 
 impl PerseusInfo {
     /// The last record.
+    ///
+    /// # Panics
+    /// Never for an info that [`solve`] returned (its history always holds
+    /// iteration 0); only for one built by hand with an empty history.
     pub fn last(&self) -> &IterationRecord {
         self.history.last().expect("the history has iteration 0")
     }
@@ -197,6 +204,9 @@ impl PerseusSolution {
 }
 
 /// Runs Perseus on `pomdp`.
+///
+/// # Errors
+/// As [`solve_with_progress`].
 pub fn solve(
     pomdp: &Pomdp,
     params: &PerseusParams,
@@ -206,6 +216,13 @@ pub fn solve(
 
 /// [`solve`], calling `progress` after every iteration (iteration 0 too),
 /// e.g. to print an anytime table.
+///
+/// # Errors
+/// [`PbviError::InvalidParameter`] for parameters out of range (an extra
+/// belief that is not a distribution included), the errors of the fast
+/// informed bound ([`crate::bounds::fast_informed_q`]) and of belief
+/// collection, and [`PbviError::NoInitialLowerBound`] when no blind policy
+/// gives a finite lower bound.
 pub fn solve_with_progress(
     pomdp: &Pomdp,
     params: &PerseusParams,

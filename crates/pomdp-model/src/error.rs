@@ -155,10 +155,27 @@ pub enum ModelError {
         /// Why the value is refused and what is allowed.
         reason: String,
     },
-    /// A model that cannot be written in the requested format (e.g. a name
-    /// the `.pomdp` grammar cannot express).
-    #[error("cannot write the model: {0}")]
-    Write(String),
+    /// A name the `.pomdp` grammar cannot express, so the model cannot be
+    /// written in that format.
+    #[error(
+        "cannot write the model: the {space} name '{name}' cannot be written in the .pomdp format: names start with a letter, contain only letters, digits, '-' and '_', and are not reserved words"
+    )]
+    UnwritableName {
+        /// Which space the name belongs to: `"state"`, `"action"` or `"observation"`.
+        space: &'static str,
+        /// The name.
+        name: String,
+    },
+    /// A name given twice in one space, so a `.pomdp` file would be ambiguous.
+    #[error(
+        "cannot write the model: the {space} name '{name}' appears twice, so the .pomdp file would be ambiguous"
+    )]
+    DuplicateName {
+        /// Which space the name belongs to: `"state"`, `"action"` or `"observation"`.
+        space: &'static str,
+        /// The name.
+        name: String,
+    },
     /// An I/O failure, with the path involved.
     #[error("{path}: {source}")]
     Io {

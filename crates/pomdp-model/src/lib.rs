@@ -10,6 +10,9 @@
 //! distribution), from a [`PomdpBuilder`], from Cassandra's `.pomdp` text
 //! format ([`format`](mod@format)), or from a saved model ([`saved`]); [`load`] reads any
 //! of them. The crate README has an example and the measured parse speed.
+// `# Errors` and `# Panics` sections on every public function that needs
+// one (CI's clippy runs with `-D warnings`).
+#![warn(clippy::missing_errors_doc, clippy::missing_panics_doc)]
 
 mod error;
 pub mod format;

@@ -175,6 +175,28 @@ fn a_saved_model_that_decodes_but_is_invalid_is_rejected() {
 }
 
 #[test]
+fn a_name_given_twice_is_a_write_error_naming_it() {
+    let o = CsrMatrix::from_rows(1, vec![vec![(0, 1.0)]; 2]).unwrap();
+    let m = Pomdp::builder(
+        Space::numbered(2),
+        Space::named(vec!["go".into(), "go".into()]),
+        Space::numbered(1),
+    )
+    .transition(0, CsrMatrix::identity(2))
+    .transition(1, CsrMatrix::identity(2))
+    .observation(0, o.clone())
+    .observation(1, o)
+    .build()
+    .unwrap();
+    match format::to_pomdp_string(&m) {
+        Err(ModelError::DuplicateName { space, name }) => {
+            assert_eq!((space, name.as_str()), ("action", "go"));
+        }
+        other => panic!("expected a duplicate-name error, got {other:?}"),
+    }
+}
+
+#[test]
 fn names_the_format_cannot_express_are_write_errors() {
     let t = CsrMatrix::identity(2);
     let o = CsrMatrix::from_rows(1, vec![vec![(0, 1.0)]; 2]).unwrap();
@@ -189,7 +211,11 @@ fn names_the_format_cannot_express_are_write_errors() {
         .build()
         .unwrap();
         match format::to_pomdp_string(&m) {
-            Err(ModelError::Write(msg)) => assert!(msg.contains(&format!("'{bad}'")), "{msg}"),
+            Err(ModelError::UnwritableName { space, name }) => {
+                assert_eq!((space, name.as_str()), ("state", bad));
+                let text = format::to_pomdp_string(&m).unwrap_err().to_string();
+                assert!(text.contains(&format!("'{bad}'")), "{text}");
+            }
             other => panic!("{bad:?}: expected a write error, got {other:?}"),
         }
     }

@@ -2,6 +2,7 @@
 
 /// What can go wrong building a scenario, solving a heuristic or running an experiment.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum ScenarioError {
     /// A configuration value that cannot describe a valid problem.
     #[error("invalid configuration: {0}")]
@@ -39,9 +40,15 @@ pub enum ScenarioError {
     Fvi(#[from] fvi::FviError),
 }
 
-/// Parses TOML text into a configuration; a misfit is [`ScenarioError::Parse`].
-pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ScenarioError> {
-    toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))
+/// Parses TOML text into a configuration and checks it: a misfit is
+/// [`ScenarioError::Parse`], a value `check` refuses its error.
+pub(crate) fn parse_checked<T: serde::de::DeserializeOwned>(
+    text: &str,
+    check: impl FnOnce(&T) -> Result<(), ScenarioError>,
+) -> Result<T, ScenarioError> {
+    let value = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+    check(&value)?;
+    Ok(value)
 }
 
 /// `Ok` when `value` is a probability; else [`ScenarioError::Config`] naming `name`.

@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use belief_filter::{Controller, collect_beliefs};
+use belief_filter::{BeliefSet, Controller, collect_beliefs};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use scenarios::heuristics::{
@@ -34,6 +34,16 @@ fn toy() -> Toy {
 
 fn mdp(toy: &Toy) -> Arc<MdpSolution> {
     Arc::new(solve_mdp(toy.pomdp(), ValueIteration::default()).unwrap())
+}
+
+/// 300 beliefs of the toy collected with seed 5, exploring (P = 0.5: left,
+/// right, sense) around the MDP policy, and the generator after them.
+fn explored(toy: &Toy, sol: &Arc<MdpSolution>) -> (BeliefSet, ChaCha8Rng) {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut collector =
+        ExplorationController::new(sol.clone(), 0.5, vec![LEFT, RIGHT, SENSE]).unwrap();
+    let samples = collect_beliefs(toy.pomdp(), &mut collector, 300, &mut rng).unwrap();
+    (samples, rng)
 }
 
 #[test]
@@ -115,10 +125,7 @@ fn the_amdp_is_built_from_sampled_beliefs_and_acts() {
     let toy = toy();
     let sol = mdp(&toy);
     let m = toy.pomdp();
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let mut collector =
-        ExplorationController::new(sol.clone(), 0.5, vec![LEFT, RIGHT, SENSE]).unwrap();
-    let samples = collect_beliefs(m, &mut collector, 300, &mut rng).unwrap();
+    let (samples, mut rng) = explored(&toy, &sol);
     let params = AmdpParams {
         entropy_bins: 8,
         entropy_weight: 1.0,
@@ -188,10 +195,7 @@ fn the_amdp_entropy_term_is_checked_and_penalises_declaring_when_uncertain() {
     let toy = toy();
     let sol = mdp(&toy);
     let m = toy.pomdp();
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let mut collector =
-        ExplorationController::new(sol.clone(), 0.5, vec![LEFT, RIGHT, SENSE]).unwrap();
-    let samples = collect_beliefs(m, &mut collector, 300, &mut rng).unwrap();
+    let (samples, _) = explored(&toy, &sol);
     let with = |w: f64| {
         Amdp::build(
             m,

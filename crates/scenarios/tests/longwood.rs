@@ -10,10 +10,7 @@ use scenarios::maps::{OccupancyMap, ResampleParams, read_map};
 use scenarios::nav::{
     AXES, GridNavigation, HEADED_FORWARD, HeadedNavigation, TURN_LEFT, TURN_RIGHT,
 };
-use scenarios::navigation::{
-    Ending, NavEvaluation, NavHeuristic, OnlineController, SupportMetric, collect_training_beliefs,
-    evaluate_compressed, evaluate_heuristic,
-};
+use scenarios::navigation::{Ending, NavEvaluation};
 use scenarios::toy::{error_row, fit_epca};
 use scenarios::wean::collect_grid_beliefs;
 
@@ -34,17 +31,7 @@ fn the_headed_model_validates_with_stochastic_rows() {
         let pomdp = nav.pomdp();
         assert_eq!(pomdp.n_states(), 4 * nav.n_cells(), "{name}");
         assert_eq!(pomdp.n_actions(), 4, "{name}");
-        for a in 0..pomdp.n_actions() {
-            for m in [pomdp.transition(a), pomdp.observation(a)] {
-                for (r, _, v) in m.rows() {
-                    let sum: f64 = v.iter().sum();
-                    assert!(
-                        (sum - 1.0).abs() < 1e-12,
-                        "{name}: action {a} row {r} sums to {sum}"
-                    );
-                }
-            }
-        }
+        common::assert_stochastic(pomdp, &name);
         let b0 = pomdp.initial_belief();
         assert!((b0.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{name}");
         assert!(
@@ -252,21 +239,7 @@ fn on_a_reduced_problem_epca_beats_the_conventional_planner() {
     p.epca.max_iterations = 100;
     let map = read_map(root().join("fixtures/longwood-like.map")).unwrap();
     let nav = HeadedNavigation::new(&map, s.model.clone()).unwrap();
-    let training = collect_training_beliefs(&nav, &s.policy, 21).unwrap();
-    let epca = fit_epca(&training, 6, &s.policy.epca, 22, None).unwrap();
-    let e = evaluate_compressed(
-        &nav,
-        "epca",
-        &epca,
-        SupportMetric::Beliefs,
-        &training,
-        &[OnlineController::Lookahead],
-        &s.policy,
-        23,
-    )
-    .unwrap()
-    .remove(0);
-    let ml = evaluate_heuristic(&nav, NavHeuristic::Ml, &training, &s.policy, 23).unwrap();
+    let (e, ml) = common::epca_and_ml(&nav, &s.policy, 6);
     let summary = |e: &NavEvaluation| {
         format!(
             "{} {:.1} {:?}, at goal {:.1}%, wrong place {:.1}%",

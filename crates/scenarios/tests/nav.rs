@@ -29,20 +29,6 @@ fn maps() -> Vec<(String, OccupancyMap)> {
     common::maps("wean-like.map", "thickwean.map")
 }
 
-fn assert_stochastic(pomdp: &pomdp_model::Pomdp) {
-    for a in 0..pomdp.n_actions() {
-        for m in [pomdp.transition(a), pomdp.observation(a)] {
-            for (r, _, v) in m.rows() {
-                let sum: f64 = v.iter().sum();
-                assert!(
-                    (sum - 1.0).abs() < 1e-12,
-                    "action {a} row {r} sums to {sum}"
-                );
-            }
-        }
-    }
-}
-
 #[test]
 fn the_figure_12_model_has_799_states_and_stochastic_rows() {
     for (name, map) in maps() {
@@ -51,7 +37,7 @@ fn the_figure_12_model_has_799_states_and_stochastic_rows() {
         assert_eq!(pomdp.n_states(), 799, "{name}");
         assert_eq!(pomdp.n_actions(), 4);
         assert_eq!(pomdp.n_observations(), 4usize.pow(4));
-        assert_stochastic(pomdp);
+        common::assert_stochastic(pomdp, &name);
         let free = (0..799).filter(|&s| nav.is_free_state(s)).count();
         assert!(free > 80 && free < 400, "{name}: {free} free cells");
         let b0 = pomdp.initial_belief();
@@ -83,7 +69,7 @@ fn the_corridor_model_has_two_headings_per_corridor_cell() {
         // x 2.1 .. 45.7 m at 0.2 m: cells 10..=228, 219 positions, 438 states.
         assert_eq!(nav.n_positions(), 219, "{name}");
         assert_eq!(nav.pomdp().n_states(), 438);
-        assert_stochastic(nav.pomdp());
+        common::assert_stochastic(nav.pomdp(), &name);
         assert_eq!(
             (0..219).filter(|&i| nav.is_goal_position(i)).count(),
             1,

@@ -2,20 +2,14 @@
 //! fresh clone runs them): Figure 12's compression claim and Figure 17's
 //! E-PCA-beats-ML claim.
 
-use std::path::PathBuf;
+mod common;
+
+use common::root;
 
 use scenarios::maps::read_map;
 use scenarios::nav::{CorridorNavigation, GridNavigation};
-use scenarios::navigation::{
-    NavHeuristic, OnlineController, SupportMetric, collect_training_beliefs, evaluate_compressed,
-    evaluate_heuristic,
-};
 use scenarios::toy::{error_row, fit_epca, fit_pca};
 use scenarios::wean::{WeanExperiment, collect_grid_beliefs};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 #[test]
 fn epca_with_5_bases_reconstructs_799_state_beliefs_within_kl_0_1_and_beats_pca() {
@@ -63,21 +57,7 @@ fn on_the_corridor_epca_beats_ml_with_disjoint_95_percent_intervals_over_1000_tr
     p.horizon = 150;
     let map = read_map(root().join("fixtures/wean-like.map")).unwrap();
     let nav = CorridorNavigation::new(&map, settings.model.clone()).unwrap();
-    let training = collect_training_beliefs(&nav, &settings.policy, 21).unwrap();
-    let epca = fit_epca(&training, 5, &settings.policy.epca, 22, None).unwrap();
-    let e = evaluate_compressed(
-        &nav,
-        "epca",
-        &epca,
-        SupportMetric::Beliefs,
-        &training,
-        &[OnlineController::Lookahead],
-        &settings.policy,
-        23,
-    )
-    .unwrap()
-    .remove(0);
-    let ml = evaluate_heuristic(&nav, NavHeuristic::Ml, &training, &settings.policy, 23).unwrap();
+    let (e, ml) = common::epca_and_ml(&nav, &settings.policy, 5);
     assert_eq!((e.trials.len(), ml.trials.len()), (1000, 1000));
     assert!(
         e.ci95.0 > ml.ci95.1,

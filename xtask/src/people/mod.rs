@@ -383,7 +383,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 epca_support,
                 plan,
                 p.backups,
-                &p.refine.params(refine_seed)?,
+                &p.refine_params(refine_seed)?,
                 &|_| {},
             )?;
             bar.finish_and_clear();

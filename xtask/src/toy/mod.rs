@@ -95,6 +95,20 @@ pub struct PolicyResult {
     pub perseus: Option<PerseusSummary>,
 }
 
+impl PolicyResult {
+    /// A heuristic controller's result: its row and nothing a planner adds.
+    fn heuristic(row: PolicyRow) -> Self {
+        Self {
+            row,
+            support_points: None,
+            initial_value: None,
+            training_kl: None,
+            plan_seconds: None,
+            perseus: None,
+        }
+    }
+}
+
 /// Everything the figures and the report are drawn from.
 pub struct Measured {
     /// The settings actually used (quick applied).
@@ -295,14 +309,15 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         let t_one = Instant::now();
         let mut this_resumed = true;
         let results = stages.cached_policy(out, &name, &fp, &mut this_resumed, || {
-            let (small, training) = (&small, &training);
-            if method == "epca" {
-                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
-                score_compressed(small, method, &model, training, support, p, seeds, true)
-            } else {
-                let model = fit_pca(training, bases)?;
-                score_compressed(small, method, &model, training, support, p, seeds, true)
-            }
+            let scoring = Scoring {
+                problem: &small,
+                training: &training,
+                support,
+                p,
+                seeds,
+                select: true,
+            };
+            scoring.fit_and_score(method, bases)
         })?;
         resumed &= this_resumed;
         timings.push((
@@ -336,14 +351,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         let mut this_resumed = true;
         policy.extend(stages.cached_policy(out, name, &fp, &mut this_resumed, || {
             let row = evaluate_heuristic(&small, heuristic, p, seeds.trials)?;
-            Ok(vec![PolicyResult {
-                row,
-                support_points: None,
-                initial_value: None,
-                training_kl: None,
-                plan_seconds: None,
-                perseus: None,
-            }])
+            Ok(vec![PolicyResult::heuristic(row)])
         })?);
         resumed &= this_resumed;
         timings.push((
@@ -409,14 +417,19 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 let mut ps = p.clone();
                 ps.grid_points = size;
                 ps.trials = p.selection_trials;
-                let model = fit_epca(&training, bases, &p.epca, seeds.policy_epca, None)?;
                 let seeds = Seeds {
                     trials: seeds.selection,
                     ..seeds
                 };
-                score_compressed(
-                    &small, "epca", &model, &training, p.support, &ps, seeds, false,
-                )
+                let scoring = Scoring {
+                    problem: &small,
+                    training: &training,
+                    support: p.support,
+                    p: &ps,
+                    seeds,
+                    select: false,
+                };
+                scoring.fit_and_score("epca", bases)
             })?);
         }
     }
@@ -444,16 +457,15 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 trials: seeds.large_trials,
                 ..seeds
             };
-            let mut rows = score_compressed(
-                &big,
-                "epca",
-                &refit,
-                &beliefs,
-                Support::Training,
-                &ps,
+            let scoring = Scoring {
+                problem: &big,
+                training: &beliefs,
+                support: Support::Training,
+                p: &ps,
                 seeds,
-                false,
-            )?;
+                select: false,
+            };
+            let mut rows = scoring.score("epca", &refit)?;
             for r in &mut rows {
                 r.plan_seconds = r.plan_seconds.map(|p| p + fit_seconds);
             }
@@ -493,18 +505,15 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         let name = format!("sensitivity-{method}-{bases:02}");
         let fp = stages.fingerprint(&name, &(&sens_inputs, &p.epca, seeds.policy_epca, bases))?;
         sensitivity.extend(stages.cached_policy(out, &name, &fp, &mut resumed, || {
-            let (alt, training) = (&alternative, &training);
-            if method == "epca" {
-                let model = fit_epca(training, bases, &p.epca, seeds.policy_epca, None)?;
-                score_compressed(
-                    alt, method, &model, training, p.support, &ps, sens_seeds, false,
-                )
-            } else {
-                let model = fit_pca(training, bases)?;
-                score_compressed(
-                    alt, method, &model, training, p.support, &ps, sens_seeds, false,
-                )
-            }
+            let scoring = Scoring {
+                problem: &alternative,
+                training: &training,
+                support: p.support,
+                p: &ps,
+                seeds: sens_seeds,
+                select: false,
+            };
+            scoring.fit_and_score(method, bases)
         })?);
     }
     for heuristic in [
@@ -517,14 +526,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         let fp = stages.fingerprint(&name, &sens_inputs)?;
         sensitivity.extend(stages.cached_policy(out, &name, &fp, &mut resumed, || {
             let row = evaluate_heuristic(&alternative, heuristic, &ps, seeds.sensitivity)?;
-            Ok(vec![PolicyResult {
-                row,
-                support_points: None,
-                initial_value: None,
-                training_kl: None,
-                plan_seconds: None,
-                perseus: None,
-            }])
+            Ok(vec![PolicyResult::heuristic(row)])
         })?);
     }
     let fp = stages.fingerprint("sensitivity-perseus", &(&sens_inputs, budget))?;
@@ -684,40 +686,61 @@ fn cached_model<M: FittedModel>(
     Ok(model)
 }
 
-/// Plans on the belief MDP seen through `compressor` and scores both of its
-/// controllers (the paper's, then the lookahead) on the trials of
-/// `seeds.trials`, and on the selection trials when `select`.
-#[allow(clippy::too_many_arguments)]
-fn score_compressed<C: FittedModel>(
-    small: &Toy,
-    method: &str,
-    compressor: &C,
-    training: &BeliefSet,
+/// Where and how a compressed controller is scored: on `problem`, planned
+/// through a compressor fitted to `training`, with the support, settings
+/// and seeds given, and on the selection trials too when `select`.
+#[derive(Clone, Copy)]
+struct Scoring<'a> {
+    problem: &'a Toy,
+    training: &'a BeliefSet,
     support: Support,
-    p: &PolicySettings,
+    p: &'a PolicySettings,
     seeds: Seeds,
     select: bool,
-) -> Result<Vec<PolicyResult>> {
-    let kl = error_row(method, compressor, training)?.mean_kl;
-    let c = evaluate_compressed(
-        small,
-        method,
-        compressor,
-        training,
-        support,
-        p,
-        seeds.trials,
-        select.then_some(seeds.selection),
-    )?;
-    Ok([c.paper, c.lookahead]
-        .into_iter()
-        .map(|row| PolicyResult {
-            row,
-            support_points: Some(c.support_points),
-            initial_value: Some(c.initial_value),
-            training_kl: Some(kl),
-            plan_seconds: Some(c.plan_seconds),
-            perseus: None,
-        })
-        .collect())
+}
+
+impl Scoring<'_> {
+    /// Fits the compressor of `method` (`"epca"`: E-PCA with `p.epca` and
+    /// `seeds.policy_epca`, from a random start; `"pca"`: PCA) with `bases`
+    /// bases to the training beliefs, then [`Scoring::score`]: the one
+    /// place the E-PCA and PCA controllers differ.
+    fn fit_and_score(self, method: &str, bases: usize) -> Result<Vec<PolicyResult>> {
+        let (training, epca) = (self.training, &self.p.epca);
+        match method {
+            "epca" => self.score(
+                method,
+                &fit_epca(training, bases, epca, self.seeds.policy_epca, None)?,
+            ),
+            "pca" => self.score(method, &fit_pca(training, bases)?),
+            other => anyhow::bail!("no compressor is called {other:?} (epca or pca)"),
+        }
+    }
+
+    /// Plans on the belief MDP seen through `compressor` and scores both of
+    /// its controllers (the paper's, then the lookahead) on the trials of
+    /// `seeds.trials`, and on the selection trials when `select`.
+    fn score<C: FittedModel>(self, method: &str, compressor: &C) -> Result<Vec<PolicyResult>> {
+        let kl = error_row(method, compressor, self.training)?.mean_kl;
+        let c = evaluate_compressed(
+            self.problem,
+            method,
+            compressor,
+            self.training,
+            self.support,
+            self.p,
+            self.seeds.trials,
+            self.select.then_some(self.seeds.selection),
+        )?;
+        Ok([c.paper, c.lookahead]
+            .into_iter()
+            .map(|row| PolicyResult {
+                row,
+                support_points: Some(c.support_points),
+                initial_value: Some(c.initial_value),
+                training_kl: Some(kl),
+                plan_seconds: Some(c.plan_seconds),
+                perseus: None,
+            })
+            .collect())
+    }
 }

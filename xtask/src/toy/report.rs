@@ -574,8 +574,15 @@ fn policy_claims(m: &Measured, claims: &mut Vec<Claim>) {
                     g.row.mean_steps,
                     best_epca.map_or(0.0, |e| e.row.mean_steps)
                 )
+            } else if best_epca.is_some_and(|e| g.row.ci95_low > e.row.ci95_high) {
+                format!(
+                    "Our regular grid ({} nodes) does better than the training-belief support beyond the trial noise in this run ({} against {}); policy.csv and the solid lines of Figure 15 use the training-belief support (the settings file's `support`), policy-grid.csv the grid.",
+                    g.support_points.unwrap_or(0),
+                    num(g.row.mean_reward),
+                    best_epca.map_or("-".into(), |e| num(e.row.mean_reward))
+                )
             } else {
-                "The regular grid does as well as the training-belief support in this run.".into()
+                "The regular grid and the training-belief support are not distinguishable in this run (their 95% CIs overlap).".into()
             },
         });
     }

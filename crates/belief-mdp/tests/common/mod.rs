@@ -1,11 +1,13 @@
 //! Shared test models.
 #![allow(dead_code)] // each test binary uses a different subset
 
+pub mod split;
+
 use belief_filter::collect_beliefs;
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
-    BeliefMdp, Checked, IdentityCompressor, MdpGreedyExplorer, Plan, PlanParams, solve,
-    support_averager,
+    BeliefMdp, Checked, EvaluationParams, IdentityCompressor, MdpGreedyExplorer, Plan, PlanParams,
+    solve, support_averager,
 };
 use pomdp_model::{CsrMatrix, Pomdp, Space};
 use rand::SeedableRng;
@@ -39,6 +41,26 @@ pub fn tiger(discount: f64) -> Pomdp {
     .rewards(vec![-1.0, -100.0, 10.0, -1.0, 10.0, -100.0])
     .build()
     .unwrap()
+}
+
+/// Checked evaluation parameters: `trials` trials of at most `horizon` steps.
+pub fn trials(trials: usize, horizon: usize, seed: u64) -> Checked<EvaluationParams> {
+    EvaluationParams {
+        trials,
+        horizon,
+        seed,
+    }
+    .check()
+    .unwrap()
+}
+
+/// `f` run on a rayon pool of `threads` threads.
+pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
 }
 
 /// Identity coordinates of 500 beliefs collected by the default explorer.

@@ -112,10 +112,12 @@ pub fn read_pomdp_file_with(
 /// identical model.
 ///
 /// Fails when a name cannot be written in the format (it must start with a
-/// letter, use only letters, digits, `-` and `_`, and not be a reserved word).
+/// letter, use only letters, digits, `-` and `_`, and not be a reserved
+/// word) or appears twice in one space.
 ///
 /// # Errors
-/// [`ModelError::Write`] for a model the grammar cannot express (a name it cannot spell),
+/// [`ModelError::UnwritableName`] for a name the grammar cannot spell,
+/// [`ModelError::DuplicateName`] for a name given twice in one space,
 /// [`ModelError::Io`] from the writer.
 pub fn write_pomdp<W: Write>(model: &Pomdp, out: W) -> Result<(), ModelError> {
     let mut out = std::io::BufWriter::new(out);
@@ -129,7 +131,8 @@ pub fn write_pomdp<W: Write>(model: &Pomdp, out: W) -> Result<(), ModelError> {
 /// which are valid UTF-8.
 ///
 /// # Errors
-/// [`ModelError::Write`] for a model the grammar cannot express.
+/// [`ModelError::UnwritableName`] or [`ModelError::DuplicateName`] for a
+/// model the grammar cannot express.
 pub fn to_pomdp_string(model: &Pomdp) -> Result<String, ModelError> {
     let mut bytes = Vec::new();
     writer::write(model, &mut bytes, "<output>")?;

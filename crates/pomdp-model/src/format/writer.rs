@@ -13,12 +13,12 @@ use crate::{ModelError, Pomdp, Space};
 
 /// Writes `model` to `out`.
 pub(crate) fn write<W: Write>(model: &Pomdp, out: &mut W, file: &str) -> Result<(), ModelError> {
-    for (what, space) in [
+    for (what, names) in [
         ("state", model.states()),
         ("action", model.actions()),
         ("observation", model.observations()),
     ] {
-        check_names(what, space)?;
+        check_names(what, names)?;
     }
     let io = |source| ModelError::Io {
         path: file.to_owned(),
@@ -98,8 +98,8 @@ fn label(space: &Space, i: usize) -> std::borrow::Cow<'_, str> {
 
 /// Names must be identifiers of the format (a letter, then letters, digits,
 /// `-` or `_`), not reserved words, and distinct.
-fn check_names(what: &str, space: &Space) -> Result<(), ModelError> {
-    let Some(names) = space.names() else {
+fn check_names(space: &'static str, names: &Space) -> Result<(), ModelError> {
+    let Some(names) = names.names() else {
         return Ok(());
     };
     let mut seen = std::collections::HashSet::new();
@@ -109,14 +109,16 @@ fn check_names(what: &str, space: &Space) -> Result<(), ModelError> {
             && chars.all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
             && !is_reserved(name);
         if !valid {
-            return Err(ModelError::Write(format!(
-                "the {what} name '{name}' cannot be written in the .pomdp format: names start with a letter, contain only letters, digits, '-' and '_', and are not reserved words"
-            )));
+            return Err(ModelError::UnwritableName {
+                space,
+                name: name.clone(),
+            });
         }
         if !seen.insert(name.as_str()) {
-            return Err(ModelError::Write(format!(
-                "the {what} name '{name}' appears twice, so the .pomdp file would be ambiguous"
-            )));
+            return Err(ModelError::DuplicateName {
+                space,
+                name: name.clone(),
+            });
         }
     }
     Ok(())

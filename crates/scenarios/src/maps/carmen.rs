@@ -29,12 +29,7 @@ const PLACE_NAME_BYTES: usize = 20;
 
 /// Reads a CARMEN map file, gzip or plain.
 pub fn read_carmen(path: impl AsRef<Path>) -> Result<OccupancyMap, MapError> {
-    let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| MapError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    parse_carmen(&bytes)
+    parse_carmen(&super::read_file(path.as_ref())?)
 }
 
 /// Parses the bytes of a CARMEN map file, gzip or plain (a gzip stream

@@ -27,18 +27,26 @@ pub use text::{parse_text_map, read_text_map, to_text_map};
 /// Reads a map in either format: the text format when the file starts with
 /// `beliefcomp-map`, otherwise CARMEN (gzip or plain).
 pub fn read_map(path: impl AsRef<Path>) -> Result<OccupancyMap, MapError> {
-    let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| MapError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = read_file(path.as_ref())?;
     if bytes.starts_with(b"beliefcomp-map") {
-        let text = String::from_utf8(bytes).map_err(|e| MapError::Text {
-            line: 0,
-            what: format!("not UTF-8: {e}"),
-        })?;
-        parse_text_map(&text)
+        parse_text_map(&utf8(bytes)?)
     } else {
         parse_carmen(&bytes)
     }
+}
+
+/// The bytes of the file at `path`; a failure is [`MapError::Io`] naming it.
+fn read_file(path: &Path) -> Result<Vec<u8>, MapError> {
+    std::fs::read(path).map_err(|source| MapError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The bytes as text; bytes that are not UTF-8 are a [`MapError::Text`] at line 0.
+fn utf8(bytes: Vec<u8>) -> Result<String, MapError> {
+    String::from_utf8(bytes).map_err(|e| MapError::Text {
+        line: 0,
+        what: format!("not UTF-8: {e}"),
+    })
 }

@@ -24,14 +24,9 @@ use super::{CellClass, MapError, OccupancyMap, Place, PlaceKind};
 
 const MAGIC: &str = "beliefcomp-map 1";
 
-/// Reads a map in the text format.
+/// Reads a map in the text format (bytes that are not UTF-8: [`MapError::Text`]).
 pub fn read_text_map(path: impl AsRef<Path>) -> Result<OccupancyMap, MapError> {
-    let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| MapError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    parse_text_map(&text)
+    parse_text_map(&super::utf8(super::read_file(path.as_ref())?)?)
 }
 
 fn text_error(line: usize, what: impl Into<String>) -> MapError {

@@ -5,11 +5,8 @@
 use pomdp_model::{CsrMatrix, Pomdp, Space};
 use serde::{Deserialize, Serialize};
 
-use super::beams::{
-    BeamParams, Step, beam_range, joint_distribution, joint_observations, left_of,
-    observation_names,
-};
-use super::{check_goal_problem, merge_row};
+use super::beams::{BeamParams, Step, left_of};
+use super::{Sensors, add_start, beam_ranges, check_goal_problem, merge_row, reset_transition};
 use crate::ScenarioError;
 use crate::maps::{OccupancyMap, ResampleParams, resample};
 
@@ -326,19 +323,12 @@ impl Layout {
 
     fn ranges(&self, s: usize) -> Vec<f64> {
         let (i, _) = self.pose_of(s);
-        let (x, y) = self.positions[i];
-        let facing = self.facing(s);
-        self.config
-            .beams
-            .iter()
-            .map(|b| {
-                b.direction
-                    .steps(facing)
-                    .into_iter()
-                    .map(|d| beam_range(&self.map, x, y, d, b.max_range))
-                    .fold(0.0, f64::max)
-            })
-            .collect()
+        beam_ranges(
+            &self.map,
+            &self.config.beams,
+            self.positions[i],
+            self.facing(s),
+        )
     }
 
     /// The position after `cells` cells of travel from `i` in path direction
@@ -378,10 +368,9 @@ impl Layout {
                     })
                     .collect()
             };
-            let total: f64 = weights.iter().map(|w| w.1).sum();
-            for (j, w) in weights {
-                b[self.state(j, h)] += w / total / self.config.starts.len() as f64;
-            }
+            add_start(&mut b, &weights, self.config.starts.len(), |j| {
+                self.state(j, h)
+            });
         }
         Ok(b)
     }
@@ -410,29 +399,8 @@ impl Layout {
             )
         };
         let initial = self.initial_belief()?;
-        let reset_row: Vec<(usize, f64)> = initial
-            .iter()
-            .enumerate()
-            .filter(|&(_, &p)| p > 0.0)
-            .map(|(s, &p)| (s, p))
-            .collect();
-        let reset = CsrMatrix::from_rows(ns, (0..ns).map(|_| reset_row.clone()))?;
-        let params: Vec<BeamParams> = c.beams.iter().map(BeamSpec::params).collect();
-        let n_obs = joint_observations(&params)
-            .ok_or_else(|| ScenarioError::Config("too many beam observations".into()))?;
-        let readings = CsrMatrix::from_rows(
-            n_obs,
-            (0..ns).map(|s| {
-                let bins: Vec<(BeamParams, usize)> = self
-                    .ranges(s)
-                    .iter()
-                    .zip(&params)
-                    .map(|(&r, p)| (*p, p.bin_of(r)))
-                    .collect();
-                joint_distribution(&bins)
-            }),
-        )?;
-        let silent = CsrMatrix::from_rows(n_obs, (0..ns).map(|_| vec![(0, 1.0)]))?;
+        let reset = reset_transition(&initial)?;
+        let sensors = Sensors::new(&c.beams, ns, |s| self.ranges(s))?;
         let mut rewards = vec![0.0; ns * 3];
         for s in 0..ns {
             rewards[s * 3 + FORWARD] = c.move_reward;
@@ -456,15 +424,14 @@ impl Layout {
                 .map(String::from)
                 .to_vec(),
         );
-        let observations = Space::named(observation_names(&params));
-        Ok(Pomdp::builder(states, actions, observations)
+        Ok(Pomdp::builder(states, actions, sensors.names)
             .discount(c.discount)
             .transition(FORWARD, motion(1)?)
             .transition(BACKWARD, motion(-1)?)
             .transition(AT_GOAL, reset)
-            .observation(FORWARD, readings.clone())
-            .observation(BACKWARD, readings)
-            .observation(AT_GOAL, silent)
+            .observation(FORWARD, sensors.readings.clone())
+            .observation(BACKWARD, sensors.readings)
+            .observation(AT_GOAL, sensors.silent)
             .rewards(rewards)
             .initial_belief(initial)
             .build()?)

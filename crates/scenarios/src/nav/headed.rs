@@ -6,9 +6,9 @@
 use pomdp_model::{CsrMatrix, Pomdp, Space};
 use serde::{Deserialize, Serialize};
 
-use super::beams::{AXES, BeamParams, Step, joint_distribution, joint_observations, left_of};
+use super::beams::{AXES, Step, left_of};
 use super::corridor::{BeamSpec, Compass};
-use super::{check_goal_problem, merge_row};
+use super::{Sensors, add_start, beam_ranges, check_goal_problem, merge_row, reset_transition};
 use crate::ScenarioError;
 use crate::maps::{CellIndex, CellSelection, OccupancyMap, ResampleParams, resample};
 
@@ -253,19 +253,8 @@ impl HeadedGeometry {
 
     /// The true beam ranges (metres, capped) in state `s`, in config order.
     pub fn ranges(&self, s: usize) -> Vec<f64> {
-        let (x, y) = self.cell_of(s);
         let facing = AXES[self.pose_of(s).1];
-        self.config
-            .beams
-            .iter()
-            .map(|b| {
-                b.direction
-                    .steps(facing)
-                    .into_iter()
-                    .map(|d| super::beams::beam_range(&self.map, x, y, d, b.max_range))
-                    .fold(0.0, f64::max)
-            })
-            .collect()
+        beam_ranges(&self.map, &self.config.beams, self.cell_of(s), facing)
     }
 
     /// The cell number one step `step` from cell `i` (itself when blocked).
@@ -369,10 +358,9 @@ impl HeadedGeometry {
                     }
                 }
             }
-            let total: f64 = weights.iter().map(|w| w.1).sum();
-            for (i, w) in weights {
-                b[self.state(i, h)] += w / total / self.config.starts.len() as f64;
-            }
+            add_start(&mut b, &weights, self.config.starts.len(), |i| {
+                self.state(i, h)
+            });
         }
         Ok(b)
     }
@@ -381,28 +369,8 @@ impl HeadedGeometry {
         let c = &self.config;
         let ns = 4 * self.cells.len();
         let initial = self.initial_belief()?;
-        let reset_row: Vec<(usize, f64)> = initial
-            .iter()
-            .enumerate()
-            .filter(|&(_, &p)| p > 0.0)
-            .map(|(s, &p)| (s, p))
-            .collect();
-        let params: Vec<BeamParams> = c.beams.iter().map(BeamSpec::params).collect();
-        let n_obs = joint_observations(&params)
-            .ok_or_else(|| ScenarioError::Config("too many beam observations".into()))?;
-        let readings = CsrMatrix::from_rows(
-            n_obs,
-            (0..ns).map(|s| {
-                let bins: Vec<(BeamParams, usize)> = self
-                    .ranges(s)
-                    .iter()
-                    .zip(&params)
-                    .map(|(&r, p)| (*p, p.bin_of(r)))
-                    .collect();
-                joint_distribution(&bins)
-            }),
-        )?;
-        let silent = CsrMatrix::from_rows(n_obs, (0..ns).map(|_| vec![(0, 1.0)]))?;
+        let reset = reset_transition(&initial)?;
+        let sensors = Sensors::new(&c.beams, ns, |s| self.ranges(s))?;
         let mut rewards = vec![c.move_reward; ns * 4];
         for s in 0..ns {
             rewards[s * 4 + HEADED_AT_GOAL] = if self.is_goal_state(s) {
@@ -421,8 +389,7 @@ impl HeadedGeometry {
                 .collect(),
         );
         let actions = Space::named(HEADED_ACTIONS.map(String::from).to_vec());
-        let observations = Space::named(super::beams::observation_names(&params));
-        Ok(Pomdp::builder(states, actions, observations)
+        Ok(Pomdp::builder(states, actions, sensors.names)
             .discount(c.discount)
             .transition(
                 HEADED_FORWARD,
@@ -436,14 +403,11 @@ impl HeadedGeometry {
                 TURN_RIGHT,
                 CsrMatrix::from_rows(ns, (0..ns).map(|s| self.turn_row(s, 3)))?,
             )
-            .transition(
-                HEADED_AT_GOAL,
-                CsrMatrix::from_rows(ns, (0..ns).map(|_| reset_row.clone()))?,
-            )
-            .observation(HEADED_FORWARD, readings.clone())
-            .observation(TURN_LEFT, readings.clone())
-            .observation(TURN_RIGHT, readings)
-            .observation(HEADED_AT_GOAL, silent)
+            .transition(HEADED_AT_GOAL, reset)
+            .observation(HEADED_FORWARD, sensors.readings.clone())
+            .observation(TURN_LEFT, sensors.readings.clone())
+            .observation(TURN_RIGHT, sensors.readings)
+            .observation(HEADED_AT_GOAL, sensors.silent)
             .rewards(rewards)
             .initial_belief(initial)
             .build()?)

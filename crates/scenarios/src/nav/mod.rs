@@ -4,6 +4,10 @@
 //! sparse: a transition row has at most four entries, an observation row at
 //! most 3^beams.
 
+use pomdp_model::{CsrMatrix, Space};
+
+use crate::maps::OccupancyMap;
+
 mod beams;
 mod corridor;
 mod grid;
@@ -39,6 +43,94 @@ fn merge_row(entries: impl IntoIterator<Item = (usize, f64)>) -> Vec<(usize, f64
         }
     });
     row
+}
+
+/// The sensing side every goal-declaring navigation model shares: the
+/// joint reading distribution of each beam set (`ranges(s)`: the beams'
+/// true ranges in state s) after a motion, the one silent observation after
+/// `at_goal`, and the observation names.
+struct Sensors {
+    readings: CsrMatrix,
+    silent: CsrMatrix,
+    names: Space,
+}
+
+impl Sensors {
+    fn new(
+        beams: &[BeamSpec],
+        n_states: usize,
+        ranges: impl Fn(usize) -> Vec<f64>,
+    ) -> Result<Self, crate::ScenarioError> {
+        let params: Vec<BeamParams> = beams.iter().map(BeamSpec::params).collect();
+        let n_obs = joint_observations(&params)
+            .ok_or_else(|| crate::ScenarioError::Config("too many beam observations".into()))?;
+        let readings = CsrMatrix::from_rows(
+            n_obs,
+            (0..n_states).map(|s| {
+                let bins: Vec<(BeamParams, usize)> = ranges(s)
+                    .iter()
+                    .zip(&params)
+                    .map(|(&r, p)| (*p, p.bin_of(r)))
+                    .collect();
+                joint_distribution(&bins)
+            }),
+        )?;
+        let silent = CsrMatrix::from_rows(n_obs, (0..n_states).map(|_| vec![(0, 1.0)]))?;
+        let names = Space::named(observation_names(&params));
+        Ok(Self {
+            readings,
+            silent,
+            names,
+        })
+    }
+}
+
+/// The true range of each beam (metres, capped at its maximum) from cell
+/// `(x, y)` of `map` facing `facing`; a two-sided beam reads its longer side.
+fn beam_ranges(
+    map: &OccupancyMap,
+    beams: &[BeamSpec],
+    (x, y): (usize, usize),
+    facing: Step,
+) -> Vec<f64> {
+    beams
+        .iter()
+        .map(|b| {
+            b.direction
+                .steps(facing)
+                .into_iter()
+                .map(|d| beam_range(map, x, y, d, b.max_range))
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+/// The transition of `at_goal`: every row is the initial belief (a reset).
+fn reset_transition(initial: &[f64]) -> Result<CsrMatrix, crate::ScenarioError> {
+    let row: Vec<(usize, f64)> = initial
+        .iter()
+        .enumerate()
+        .filter(|&(_, &p)| p > 0.0)
+        .map(|(s, &p)| (s, p))
+        .collect();
+    Ok(CsrMatrix::from_rows(
+        initial.len(),
+        (0..initial.len()).map(|_| row.clone()),
+    )?)
+}
+
+/// Adds one start's weighted cells to the initial belief `b`: weight w at
+/// state `state(i)` becomes w / Σw / `n_starts` (the starts weigh equally).
+fn add_start(
+    b: &mut [f64],
+    weights: &[(usize, f64)],
+    n_starts: usize,
+    state: impl Fn(usize) -> usize,
+) {
+    let total: f64 = weights.iter().map(|w| w.1).sum();
+    for &(i, w) in weights {
+        b[state(i)] += w / total / n_starts as f64;
+    }
 }
 
 /// The checks every goal-declaring navigation model shares: at least one

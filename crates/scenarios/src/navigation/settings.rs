@@ -208,9 +208,7 @@ pub struct MapExperiment<M> {
 impl<M: ModelConfig> MapExperiment<M> {
     /// Parses and checks the settings from TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let s: Self = crate::parse_toml(text)?;
-        s.check()?;
-        Ok(s)
+        crate::parse_checked(text, Self::check)
     }
 
     /// The settings with the `[quick]` overrides applied.

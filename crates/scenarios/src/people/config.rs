@@ -36,9 +36,7 @@ impl PeopleConfig {
     /// [`ScenarioError::Parse`] for TOML that does not fit, [`ScenarioError::Config`] naming
     /// the value for a value that cannot describe a problem.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let config: Self = crate::parse_toml(text)?;
-        config.check()?;
-        Ok(config)
+        crate::parse_checked(text, Self::check)
     }
 
     /// Checks the values that do not need the map; the error names the value.

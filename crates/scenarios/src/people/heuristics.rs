@@ -6,6 +6,7 @@ use belief_mdp::trial_rng;
 use rand::RngCore;
 
 use super::PeopleFinding;
+use crate::mdp::argmax;
 
 /// Drives to the nearest person cell of non-negligible probability: the
 /// cell of probability at least `min_ratio / n_cells` whose
@@ -89,17 +90,6 @@ impl Controller<usize> for MostLikely<'_> {
         let s = argmax(&belief[..self.model.n_cells()]);
         layout.toward(*pose, layout.home(s))
     }
-}
-
-/// The lowest index of the largest entry.
-fn argmax(v: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &x) in v.iter().enumerate() {
-        if x > v[best] {
-            best = i;
-        }
-    }
-    best
 }
 
 /// One trial of the fully observable (cheating) controller: it knows the

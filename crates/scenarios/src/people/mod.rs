@@ -25,5 +25,5 @@ pub use layout::{Layout, RobotNode, line_of_sight};
 pub use model::{ACTION_NAMES, NOT_SEEN, PeopleFinding, SEEN};
 pub use settings::{
     BeliefSettings, CompressionSettings, FitTimeSettings, PeopleExperiment, PolicySettings,
-    QuickSettings, RefineSettings,
+    QuickSettings,
 };

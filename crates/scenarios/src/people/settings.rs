@@ -69,47 +69,24 @@ pub struct PolicySettings {
     pub horizon: usize,
     /// Closest's threshold, as a share of the uniform probability 1 / n_cells.
     pub closest_min_ratio: f64,
-    /// The refinement of the Refined E-PCA controller (section 7).
-    pub refine: RefineSettings,
+    /// The refinement of the Refined E-PCA controller (section 7), by
+    /// transition disagreement (`belief_mdp::refine::refine_visible`); its
+    /// seed is not read but derived from the run's ([`Self::refine_params`]).
+    pub refine: belief_mdp::RefineParams,
 }
 
-/// The refinement of the E-PCA support by transition disagreement
-/// (`belief_mdp::refine::refine_visible`; the fields of
-/// `belief_mdp::RefineParams`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RefineSettings {
-    /// Rounds at most.
-    pub rounds: usize,
-    /// Simulated episodes per round.
-    pub episodes: usize,
-    /// Steps per episode at most.
-    pub horizon: usize,
-    /// Total-variation disagreement above which a cell is split.
-    pub threshold: f64,
-    /// Visits a (cell, action) pair needs to be judged.
-    pub min_visits: usize,
-    /// New support points per round at most.
-    pub max_new_points: usize,
-}
-
-impl RefineSettings {
-    /// The checked parameters, episodes seeded by `seed`.
+impl PolicySettings {
+    /// The checked refinement parameters, episodes seeded by `seed`.
     ///
     /// # Errors
     /// [`ScenarioError::Config`] naming the value that breaks its rule.
-    pub fn params(
+    pub fn refine_params(
         &self,
         seed: u64,
     ) -> Result<belief_mdp::Checked<belief_mdp::RefineParams>, ScenarioError> {
         belief_mdp::RefineParams {
-            rounds: self.rounds,
-            episodes: self.episodes,
-            horizon: self.horizon,
-            threshold: self.threshold,
-            min_visits: self.min_visits,
-            max_new_points: self.max_new_points,
             seed,
+            ..self.refine.clone()
         }
         .check()
         .map_err(|e| ScenarioError::Config(format!("policy.refine: {e}")))
@@ -199,7 +176,7 @@ impl PeopleExperiment {
                 p.closest_min_ratio
             ));
         }
-        p.refine.params(0)?;
+        p.refine_params(0)?;
         if self.fit_time.blocks.is_empty() || self.fit_time.blocks.contains(&0) {
             return bad("fit_time.blocks must list block sides of at least 1".into());
         }

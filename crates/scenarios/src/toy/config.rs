@@ -42,9 +42,7 @@ pub struct ToyConfig {
 impl ToyConfig {
     /// Parses a `ToyConfig` from TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let config: Self = crate::parse_toml(text)?;
-        config.check()?;
-        Ok(config)
+        crate::parse_checked(text, Self::check)
     }
 
     /// Checks every rule a valid problem needs; the error says which value to change.

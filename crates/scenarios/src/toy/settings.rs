@@ -187,9 +187,7 @@ pub struct ToyExperiment {
 impl ToyExperiment {
     /// Parses and checks the experiment settings from TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let settings: Self = crate::parse_toml(text)?;
-        settings.check()?;
-        Ok(settings)
+        crate::parse_checked(text, Self::check)
     }
 
     /// The settings with the `[quick]` overrides applied.

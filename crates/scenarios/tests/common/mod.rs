@@ -8,6 +8,12 @@
 use std::path::PathBuf;
 
 use scenarios::maps::{OccupancyMap, read_map, to_text_map};
+use scenarios::nav::NavProblem;
+use scenarios::navigation::{
+    NavEvaluation, NavHeuristic, NavPolicy, OnlineController, SupportMetric,
+    collect_training_beliefs, evaluate_compressed, evaluate_heuristic,
+};
+use scenarios::toy::fit_epca;
 
 /// The workspace root.
 pub fn root() -> PathBuf {
@@ -27,6 +33,48 @@ pub fn maps(fixture: &str, shared: &str) -> Vec<(String, OccupancyMap)> {
         eprintln!("{shared} not found: testing the fixture map only");
     }
     maps
+}
+
+/// Panics unless every transition and observation row of `pomdp` sums to
+/// one within 1e-12; `name` says which model in the message.
+pub fn assert_stochastic(pomdp: &pomdp_model::Pomdp, name: &str) {
+    for a in 0..pomdp.n_actions() {
+        for m in [pomdp.transition(a), pomdp.observation(a)] {
+            for (r, _, v) in m.rows() {
+                let sum: f64 = v.iter().sum();
+                assert!(
+                    (sum - 1.0).abs() < 1e-12,
+                    "{name}: action {a} row {r} sums to {sum}"
+                );
+            }
+        }
+    }
+}
+
+/// The E-PCA lookahead controller with `bases` bases (beliefs collected
+/// with seed 21, E-PCA seed 22) and the maximum-likelihood heuristic, both
+/// evaluated on the same trials (seed 23) of `policy`: (E-PCA, ML).
+pub fn epca_and_ml<P: NavProblem>(
+    nav: &P,
+    policy: &NavPolicy,
+    bases: usize,
+) -> (NavEvaluation, NavEvaluation) {
+    let training = collect_training_beliefs(nav, policy, 21).unwrap();
+    let epca = fit_epca(&training, bases, &policy.epca, 22, None).unwrap();
+    let e = evaluate_compressed(
+        nav,
+        "epca",
+        &epca,
+        SupportMetric::Beliefs,
+        &training,
+        &[OnlineController::Lookahead],
+        policy,
+        23,
+    )
+    .unwrap()
+    .remove(0);
+    let ml = evaluate_heuristic(nav, NavHeuristic::Ml, &training, policy, 23).unwrap();
+    (e, ml)
 }
 
 /// A drawing of 0.1 m cells, unknown (−1) until filled.
