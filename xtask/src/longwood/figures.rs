@@ -10,7 +10,7 @@ use scenarios::nav::{GridNavigation, HeadedNavigation};
 use scenarios::navigation::{NavTrial, PARTICLE_EVERY};
 
 use crate::longwood::Measured;
-use crate::mapnav::figures::{grid_layer, kl_panel, reward_panel};
+use crate::mapnav::figures::{ending_words, grid_layer, kl_panel, reward_panel};
 use crate::plot::Figure;
 use crate::plot::map::{MapFigure, MapPanel, Marker};
 
@@ -99,9 +99,9 @@ fn trial_panel(nav: &HeadedNavigation, caption: String, t: &NavTrial) -> MapPane
 
 fn describe(t: &NavTrial) -> String {
     format!(
-        "{} motions, ended {:?}, {:.1} m from the goal",
+        "{} motions, ended {}, {:.1} m from the goal",
         t.motions(),
-        t.ending,
+        ending_words(t.ending),
         t.goal_distance
     )
     .to_lowercase()

@@ -2,7 +2,7 @@
 //! grid as map layers, KL against bases, mean reward per controller.
 
 use scenarios::nav::GridNavigation;
-use scenarios::navigation::NavEvaluation;
+use scenarios::navigation::{Ending, NavEvaluation};
 
 use super::{Measured, Scenario};
 use crate::plot::{Panel, Series};
@@ -15,6 +15,15 @@ pub fn grid_layer(grid: &GridNavigation, belief: &[f64]) -> Vec<f64> {
         layer[y * map.width() + x] += belief[s];
     }
     layer
+}
+
+/// How a trial ended, in words for a caption.
+pub fn ending_words(ending: Ending) -> &'static str {
+    match ending {
+        Ending::Goal => "at the goal",
+        Ending::WrongPlace => "in the wrong place",
+        Ending::Undeclared => "undeclared",
+    }
 }
 
 fn kl_series<S: Scenario>(m: &Measured<S>, method: &str, label: &str) -> Series {
@@ -39,26 +48,16 @@ pub fn kl_panel<S: Scenario>(m: &Measured<S>, caption: &str) -> Panel {
         .log_y()
 }
 
-/// Mean reward with its 95% CI per controller; the x labels say how many
-/// trials each ran (the Table-2 controllers run fewer).
+/// Mean reward with its 95% CI per controller at x = 1, 2, …; the legend
+/// numbers each controller and says how many trials it ran (the Table-2
+/// controllers run fewer). The caption stays short: a list of every
+/// controller there ran off the figure's edge.
 pub fn reward_panel(policy: &[NavEvaluation], caption: &str) -> Panel {
-    let mut panel = Panel::new(
-        format!(
-            "{caption} (x: {})",
-            policy
-                .iter()
-                .enumerate()
-                .map(|(i, e)| format!("{}={} ({} trials)", i + 1, e.controller, e.trials.len()))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        "controller",
-        "mean reward",
-    );
+    let mut panel = Panel::new(caption, "controller (legend order)", "mean reward");
     for (i, e) in policy.iter().enumerate() {
         panel = panel.series(
             Series::points(
-                e.controller.clone(),
+                format!("{} {} ({} trials)", i + 1, e.controller, e.trials.len()),
                 vec![(i + 1) as f64],
                 vec![e.mean_reward],
             )

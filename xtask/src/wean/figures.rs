@@ -10,7 +10,7 @@ use scenarios::maps::OccupancyMap;
 use scenarios::nav::{CorridorNavigation, GridNavigation};
 use scenarios::navigation::NavEvaluation;
 
-use crate::mapnav::figures::{grid_layer, kl_panel, reward_panel};
+use crate::mapnav::figures::{ending_words, grid_layer, kl_panel, reward_panel};
 use crate::plot::Figure;
 use crate::plot::map::{MapFigure, MapPanel, Marker};
 use crate::wean::Measured;
@@ -150,14 +150,27 @@ fn fig16(m: &Measured, out: &Path) -> Result<()> {
         label: label.to_string(),
         color: GOAL,
     };
-    let mut left = MapPanel::new("start conditions (b0, two modes) and the goal", nav.map())
-        .heat(corridor_layer(nav, nav.pomdp().initial_belief()))
-        .marker(goal("goal"));
+    // The headings go in the caption: a long label beside start 1 ran over
+    // the goal's, 2 m away.
+    let headings = nav
+        .config()
+        .starts
+        .iter()
+        .enumerate()
+        .map(|(k, s)| format!("start {} facing {:?}", k + 1, s.facing).to_lowercase())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut left = MapPanel::new(
+        format!("start conditions (b0, two modes: {headings}) and the goal"),
+        nav.map(),
+    )
+    .heat(corridor_layer(nav, nav.pomdp().initial_belief()))
+    .marker(goal("goal"));
     for (k, s) in nav.config().starts.iter().enumerate() {
         left = left.marker(Marker {
             x: s.x,
             y: s.y,
-            label: format!("start {} facing {:?}", k + 1, s.facing).to_lowercase(),
+            label: format!("start {}", k + 1),
             color: START,
         });
     }
@@ -174,11 +187,10 @@ fn fig16(m: &Measured, out: &Path) -> Result<()> {
         fig = fig.panel(
             MapPanel::new(
                 format!(
-                    "E-PCA trial {k}: {} motions, ended {:?} (time runs upward across the corridor)",
+                    "E-PCA trial {k}: {} motions, ended {} (time runs upward across the corridor)",
                     t.positions.len() - 1,
-                    t.ending
-                )
-                .to_lowercase(),
+                    ending_words(t.ending)
+                ),
                 nav.map(),
             )
             .path(trajectory(nav, &t.positions, lane), PATH)
