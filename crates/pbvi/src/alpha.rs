@@ -95,25 +95,75 @@ impl Belief {
 }
 
 /// Alpha vectors over |S| states, each with the action its plan starts with.
+///
+/// Stored densely (|S| values each) or sparsely: each vector's values on a
+/// set of states (its domain) and one `floor` for every other state, a
+/// value no plan can fall below (`R_min / (1 − γ)` with γ < 1), so a sparse
+/// vector is below its plan's true value everywhere and stays a lower bound.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AlphaVectors {
     n_states: usize,
-    /// Vector k at `k * |S| .. (k + 1) * |S|`.
-    data: Vec<f64>,
+    storage: Storage,
     actions: Vec<usize>,
 }
 
+#[derive(Debug, Clone, PartialEq)]
+enum Storage {
+    /// Vector k at `k * |S| .. (k + 1) * |S|`.
+    Dense(Vec<f64>),
+    /// Vector k's domain at `states[offsets[k]..offsets[k + 1]]`
+    /// (increasing), its values there in `values`, `floor` elsewhere.
+    Sparse {
+        offsets: Vec<usize>,
+        states: Vec<u32>,
+        values: Vec<f64>,
+        floor: f64,
+    },
+}
+
 impl AlphaVectors {
-    /// An empty set over `n_states` states.
+    /// An empty set of dense vectors over `n_states` states.
     pub fn new(n_states: usize) -> Self {
         Self {
             n_states,
-            data: Vec::new(),
+            storage: Storage::Dense(Vec::new()),
             actions: Vec::new(),
         }
     }
 
-    /// Adds a vector whose plan starts with `action`.
+    /// An empty set of sparse vectors over `n_states` states, `floor`
+    /// outside each vector's domain.
+    pub fn new_sparse(n_states: usize, floor: f64) -> Self {
+        Self {
+            n_states,
+            storage: Storage::Sparse {
+                offsets: vec![0],
+                states: Vec::new(),
+                values: Vec::new(),
+                floor,
+            },
+            actions: Vec::new(),
+        }
+    }
+
+    /// An empty set stored like this one.
+    pub(crate) fn empty_like(&self) -> Self {
+        match self.storage {
+            Storage::Dense(_) => Self::new(self.n_states),
+            Storage::Sparse { floor, .. } => Self::new_sparse(self.n_states, floor),
+        }
+    }
+
+    /// The floor of a sparse set (`None` when dense).
+    pub fn floor(&self) -> Option<f64> {
+        match self.storage {
+            Storage::Dense(_) => None,
+            Storage::Sparse { floor, .. } => Some(floor),
+        }
+    }
+
+    /// Adds a vector whose plan starts with `action` (in a sparse set every
+    /// entry is kept).
     ///
     /// # Panics
     /// If `alpha` does not have one entry per state.
@@ -123,8 +173,71 @@ impl AlphaVectors {
             self.n_states,
             "alpha vector of the wrong length"
         );
-        self.data.extend_from_slice(alpha);
+        match &mut self.storage {
+            Storage::Dense(data) => data.extend_from_slice(alpha),
+            Storage::Sparse {
+                offsets,
+                states,
+                values,
+                ..
+            } => {
+                states.extend(0..alpha.len() as u32);
+                values.extend_from_slice(alpha);
+                offsets.push(states.len());
+            }
+        }
         self.actions.push(action);
+    }
+
+    /// Adds a vector given on `domain` (increasing states) with `values`
+    /// there; a dense set fills the other states with `outside`.
+    pub(crate) fn push_on(&mut self, domain: &[u32], vals: &[f64], outside: f64, action: usize) {
+        debug_assert_eq!(domain.len(), vals.len());
+        match &mut self.storage {
+            Storage::Dense(data) => {
+                let base = data.len();
+                data.resize(base + self.n_states, outside);
+                for (&s, &v) in domain.iter().zip(vals) {
+                    data[base + s as usize] = v;
+                }
+            }
+            Storage::Sparse {
+                offsets,
+                states,
+                values,
+                ..
+            } => {
+                states.extend_from_slice(domain);
+                values.extend_from_slice(vals);
+                offsets.push(states.len());
+            }
+        }
+        self.actions.push(action);
+    }
+
+    /// Adds vector `k` of `other` (stored alike).
+    pub(crate) fn push_from(&mut self, other: &Self, k: usize) {
+        let (domain, vals) = other.entries(k);
+        match domain {
+            Some(domain) => self.push_on(domain, vals, other.floor().unwrap_or(0.0), other.action(k)),
+            None => self.push(vals, other.action(k)),
+        }
+    }
+
+    /// Vector `k`'s domain (`None`: every state) and its values there.
+    pub(crate) fn entries(&self, k: usize) -> (Option<&[u32]>, &[f64]) {
+        match &self.storage {
+            Storage::Dense(data) => (None, &data[k * self.n_states..(k + 1) * self.n_states]),
+            Storage::Sparse {
+                offsets,
+                states,
+                values,
+                ..
+            } => {
+                let r = offsets[k]..offsets[k + 1];
+                (Some(&states[r.clone()]), &values[r])
+            }
+        }
     }
 
     /// |S|.
@@ -142,9 +255,73 @@ impl AlphaVectors {
         self.actions.is_empty()
     }
 
-    /// Vector `k`.
-    pub fn vector(&self, k: usize) -> &[f64] {
-        &self.data[k * self.n_states..(k + 1) * self.n_states]
+    /// Whether the vectors are stored sparsely.
+    pub fn is_sparse(&self) -> bool {
+        matches!(self.storage, Storage::Sparse { .. })
+    }
+
+    /// Bytes held by the vectors' values (and domains, when sparse).
+    pub fn bytes(&self) -> usize {
+        let values = match &self.storage {
+            Storage::Dense(data) => data.len() * 8,
+            Storage::Sparse {
+                offsets,
+                states,
+                values,
+                ..
+            } => offsets.len() * 8 + states.len() * 4 + values.len() * 8,
+        };
+        values + self.actions.len() * 8
+    }
+
+    /// Vector `k` as |S| values.
+    pub fn vector(&self, k: usize) -> Vec<f64> {
+        match self.entries(k) {
+            (None, vals) => vals.to_vec(),
+            (Some(domain), vals) => {
+                let mut out = vec![self.floor().unwrap_or(0.0); self.n_states];
+                for (&s, &v) in domain.iter().zip(vals) {
+                    out[s as usize] = v;
+                }
+                out
+            }
+        }
+    }
+
+    /// Vector `k` at state `s`.
+    pub fn get(&self, k: usize, s: usize) -> f64 {
+        match self.entries(k) {
+            (None, vals) => vals[s],
+            (Some(domain), vals) => match domain.binary_search(&(s as u32)) {
+                Ok(i) => vals[i],
+                Err(_) => self.floor().unwrap_or(0.0),
+            },
+        }
+    }
+
+    /// `α_k · b` for a sparse (possibly unnormalised) belief.
+    pub fn dot(&self, k: usize, belief: &Belief) -> f64 {
+        match self.entries(k) {
+            (None, vals) => belief.dot(vals),
+            (Some(domain), vals) => {
+                let floor = self.floor().unwrap_or(0.0);
+                // Merge the two increasing lists.
+                let mut total = 0.0;
+                let mut i = 0;
+                for (s, p) in belief.iter() {
+                    while i < domain.len() && (domain[i] as usize) < s {
+                        i += 1;
+                    }
+                    let v = if i < domain.len() && domain[i] as usize == s {
+                        vals[i]
+                    } else {
+                        floor
+                    };
+                    total += p * v;
+                }
+                total
+            }
+        }
     }
 
     /// The action vector `k`'s plan starts with.
@@ -157,7 +334,7 @@ impl AlphaVectors {
     pub fn best(&self, belief: &Belief) -> Option<(usize, f64)> {
         let mut best: Option<(usize, f64)> = None;
         for k in 0..self.len() {
-            let v = belief.dot(self.vector(k));
+            let v = self.dot(k, belief);
             if best.is_none_or(|(_, b)| v > b) {
                 best = Some((k, v));
             }

@@ -23,6 +23,21 @@ pub enum PbviError {
     )]
     NoInitialLowerBound,
 
+    /// The alpha vectors planned for the belief set would pass the memory
+    /// budget (`PerseusParams::max_memory`); nothing was allocated for them.
+    #[error(
+        "the alpha vectors would need about {planned} bytes ({}), over the budget of {budget} bytes",
+        if *sparse { "sparse" } else { "dense" }
+    )]
+    MemoryBudget {
+        /// Bytes planned ([`crate::perseus::planned_bytes`]).
+        planned: usize,
+        /// The budget.
+        budget: usize,
+        /// Whether the plan was for sparse vectors.
+        sparse: bool,
+    },
+
     /// The absorbing form ([`crate::absorbing_form`]) is not a valid model
     /// (a matrix or the model itself failed pomdp-model's checks).
     #[error("the absorbing form is not a valid model: {0}")]

@@ -21,13 +21,14 @@
 
 use std::time::{Duration, Instant};
 
+use belief_filter::{CollectParams, Controller, collect_episodes};
 use pomdp_model::Pomdp;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::alpha::{AlphaPolicy, AlphaVectors, Belief};
-use crate::backup::{ByState, lower_backup, successors, upper_backup};
+use crate::backup::{ByState, lower_backup, lower_lookahead, successors, upper_backup};
 use crate::beliefs::{BeliefPoints, collect};
 use crate::bounds::fast_informed_q;
 use crate::episode::bellman_step;
@@ -63,6 +64,70 @@ pub struct PerseusParams {
     pub max_depth: usize,
     /// Tolerance and cap of the fast informed bound and the blind policies.
     pub bounds: BoundsParams,
+    /// How an upper-bound trial picks the next observation (default
+    /// [`TrialRule::Largest`], HSVI's rule).
+    pub trial_rule: TrialRule,
+    /// Every this many iterations (default 0: never) the belief set grows by
+    /// the beliefs met by the current lower bound's policy: `expand_steps`
+    /// steps from b₀, ε-greedy with `expand_epsilon`, episodes restarting at
+    /// an episode end (a reset) and after `max_depth` steps. Random
+    /// exploration seldom goes where a good policy goes on long episodic
+    /// problems (the Wean corridor); this does.
+    pub expand_every: usize,
+    /// Steps of each expansion (default 1,000).
+    pub expand_steps: usize,
+    /// Probability of a uniformly random action in an expansion (default 0.1).
+    pub expand_epsilon: f64,
+    /// Whether each trial also backs the lower bound up along its path in
+    /// reverse, as HSVI does (default false: Perseus's stage alone). With
+    /// γ = 1 a Perseus stage lengthens the plans by one step, so a plan of
+    /// a hundred steps needs a hundred iterations; a trial's reverse pass
+    /// carries values back along its whole path at once.
+    pub trial_lower_backups: bool,
+    /// How the alpha vectors are stored (default [`AlphaStorage::Auto`]).
+    pub alpha_storage: AlphaStorage,
+    /// Memory budget of the alpha vectors in bytes (default none). Checked
+    /// before anything is allocated for them (the planned size for the
+    /// belief set collected, [`PbviError::MemoryBudget`] if over) and after
+    /// every iteration (the run stops with [`StopReason::MemoryLimit`]
+    /// before a stage could pass it).
+    pub max_memory: Option<usize>,
+}
+
+/// Dense or sparse alpha vectors ([`AlphaVectors`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum AlphaStorage {
+    /// Sparse when γ < 1 and either |S| > [`SPARSE_ABOVE`] or the dense
+    /// plan exceeds `max_memory`; dense otherwise.
+    #[default]
+    Auto,
+    /// |S| values per vector.
+    Dense,
+    /// Values on the states within one step of the backed-up belief's
+    /// support, and the floor `R_min / (1 − γ)` elsewhere (γ < 1 only: with
+    /// γ = 1 no plan's value has a floor).
+    Sparse,
+}
+
+/// Above this many states [`AlphaStorage::Auto`] stores vectors sparsely
+/// (a dense vector is then 160 KB or more).
+pub const SPARSE_ABOVE: usize = 20_000;
+
+/// How an upper-bound trial chooses the observation to follow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum TrialRule {
+    /// The successor of largest weighted excess gap (HSVI). Deterministic:
+    /// with γ = 1 the excess threshold does not grow with depth, so while
+    /// the lower bound stays loose every trial can follow the same path to
+    /// `max_depth`, and off-path successors keep the fast informed bound.
+    #[default]
+    Largest,
+    /// A successor drawn with probability proportional to its positive
+    /// weighted excess gap (from the run's seeded stream), so successive
+    /// trials spread over the belief tree.
+    Sampled,
 }
 
 impl Default for PerseusParams {
@@ -77,6 +142,13 @@ impl Default for PerseusParams {
             batch: 8,
             max_depth: 200,
             bounds: BoundsParams::default(),
+            trial_rule: TrialRule::Largest,
+            expand_every: 0,
+            expand_steps: 1000,
+            expand_epsilon: 0.1,
+            trial_lower_backups: false,
+            alpha_storage: AlphaStorage::Auto,
+            max_memory: None,
         }
     }
 }
@@ -102,6 +174,15 @@ impl PerseusParams {
                 format!("must be a finite number >= 0 (got {g})"),
             );
         }
+        if !(0.0..=1.0).contains(&self.expand_epsilon) {
+            return bad(
+                "expand_epsilon",
+                format!(
+                    "must be a probability in [0, 1] (got {})",
+                    self.expand_epsilon
+                ),
+            );
+        }
         self.bounds.check()?;
         Ok(self)
     }
@@ -117,6 +198,8 @@ pub enum StopReason {
     IterationLimit,
     /// The time limit passed.
     TimeLimit,
+    /// The next stage could pass the memory budget (`max_memory`).
+    MemoryLimit,
 }
 
 impl std::fmt::Display for StopReason {
@@ -125,6 +208,7 @@ impl std::fmt::Display for StopReason {
             Self::GapReached => "gap target reached",
             Self::IterationLimit => "iteration limit",
             Self::TimeLimit => "time limit",
+            Self::MemoryLimit => "memory limit",
         })
     }
 }
@@ -201,6 +285,42 @@ impl PerseusSolution {
     pub fn policy(&self) -> AlphaPolicy {
         self.lower.policy()
     }
+
+    /// The one-step lookahead on the lower bound,
+    /// `argmax_a [R(b,a) + γ Σ_z p(z|b,a) LB(τ(b,a,z))]`, a
+    /// `belief_filter::Controller` on `pomdp` (the model solved).
+    ///
+    /// The greedy policy ([`PerseusSolution::policy`]) takes the first
+    /// action of the best vector's plan, but the next step's best vector
+    /// need not continue that plan: Perseus keeps only vectors that are best
+    /// at some belief point, so the plan's continuation may be gone. With
+    /// γ = 1 the greedy policy can then put off ending the episode for ever
+    /// (measured on the Wean corridor: docs/wean.md). The lookahead
+    /// compares the actions by the bound itself, at the cost of |A| filter
+    /// predictions and |A|·|Z| bound evaluations per step.
+    pub fn lookahead_policy<'a>(&self, pomdp: &'a Pomdp) -> LookaheadPolicy<'a> {
+        LookaheadPolicy {
+            pomdp,
+            by_state: std::sync::Arc::new(ByState::new(&self.lower)),
+            scratch: Vec::new(),
+        }
+    }
+}
+
+/// The one-step lookahead on Perseus's lower bound
+/// ([`PerseusSolution::lookahead_policy`]).
+#[derive(Debug, Clone)]
+pub struct LookaheadPolicy<'a> {
+    pomdp: &'a Pomdp,
+    by_state: std::sync::Arc<ByState>,
+    scratch: Vec<f64>,
+}
+
+impl Controller<()> for LookaheadPolicy<'_> {
+    fn act(&mut self, _: &(), belief: &[f64], _: &mut dyn rand::RngCore) -> usize {
+        let b = Belief::new(belief.to_vec());
+        lower_lookahead(self.pomdp, &self.by_state, &b, &mut self.scratch).1
+    }
 }
 
 /// Runs Perseus on `pomdp`.
@@ -250,9 +370,20 @@ pub fn solve_with_progress(
         }
         beliefs.insert(Belief::new(b.clone()));
     }
+    let sparse = plan_storage(pomdp, &params, &beliefs)?;
+    let blind = blind_lower_bound(pomdp, &params.bounds)?;
+    let lower = if sparse {
+        let mut lower = AlphaVectors::new_sparse(pomdp.n_states(), floor(pomdp));
+        for k in 0..blind.len() {
+            lower.push(&blind.vector(k), blind.action(k));
+        }
+        lower
+    } else {
+        blind
+    };
     let mut state = State {
         pomdp,
-        lower: blind_lower_bound(pomdp, &params.bounds)?,
+        lower,
         upper: SawtoothBound::new(fib),
         beliefs,
         upper_points: BeliefPoints::default(),
@@ -266,8 +397,11 @@ pub fn solve_with_progress(
     progress(&history[0]);
     let mut stop = StopReason::IterationLimit;
     for iteration in 1..=params.max_iterations {
-        state.trial(&params);
+        state.trial(&params, &mut rng);
         state.perseus_stage(&params, &mut rng);
+        if params.expand_every > 0 && iteration % params.expand_every == 0 {
+            state.expand(&params, &mut rng)?;
+        }
         let record = state.record(iteration, start);
         progress(&record);
         history.push(record);
@@ -280,6 +414,14 @@ pub fn solve_with_progress(
             .is_some_and(|limit| start.elapsed() >= limit)
         {
             stop = StopReason::TimeLimit;
+            break;
+        }
+        // A stage holds the old vectors, their by-state copy and the new ones.
+        if params
+            .max_memory
+            .is_some_and(|budget| 3 * state.lower.bytes() > budget)
+        {
+            stop = StopReason::MemoryLimit;
             break;
         }
     }
@@ -347,7 +489,7 @@ impl State<'_> {
     }
 
     /// Step 1: the upper-bound trial from b₀.
-    fn trial(&mut self, params: &PerseusParams) {
+    fn trial(&mut self, params: &PerseusParams, rng: &mut ChaCha8Rng) {
         let gamma = self.pomdp.discount();
         let b0 = self.upper_points.get(0).clone();
         let gap0 = self.upper.value(&b0) - self.lower_value(&b0);
@@ -369,23 +511,59 @@ impl State<'_> {
             } else {
                 f64::INFINITY
             };
-            let mut next: Option<(f64, Belief)> = None;
-            for (_, u) in successors(self.pomdp, &b, action) {
-                let mass = u.mass();
-                let excess = self.upper.value(&u) - self.lower_value(&u) - mass * next_threshold;
-                if excess > 0.0 && next.as_ref().is_none_or(|(g, _)| excess > *g) {
-                    next = Some((excess, u));
-                }
-            }
-            let Some((_, u)) = next else { break };
-            let j = self.add_upper_point(u.normalised());
+            let candidates: Vec<(f64, Belief)> = successors(self.pomdp, &b, action)
+                .into_iter()
+                .map(|(_, u)| {
+                    let mass = u.mass();
+                    let excess =
+                        self.upper.value(&u) - self.lower_value(&u) - mass * next_threshold;
+                    (excess, u)
+                })
+                .filter(|(excess, _)| *excess > 0.0)
+                .collect();
+            let Some(u) = pick_successor(candidates, params.trial_rule, rng) else {
+                break;
+            };
+            let j = self.add_upper_point(u);
             self.beliefs.insert(self.upper_points.get(j).clone());
             path.push(j);
             threshold = next_threshold;
         }
         for &i in path.iter().rev() {
             self.upper_update(i);
+            if params.trial_lower_backups {
+                let b = self.upper_points.get(i).clone();
+                self.lower_update(&b);
+            }
         }
+    }
+
+    /// Backs the lower bound up at `belief` and keeps the new vector if it
+    /// raises LB(belief) (HSVI's lower update along a trial).
+    fn lower_update(&mut self, belief: &Belief) {
+        let by_state = ByState::new(&self.lower);
+        let (domain, alpha, action, value) =
+            lower_backup(self.pomdp, &self.lower, &by_state, belief);
+        self.lower_backups += 1;
+        if value > self.lower_value(belief) {
+            push_backup(&mut self.lower, domain.as_deref(), &alpha, action);
+        }
+    }
+
+    /// Step 3 (every `expand_every` iterations): the beliefs of the lower
+    /// bound's ε-greedy policy join the belief set.
+    fn expand(&mut self, params: &PerseusParams, rng: &mut ChaCha8Rng) -> Result<(), PbviError> {
+        let mut controller = EpsilonGreedy {
+            policy: self.lower.policy(),
+            epsilon: params.expand_epsilon,
+            n_actions: self.pomdp.n_actions(),
+        };
+        let collect = CollectParams::new(params.expand_steps).horizon(params.max_depth.max(1));
+        let (set, _) = collect_episodes(self.pomdp, &mut controller, &collect, rng)?;
+        for j in 0..set.len() {
+            self.beliefs.insert(Belief::new(set.belief(j).to_vec()));
+        }
+        Ok(())
     }
 
     /// Step 2: one Perseus stage (Spaan & Vlassis 2005, section 3).
@@ -397,7 +575,7 @@ impl State<'_> {
             .map(|b| lower.best(b).expect("the lower bound is never empty"))
             .collect();
         let by_state = ByState::new(lower);
-        let mut next = AlphaVectors::new(self.pomdp.n_states());
+        let mut next = lower.empty_like();
         let mut kept_old = vec![false; lower.len()];
         let mut values = vec![f64::NEG_INFINITY; points.len()];
         let mut pending: Vec<usize> = (0..points.len()).collect();
@@ -413,25 +591,25 @@ impl State<'_> {
                 let k = rng.random_range(0..pending.len());
                 picked.push(pending.swap_remove(k));
             }
-            let backed: Vec<(Vec<f64>, usize, f64)> = picked
+            let backed: Vec<(Option<Vec<u32>>, Vec<f64>, usize, f64)> = picked
                 .par_iter()
                 .map(|&i| lower_backup(self.pomdp, lower, &by_state, &points[i]))
                 .collect();
             self.lower_backups += picked.len();
             let added_from = next.len();
-            for (&i, (alpha, action, value)) in picked.iter().zip(backed) {
+            for (&i, (domain, alpha, action, value)) in picked.iter().zip(backed) {
                 if value >= old[i].1 {
-                    next.push(&alpha, action);
+                    push_backup(&mut next, domain.as_deref(), &alpha, action);
                 } else if !kept_old[old[i].0] {
                     kept_old[old[i].0] = true;
-                    next.push(lower.vector(old[i].0), lower.action(old[i].0));
+                    next.push_from(lower, old[i].0);
                 }
             }
             let fresh: Vec<f64> = pending
                 .par_iter()
                 .map(|&j| {
                     (added_from..next.len())
-                        .map(|k| points[j].dot(next.vector(k)))
+                        .map(|k| next.dot(k, &points[j]))
                         .fold(values[j], f64::max)
                 })
                 .collect();
@@ -441,6 +619,131 @@ impl State<'_> {
             pending.retain(|&j| values[j] < old[j].1);
         }
         self.lower = next;
+    }
+}
+
+/// Adds a backed-up vector (on `domain`, or dense) to `set`.
+fn push_backup(set: &mut AlphaVectors, domain: Option<&[u32]>, alpha: &[f64], action: usize) {
+    match domain {
+        Some(domain) => set.push_on(domain, alpha, set.floor().unwrap_or(0.0), action),
+        None => set.push(alpha, action),
+    }
+}
+
+/// `R_min / (1 − γ)`: no plan's value falls below it (γ < 1).
+fn floor(pomdp: &Pomdp) -> f64 {
+    let r_min = (0..pomdp.n_states())
+        .flat_map(|s| (0..pomdp.n_actions()).map(move |a| pomdp.reward(s, a)))
+        .fold(f64::INFINITY, f64::min);
+    r_min / (1.0 - pomdp.discount())
+}
+
+/// Bytes the alpha vectors of one stage are planned to take: as many
+/// vectors as belief points, held three times (the old set, its by-state
+/// copy, the new set); a sparse vector holds the mean domain of the points.
+pub fn planned_bytes(n_states: usize, n_points: usize, mean_domain: Option<f64>) -> usize {
+    let per_vector = match mean_domain {
+        None => n_states as f64 * 8.0,
+        Some(d) => d * 12.0 + 8.0,
+    };
+    (3.0 * n_points as f64 * (per_vector + 8.0)).ceil() as usize
+}
+
+/// Whether to store vectors sparsely, checked against the memory budget
+/// before any vector is allocated.
+fn plan_storage(
+    pomdp: &Pomdp,
+    params: &PerseusParams,
+    beliefs: &BeliefPoints,
+) -> Result<bool, PbviError> {
+    let ns = pomdp.n_states();
+    let episodic = pomdp.discount() >= 1.0;
+    let dense = planned_bytes(ns, beliefs.len(), None);
+    let over = |bytes: usize| params.max_memory.is_some_and(|b| bytes > b);
+    let sparse = match params.alpha_storage {
+        AlphaStorage::Dense => false,
+        AlphaStorage::Sparse if episodic => {
+            return Err(PbviError::InvalidParameter {
+                name: "alpha_storage",
+                reason: "sparse alpha vectors need a floor R_min / (1 − γ), so γ < 1".into(),
+            });
+        }
+        AlphaStorage::Sparse => true,
+        AlphaStorage::Auto => !episodic && (ns > SPARSE_ABOVE || over(dense)),
+    };
+    let planned = if sparse {
+        let total: usize = beliefs
+            .as_slice()
+            .iter()
+            .map(|b| crate::backup::domain(pomdp, b).len())
+            .sum();
+        planned_bytes(ns, beliefs.len(), Some(total as f64 / beliefs.len() as f64))
+    } else {
+        dense
+    };
+    if let Some(budget) = params.max_memory
+        && planned > budget
+    {
+        return Err(PbviError::MemoryBudget {
+            planned,
+            budget,
+            sparse,
+        });
+    }
+    Ok(sparse)
+}
+
+/// The next belief of a trial among `(weighted excess, successor)` pairs of
+/// positive excess, as `rule` says; the successor comes back normalised.
+fn pick_successor(
+    candidates: Vec<(f64, Belief)>,
+    rule: TrialRule,
+    rng: &mut ChaCha8Rng,
+) -> Option<Belief> {
+    if candidates.is_empty() {
+        return None;
+    }
+    let k = match rule {
+        TrialRule::Largest => {
+            let mut best = 0;
+            for (k, (excess, _)) in candidates.iter().enumerate() {
+                if *excess > candidates[best].0 {
+                    best = k;
+                }
+            }
+            best
+        }
+        TrialRule::Sampled => {
+            let total: f64 = candidates.iter().map(|(e, _)| e).sum();
+            let mut draw = rng.random::<f64>() * total;
+            let mut pick = candidates.len() - 1;
+            for (k, (excess, _)) in candidates.iter().enumerate() {
+                if draw < *excess {
+                    pick = k;
+                    break;
+                }
+                draw -= excess;
+            }
+            pick
+        }
+    };
+    candidates.into_iter().nth(k).map(|(_, u)| u.normalised())
+}
+
+/// The lower bound's policy with a uniformly random action with probability ε.
+struct EpsilonGreedy {
+    policy: AlphaPolicy,
+    epsilon: f64,
+    n_actions: usize,
+}
+
+impl Controller<()> for EpsilonGreedy {
+    fn act(&mut self, visible: &(), belief: &[f64], rng: &mut dyn rand::RngCore) -> usize {
+        if rng.random::<f64>() < self.epsilon {
+            rng.random_range(0..self.n_actions)
+        } else {
+            self.policy.act(visible, belief, rng)
+        }
     }
 }
 

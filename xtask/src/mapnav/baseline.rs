@@ -4,14 +4,27 @@
 //! `at_goal` resets the model and Perseus ends the episode there
 //! (`pbvi::ends_episode`), exactly as a trial ends at `at_goal`, so its
 //! bounds at b₀ and the achieved mean reward measure the same thing.
+//!
+//! Perseus runs with three options of `pbvi` that the corridor needs
+//! (docs/wean.md, "Why Perseus did not converge"): each upper-bound trial
+//! also backs the lower bound up along its path (`trial_lower_backups`), a
+//! trial draws its observations (`TrialRule::Sampled`), and every 5
+//! iterations the beliefs of the lower bound's ε-greedy policy join the set
+//! (`expand_every`, `belief_steps` steps). The trials act by the one-step
+//! lookahead on the lower bound (`PerseusSolution::lookahead_policy`): the
+//! greedy argmax-α policy can put off `at_goal` for ever at γ = 1.
 
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use belief_filter::BeliefSet;
-use pbvi::PerseusParams;
+use pbvi::{PerseusParams, TrialRule};
 use scenarios::nav::NavProblem;
 use scenarios::navigation::{Baseline, NavEvaluation, TrialParams, run_trials};
+
+/// Iterations between two expansions of the belief set by the lower
+/// bound's policy.
+pub const EXPAND_EVERY: usize = 5;
 
 /// Solves `nav` with Perseus within the budget of `settings` (belief set:
 /// b₀, `belief_steps` random steps from stream `seed`, and `training` when
@@ -39,11 +52,15 @@ pub fn perseus<P: NavProblem + ?Sized>(
         seed,
         max_iterations: settings.max_iterations,
         time_limit: Some(Duration::from_secs_f64(settings.time_limit)),
+        trial_rule: TrialRule::Sampled,
+        trial_lower_backups: true,
+        expand_every: EXPAND_EVERY,
+        expand_steps: settings.belief_steps,
         ..Default::default()
     };
     let (solution, info) = pbvi::solve(nav.pomdp(), &params)?;
     let plan_seconds = start.elapsed().as_secs_f64();
-    let policy = solution.policy();
+    let policy = solution.lookahead_policy(nav.pomdp());
     let runs = run_trials(nav, || policy.clone(), trials)?;
     let mut e = NavEvaluation::new("perseus", None, runs);
     let last = info.last();

@@ -88,7 +88,10 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
     let _ = writeln!(
         w,
         "\nPoint-based baseline (Perseus, issue 15) on the same model and trials: {}; \
-         budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}. With γ = 1 \
+         budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}, grown every {} \
+         iterations by {} steps of the lower bound's ε-greedy policy (ε = {}); each upper-bound \
+         trial draws its observations and backs both bounds up along its path; the trials act by \
+         the one-step lookahead on the lower bound (docs/wean.md says why). With γ = 1 \
          `at_goal` ends the episode for Perseus as it ends a trial, so its bounds and the \
          achieved rewards measure the same return; with γ < 1 (this run: γ = {}) the bounds \
          are discounted values that also count the episodes after `at_goal` resets, while a \
@@ -103,6 +106,9 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
         } else {
             ""
         },
+        super::baseline::EXPAND_EVERY,
+        s.belief_steps,
+        pbvi::PerseusParams::default().expand_epsilon,
         m.model.pomdp().discount(),
     );
     if let (Some(e), Some(lb), Some(ub)) = (m.find("epca"), b.planned_value, b.upper_bound) {
