@@ -3,8 +3,9 @@
 //!
 //! `perseus FILE [iterations] [horizon]`; the environment variables
 //! `PERSEUS_BELIEF_STEPS`, `PERSEUS_EXPAND_EVERY`, `PERSEUS_EXPAND_STEPS`,
-//! `PERSEUS_SAMPLED_TRIALS=1`, `PERSEUS_TRIAL_LOWER=1`, `PERSEUS_LOOKAHEAD=1`, `PERSEUS_TIME_LIMIT` (seconds) and
-//! `PERSEUS_TRIALS` set the matching parameters.
+//! `PERSEUS_SAMPLED_TRIALS=1`, `PERSEUS_TRIAL_LOWER=1`, `PERSEUS_CUTOFF`
+//! (`trial_cutoff`), `PERSEUS_LOOKAHEAD=1`, `PERSEUS_TIME_LIMIT` (seconds)
+//! and `PERSEUS_TRIALS` set the matching parameters.
 
 fn env<T: std::str::FromStr>(name: &str) -> Option<T> {
     std::env::var(name).ok().and_then(|s| s.parse().ok())
@@ -28,6 +29,7 @@ fn main() {
             pbvi::TrialRule::Largest
         },
         trial_lower_backups: env::<u8>("PERSEUS_TRIAL_LOWER") == Some(1),
+        trial_cutoff: env("PERSEUS_CUTOFF").unwrap_or(0.0),
         time_limit: env::<f64>("PERSEUS_TIME_LIMIT").map(std::time::Duration::from_secs_f64),
         ..defaults
     };

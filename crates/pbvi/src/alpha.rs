@@ -97,9 +97,10 @@ impl Belief {
 /// Alpha vectors over |S| states, each with the action its plan starts with.
 ///
 /// Stored densely (|S| values each) or sparsely: each vector's values on a
-/// set of states (its domain) and one `floor` for every other state, a
-/// value no plan can fall below (`R_min / (1 − γ)` with γ < 1), so a sparse
-/// vector is below its plan's true value everywhere and stays a lower bound.
+/// set of states (its domain) and, for every other state, its own `floor`,
+/// a number proven below its plan's value at every state (see
+/// `backup::sparse_lower_backup`), so a sparse vector lies below its plan's
+/// value everywhere and stays a lower bound, with γ < 1 and with γ = 1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AlphaVectors {
     n_states: usize,
@@ -112,12 +113,12 @@ enum Storage {
     /// Vector k at `k * |S| .. (k + 1) * |S|`.
     Dense(Vec<f64>),
     /// Vector k's domain at `states[offsets[k]..offsets[k + 1]]`
-    /// (increasing), its values there in `values`, `floor` elsewhere.
+    /// (increasing), its values there in `values`, `floors[k]` elsewhere.
     Sparse {
         offsets: Vec<usize>,
         states: Vec<u32>,
         values: Vec<f64>,
-        floor: f64,
+        floors: Vec<f64>,
     },
 }
 
@@ -131,16 +132,15 @@ impl AlphaVectors {
         }
     }
 
-    /// An empty set of sparse vectors over `n_states` states, `floor`
-    /// outside each vector's domain.
-    pub fn new_sparse(n_states: usize, floor: f64) -> Self {
+    /// An empty set of sparse vectors over `n_states` states.
+    pub fn new_sparse(n_states: usize) -> Self {
         Self {
             n_states,
             storage: Storage::Sparse {
                 offsets: vec![0],
                 states: Vec::new(),
                 values: Vec::new(),
-                floor,
+                floors: Vec::new(),
             },
             actions: Vec::new(),
         }
@@ -150,20 +150,12 @@ impl AlphaVectors {
     pub(crate) fn empty_like(&self) -> Self {
         match self.storage {
             Storage::Dense(_) => Self::new(self.n_states),
-            Storage::Sparse { floor, .. } => Self::new_sparse(self.n_states, floor),
-        }
-    }
-
-    /// The floor of a sparse set (`None` when dense).
-    pub fn floor(&self) -> Option<f64> {
-        match self.storage {
-            Storage::Dense(_) => None,
-            Storage::Sparse { floor, .. } => Some(floor),
+            Storage::Sparse { .. } => Self::new_sparse(self.n_states),
         }
     }
 
     /// Adds a vector whose plan starts with `action` (in a sparse set every
-    /// entry is kept).
+    /// entry is kept, with its smallest entry as the floor).
     ///
     /// # Panics
     /// If `alpha` does not have one entry per state.
@@ -179,24 +171,26 @@ impl AlphaVectors {
                 offsets,
                 states,
                 values,
-                ..
+                floors,
             } => {
                 states.extend(0..alpha.len() as u32);
                 values.extend_from_slice(alpha);
                 offsets.push(states.len());
+                floors.push(alpha.iter().copied().fold(f64::INFINITY, f64::min));
             }
         }
         self.actions.push(action);
     }
 
-    /// Adds a vector given on `domain` (increasing states) with `values`
-    /// there; a dense set fills the other states with `outside`.
-    pub(crate) fn push_on(&mut self, domain: &[u32], vals: &[f64], outside: f64, action: usize) {
+    /// Adds a vector given on `domain` (increasing states) with `vals`
+    /// there and `floor` at every other state (a dense set stores `floor`
+    /// there).
+    pub(crate) fn push_on(&mut self, domain: &[u32], vals: &[f64], floor: f64, action: usize) {
         debug_assert_eq!(domain.len(), vals.len());
         match &mut self.storage {
             Storage::Dense(data) => {
                 let base = data.len();
-                data.resize(base + self.n_states, outside);
+                data.resize(base + self.n_states, floor);
                 for (&s, &v) in domain.iter().zip(vals) {
                     data[base + s as usize] = v;
                 }
@@ -205,11 +199,12 @@ impl AlphaVectors {
                 offsets,
                 states,
                 values,
-                ..
+                floors,
             } => {
                 states.extend_from_slice(domain);
                 values.extend_from_slice(vals);
                 offsets.push(states.len());
+                floors.push(floor);
             }
         }
         self.actions.push(action);
@@ -217,10 +212,9 @@ impl AlphaVectors {
 
     /// Adds vector `k` of `other` (stored alike).
     pub(crate) fn push_from(&mut self, other: &Self, k: usize) {
-        let (domain, vals) = other.entries(k);
-        match domain {
-            Some(domain) => self.push_on(domain, vals, other.floor().unwrap_or(0.0), other.action(k)),
-            None => self.push(vals, other.action(k)),
+        match other.entries(k) {
+            (Some(domain), vals) => self.push_on(domain, vals, other.floor(k), other.action(k)),
+            (None, vals) => self.push(vals, other.action(k)),
         }
     }
 
@@ -237,6 +231,15 @@ impl AlphaVectors {
                 let r = offsets[k]..offsets[k + 1];
                 (Some(&states[r.clone()]), &values[r])
             }
+        }
+    }
+
+    /// Vector `k`'s value outside its domain (−∞ when dense: every state is
+    /// in the domain).
+    pub fn floor(&self, k: usize) -> f64 {
+        match &self.storage {
+            Storage::Dense(_) => f64::NEG_INFINITY,
+            Storage::Sparse { floors, .. } => floors[k],
         }
     }
 
@@ -260,7 +263,16 @@ impl AlphaVectors {
         matches!(self.storage, Storage::Sparse { .. })
     }
 
-    /// Bytes held by the vectors' values (and domains, when sparse).
+    /// Entries stored (|S| per dense vector, the domain per sparse one).
+    pub fn stored_entries(&self) -> usize {
+        match &self.storage {
+            Storage::Dense(data) => data.len(),
+            Storage::Sparse { values, .. } => values.len(),
+        }
+    }
+
+    /// Bytes held by the vectors' values (and domains and floors, when
+    /// sparse) and actions.
     pub fn bytes(&self) -> usize {
         let values = match &self.storage {
             Storage::Dense(data) => data.len() * 8,
@@ -268,8 +280,8 @@ impl AlphaVectors {
                 offsets,
                 states,
                 values,
-                ..
-            } => offsets.len() * 8 + states.len() * 4 + values.len() * 8,
+                floors,
+            } => offsets.len() * 8 + states.len() * 4 + values.len() * 8 + floors.len() * 8,
         };
         values + self.actions.len() * 8
     }
@@ -279,7 +291,7 @@ impl AlphaVectors {
         match self.entries(k) {
             (None, vals) => vals.to_vec(),
             (Some(domain), vals) => {
-                let mut out = vec![self.floor().unwrap_or(0.0); self.n_states];
+                let mut out = vec![self.floor(k); self.n_states];
                 for (&s, &v) in domain.iter().zip(vals) {
                     out[s as usize] = v;
                 }
@@ -294,32 +306,37 @@ impl AlphaVectors {
             (None, vals) => vals[s],
             (Some(domain), vals) => match domain.binary_search(&(s as u32)) {
                 Ok(i) => vals[i],
-                Err(_) => self.floor().unwrap_or(0.0),
+                Err(_) => self.floor(k),
             },
         }
     }
 
-    /// `α_k · b` for a sparse (possibly unnormalised) belief.
+    /// `α_k · b` for a sparse (possibly unnormalised) belief. When the
+    /// domain holds the support this is the dense sum, bit for bit.
     pub fn dot(&self, k: usize, belief: &Belief) -> f64 {
         match self.entries(k) {
             (None, vals) => belief.dot(vals),
             (Some(domain), vals) => {
-                let floor = self.floor().unwrap_or(0.0);
-                // Merge the two increasing lists.
-                let mut total = 0.0;
+                // Merge the two increasing lists; the mass outside the
+                // domain is valued at the floor.
+                let mut inside = 0.0;
+                let mut outside = 0.0;
                 let mut i = 0;
                 for (s, p) in belief.iter() {
                     while i < domain.len() && (domain[i] as usize) < s {
                         i += 1;
                     }
-                    let v = if i < domain.len() && domain[i] as usize == s {
-                        vals[i]
+                    if i < domain.len() && domain[i] as usize == s {
+                        inside += p * vals[i];
                     } else {
-                        floor
-                    };
-                    total += p * v;
+                        outside += p;
+                    }
                 }
-                total
+                if outside > 0.0 {
+                    inside + outside * self.floor(k)
+                } else {
+                    inside
+                }
             }
         }
     }

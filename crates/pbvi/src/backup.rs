@@ -58,106 +58,155 @@ fn expected_reward(pomdp: &Pomdp, belief: &Belief, action: usize) -> f64 {
 /// Alpha vectors laid out state by state, so that the values of all K
 /// vectors at a sparse belief accumulate over contiguous memory: dense
 /// (`|S| × K`) for dense vectors; for sparse ones, per state the vectors
-/// whose domain holds it and their excess over the floor.
+/// whose domain holds it and their values there, and each vector's floor.
 #[derive(Debug)]
 pub(crate) struct ByState {
     n_vectors: usize,
     layout: Layout,
+    /// `min_s R(s,a)` per action (for the floors of sparse backups).
+    min_rewards: Vec<f64>,
 }
 
 #[derive(Debug)]
 enum Layout {
     Dense(Vec<f64>),
     Sparse {
-        floor: f64,
+        floors: Vec<f64>,
         /// State s's entries at `offsets[s]..offsets[s + 1]`.
         offsets: Vec<usize>,
         vectors: Vec<u32>,
-        excess: Vec<f64>,
+        values: Vec<f64>,
     },
 }
 
 impl ByState {
-    pub(crate) fn new(alphas: &AlphaVectors) -> Self {
+    pub(crate) fn new(pomdp: &Pomdp, alphas: &AlphaVectors) -> Self {
         let (ns, k) = (alphas.n_states(), alphas.len());
-        let layout = match alphas.floor() {
-            None => {
-                let mut data = vec![0.0; ns * k];
-                for j in 0..k {
-                    for (s, &v) in alphas.entries(j).1.iter().enumerate() {
-                        data[s * k + j] = v;
-                    }
-                }
-                Layout::Dense(data)
-            }
-            Some(floor) => {
-                let mut counts = vec![0usize; ns + 1];
-                for j in 0..k {
-                    for &s in alphas.entries(j).0.unwrap_or(&[]) {
-                        counts[s as usize + 1] += 1;
-                    }
-                }
-                for s in 0..ns {
-                    counts[s + 1] += counts[s];
-                }
-                let offsets = counts.clone();
-                let mut fill = counts;
-                let total = offsets[ns];
-                let mut vectors = vec![0u32; total];
-                let mut excess = vec![0.0; total];
-                for j in 0..k {
-                    let (domain, vals) = alphas.entries(j);
-                    for (&s, &v) in domain.unwrap_or(&[]).iter().zip(vals) {
-                        let at = fill[s as usize];
-                        vectors[at] = j as u32;
-                        excess[at] = v - floor;
-                        fill[s as usize] += 1;
-                    }
-                }
-                Layout::Sparse {
-                    floor,
-                    offsets,
-                    vectors,
-                    excess,
+        let layout = if alphas.is_sparse() {
+            let mut counts = vec![0usize; ns + 1];
+            for j in 0..k {
+                for &s in alphas.entries(j).0.unwrap_or(&[]) {
+                    counts[s as usize + 1] += 1;
                 }
             }
+            for s in 0..ns {
+                counts[s + 1] += counts[s];
+            }
+            let offsets = counts.clone();
+            let mut fill = counts;
+            let total = offsets[ns];
+            let mut vectors = vec![0u32; total];
+            let mut values = vec![0.0; total];
+            for j in 0..k {
+                let (domain, vals) = alphas.entries(j);
+                for (&s, &v) in domain.unwrap_or(&[]).iter().zip(vals) {
+                    let at = fill[s as usize];
+                    vectors[at] = j as u32;
+                    values[at] = v;
+                    fill[s as usize] += 1;
+                }
+            }
+            Layout::Sparse {
+                floors: (0..k).map(|j| alphas.floor(j)).collect(),
+                offsets,
+                vectors,
+                values,
+            }
+        } else {
+            let mut data = vec![0.0; ns * k];
+            for j in 0..k {
+                for (s, &v) in alphas.entries(j).1.iter().enumerate() {
+                    data[s * k + j] = v;
+                }
+            }
+            Layout::Dense(data)
         };
+        let min_rewards = (0..pomdp.n_actions())
+            .map(|a| {
+                (0..ns)
+                    .map(|s| pomdp.reward(s, a))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
         Self {
             n_vectors: k,
             layout,
+            min_rewards,
         }
     }
 
     /// The index of the vector maximising `α · u` (the first on ties);
-    /// `scratch` (K long) is left holding every vector's value at u.
-    pub(crate) fn best(&self, u: &Belief, scratch: &mut [f64]) -> usize {
+    /// `scratch` is left holding every vector's value at u. A sparse
+    /// vector whose domain holds supp u gets the dense sum, bit for bit.
+    pub(crate) fn best(&self, u: &Belief, scratch: &mut Scratch) -> usize {
         let k = self.n_vectors;
+        scratch.values.clear();
+        scratch.values.resize(k, 0.0);
         match &self.layout {
             Layout::Dense(data) => {
-                scratch.fill(0.0);
                 for (s, p) in u.iter() {
                     let row = &data[s * k..(s + 1) * k];
-                    for (acc, &v) in scratch.iter_mut().zip(row) {
+                    for (acc, &v) in scratch.values.iter_mut().zip(row) {
                         *acc += p * v;
                     }
                 }
             }
             Layout::Sparse {
-                floor,
+                floors,
                 offsets,
                 vectors,
-                excess,
+                values,
             } => {
-                scratch.fill(floor * u.mass());
+                scratch.covered.clear();
+                scratch.covered.resize(k, 0.0);
                 for (s, p) in u.iter() {
                     let r = offsets[s]..offsets[s + 1];
-                    for (&j, &e) in vectors[r.clone()].iter().zip(&excess[r]) {
-                        scratch[j as usize] += p * e;
+                    for (&j, &v) in vectors[r.clone()].iter().zip(&values[r]) {
+                        scratch.values[j as usize] += p * v;
+                        scratch.covered[j as usize] += p;
+                    }
+                }
+                let mass = u.mass();
+                for ((acc, &covered), &floor) in
+                    scratch.values.iter_mut().zip(&scratch.covered).zip(floors)
+                {
+                    let outside = mass - covered;
+                    if outside > 0.0 {
+                        *acc += outside * floor;
                     }
                 }
             }
         }
-        belief_filter::mdp::argmax(scratch)
+        belief_filter::mdp::argmax(&scratch.values)
+    }
+}
+
+/// Work space of [`ByState::best`].
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Scratch {
+    /// Every vector's value at the last belief.
+    pub(crate) values: Vec<f64>,
+    covered: Vec<f64>,
+}
+
+/// A backed-up alpha vector: its domain (`None`: every state), its values
+/// there, its floor elsewhere, its action and its value at the belief.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Backup {
+    pub(crate) domain: Option<Vec<u32>>,
+    pub(crate) values: Vec<f64>,
+    pub(crate) floor: f64,
+    pub(crate) action: usize,
+    pub(crate) value: f64,
+}
+
+impl Backup {
+    /// Adds the vector to `set`.
+    pub(crate) fn push_to(&self, set: &mut AlphaVectors) {
+        match &self.domain {
+            Some(domain) => set.push_on(domain, &self.values, self.floor, self.action),
+            None => set.push(&self.values, self.action),
+        }
     }
 }
 
@@ -165,31 +214,25 @@ impl ByState {
 /// (Spaan & Vlassis 2005, eq. 9-11): for every action, each observation's
 /// successor picks its best vector g_az, and
 /// `α_a(s) = R(s,a) + γ Σ_s' T(s'|s,a) Σ_z O(z|s',a) g_az(s')`; the action
-/// whose α_a is largest at `belief` wins. Returns the vector (its domain,
-/// `None` for every state, and its values there), its action and its value
-/// at `belief`. `alphas` must not be empty.
+/// whose α_a is largest at `belief` wins. `alphas` must not be empty.
 ///
-/// Sparse vectors are computed on the domain `supp b` and its one-step
-/// successors under every action (`domain`), with the floor for g outside
-/// its own domain: every entry stays below its plan's value.
+/// Sparse vectors are computed on [`domain`]`(belief, reach)` only, with
+/// each g_az's floor outside its own domain; see [`sparse_lower_backup`].
 pub(crate) fn lower_backup(
     pomdp: &Pomdp,
     alphas: &AlphaVectors,
     by_state: &ByState,
     belief: &Belief,
-) -> (Option<Vec<u32>>, Vec<f64>, usize, f64) {
+    reach: usize,
+) -> Backup {
     if alphas.is_sparse() {
-        return sparse_lower_backup(pomdp, alphas, by_state, belief);
+        return sparse_lower_backup(pomdp, alphas, by_state, belief, reach);
     }
     let mut best: Option<(Vec<f64>, usize, f64)> = None;
     let mut h = vec![0.0; pomdp.n_states()];
-    let mut scratch = vec![0.0; alphas.len()];
+    let mut scratch = Scratch::default();
     for a in 0..pomdp.n_actions() {
-        // g_az for every z: the best vector at u_az (vector 0 where z is impossible).
-        let mut chosen = vec![0usize; pomdp.n_observations()];
-        for (z, u) in successors(pomdp, belief, a) {
-            chosen[z] = by_state.best(&u, &mut scratch);
-        }
+        let chosen = choose(pomdp, by_state, belief, a, &mut scratch);
         // h(s') = Σ_z O(z|s',a) g_az(s').
         h.fill(0.0);
         let by_z = pomdp.observation_by_z(a);
@@ -206,40 +249,86 @@ pub(crate) fn lower_backup(
             best = Some((alpha, a, value));
         }
     }
-    let (alpha, a, v) = best.expect("a validated model has at least one action");
-    (None, alpha, a, v)
+    let (values, action, value) = best.expect("a validated model has at least one action");
+    Backup {
+        domain: None,
+        values,
+        floor: f64::NEG_INFINITY,
+        action,
+        value,
+    }
+}
+
+/// g_az for every z: the best vector at u_az (vector 0 where z is impossible).
+fn choose(
+    pomdp: &Pomdp,
+    by_state: &ByState,
+    belief: &Belief,
+    action: usize,
+    scratch: &mut Scratch,
+) -> Vec<usize> {
+    let mut chosen = vec![0usize; pomdp.n_observations()];
+    for (z, u) in successors(pomdp, belief, action) {
+        chosen[z] = by_state.best(&u, scratch);
+    }
+    chosen
 }
 
 /// The domain of a sparse backup at `belief`: its support and the states
-/// one step away under any action, increasing.
-pub(crate) fn domain(pomdp: &Pomdp, belief: &Belief) -> Vec<u32> {
+/// within `reach` steps of it under any action, increasing.
+pub(crate) fn domain(pomdp: &Pomdp, belief: &Belief, reach: usize) -> Vec<u32> {
     let mut out: Vec<u32> = belief.support().to_vec();
-    for a in 0..pomdp.n_actions() {
-        let t = pomdp.transition(a);
-        for (s, _) in belief.iter() {
-            out.extend_from_slice(t.row(s).0);
+    let mut frontier = out.clone();
+    let mut member = std::collections::HashSet::<u32>::new();
+    member.extend(out.iter().copied());
+    for _ in 0..reach {
+        let mut next = Vec::new();
+        for a in 0..pomdp.n_actions() {
+            let t = pomdp.transition(a);
+            for &s in &frontier {
+                for &s2 in t.row(s as usize).0 {
+                    if member.insert(s2) {
+                        next.push(s2);
+                    }
+                }
+            }
         }
+        if next.is_empty() {
+            break;
+        }
+        out.extend_from_slice(&next);
+        frontier = next;
     }
     out.sort_unstable();
-    out.dedup();
     out
 }
 
-fn sparse_lower_backup(
+/// The sparse backup. α_a is computed on the domain D only, from h on the
+/// successors of D, where g_az is read on its domain and as its floor
+/// `f_g` elsewhere; outside D the new vector takes the floor
+/// `f = min_s R(s,a) + γ min(0, min_z f_{g_az})`. Every entry of g is at
+/// least f_g and at most the value of g's plan, so every α_a(s) on D is at
+/// least f and at most the value of the plan "a, then g_az's plan after z";
+/// so is f at every other state (an episode end only drops the future
+/// term, which `min(0, ·)` covers). Induction from the blind policies
+/// (every state stored, floor their least entry) makes every sparse vector
+/// a lower bound of its plan's value, with γ < 1 and γ = 1 alike.
+///
+/// When D holds every state the arithmetic is the dense backup's, in the
+/// same order, so the results are equal.
+pub(crate) fn sparse_lower_backup(
     pomdp: &Pomdp,
     alphas: &AlphaVectors,
     by_state: &ByState,
     belief: &Belief,
-) -> (Option<Vec<u32>>, Vec<f64>, usize, f64) {
+    reach: usize,
+) -> Backup {
     let gamma = pomdp.discount();
-    let domain = domain(pomdp, belief);
-    let mut scratch = vec![0.0; alphas.len()];
-    let mut best: Option<(Vec<f64>, usize, f64)> = None;
+    let domain = domain(pomdp, belief, reach);
+    let mut scratch = Scratch::default();
+    let mut best: Option<(Vec<f64>, f64, usize, f64)> = None;
     for a in 0..pomdp.n_actions() {
-        let mut chosen = vec![0usize; pomdp.n_observations()];
-        for (z, u) in successors(pomdp, belief, a) {
-            chosen[z] = by_state.best(&u, &mut scratch);
-        }
+        let chosen = choose(pomdp, by_state, belief, a, &mut scratch);
         // h on the successors of the domain, then α_a on the domain.
         let t = pomdp.transition(a);
         let mut next: Vec<u32> = domain
@@ -253,10 +342,11 @@ fn sparse_lower_backup(
             .iter()
             .map(|&s2| {
                 let (zs, likelihoods) = observe.row(s2 as usize);
-                zs.iter()
-                    .zip(likelihoods)
-                    .map(|(&z, &o)| o * alphas.get(chosen[z as usize], s2 as usize))
-                    .sum()
+                let mut total = 0.0;
+                for (&z, &o) in zs.iter().zip(likelihoods) {
+                    total += o * alphas.get(chosen[z as usize], s2 as usize);
+                }
+                total
             })
             .collect();
         let alpha: Vec<f64> = domain
@@ -278,20 +368,35 @@ fn sparse_lower_backup(
                 pomdp.reward(s, a) + gamma * future
             })
             .collect();
-        // The value at b over its support (which the domain holds).
+        let r_min = by_state.min_rewards[a];
+        let g_floor = chosen
+            .iter()
+            .map(|&k| alphas.floor(k))
+            .fold(0.0_f64, f64::min);
+        let floor = r_min + gamma * g_floor;
+        // The value at b over its support (which the domain holds), in the
+        // support's order as the dense `Belief::dot`.
         let value: f64 = belief
             .iter()
             .map(|(s, p)| {
-                let i = domain.binary_search(&(s as u32)).expect("the support is in the domain");
-                p * alpha[i]
+                let i = domain
+                    .binary_search(&(s as u32))
+                    .expect("the support is in the domain");
+                alpha[i] * p
             })
             .sum();
-        if best.as_ref().is_none_or(|(_, _, v)| value > *v) {
-            best = Some((alpha, a, value));
+        if best.as_ref().is_none_or(|(_, _, _, v)| value > *v) {
+            best = Some((alpha, floor, a, value));
         }
     }
-    let (alpha, a, v) = best.expect("a validated model has at least one action");
-    (Some(domain), alpha, a, v)
+    let (values, floor, action, value) = best.expect("a validated model has at least one action");
+    Backup {
+        domain: Some(domain),
+        values,
+        floor,
+        action,
+        value,
+    }
 }
 
 /// The upper bound's backup at `belief`:
@@ -321,9 +426,8 @@ pub(crate) fn lower_lookahead(
     pomdp: &Pomdp,
     by_state: &ByState,
     belief: &Belief,
-    scratch: &mut Vec<f64>,
+    scratch: &mut Scratch,
 ) -> (f64, usize) {
-    scratch.resize(by_state.n_vectors, 0.0);
     let gamma = pomdp.discount();
     let mut best = (f64::NEG_INFINITY, 0);
     for a in 0..pomdp.n_actions() {
@@ -331,7 +435,7 @@ pub(crate) fn lower_lookahead(
             .iter()
             .map(|(_, u)| {
                 let k = by_state.best(u, scratch);
-                scratch[k]
+                scratch.values[k]
             })
             .sum();
         let value = expected_reward(pomdp, belief, a) + gamma * future;

@@ -32,7 +32,7 @@ pub use episode::ends_episode;
 pub use error::PbviError;
 pub use export::{EPISODE_END, absorbing_form};
 pub use perseus::{
-    AlphaStorage, IterationRecord, LookaheadPolicy, PerseusInfo, PerseusParams, PerseusSolution, StopReason,
-    SPARSE_ABOVE, TrialRule, planned_bytes, solve, solve_with_progress,
+    AlphaStorage, IterationRecord, LookaheadPolicy, PerseusInfo, PerseusParams, PerseusSolution,
+    SPARSE_ABOVE, StopReason, TrialRule, planned_bytes, solve, solve_with_progress,
 };
 pub use sawtooth::SawtoothBound;

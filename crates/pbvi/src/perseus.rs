@@ -28,7 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::alpha::{AlphaPolicy, AlphaVectors, Belief};
-use crate::backup::{ByState, lower_backup, lower_lookahead, successors, upper_backup};
+use crate::backup::{ByState, Scratch, lower_backup, lower_lookahead, successors, upper_backup};
 use crate::beliefs::{BeliefPoints, collect};
 use crate::bounds::fast_informed_q;
 use crate::episode::bellman_step;
@@ -84,8 +84,20 @@ pub struct PerseusParams {
     /// a hundred steps needs a hundred iterations; a trial's reverse pass
     /// carries values back along its whole path at once.
     pub trial_lower_backups: bool,
+    /// A trial also ends at a node whose weighted gap γ^t P(z₁..z_t) gap(b_t)
+    /// is below this fraction of gap(b₀) (default 0: HSVI's rule alone).
+    /// With γ = 1 HSVI's depth rule `gap(b_t) ≤ ε γ^{−t}` does not tighten
+    /// with depth, so without this every trial runs to `max_depth`
+    /// (docs/wean.md, "Why Perseus did not converge").
+    pub trial_cutoff: f64,
     /// How the alpha vectors are stored (default [`AlphaStorage::Auto`]).
     pub alpha_storage: AlphaStorage,
+    /// Steps of the sparse vectors' domain (default 1): a backup at b is
+    /// computed on supp b and the states within this many steps of it under
+    /// any action. Ignored by dense vectors. A reach at least the model's
+    /// diameter stores every reachable state, and then the results are the
+    /// dense ones (tested to equality).
+    pub sparse_reach: usize,
     /// Memory budget of the alpha vectors in bytes (default none). Checked
     /// before anything is allocated for them (the planned size for the
     /// belief set collected, [`PbviError::MemoryBudget`] if over) and after
@@ -98,20 +110,22 @@ pub struct PerseusParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[non_exhaustive]
 pub enum AlphaStorage {
-    /// Sparse when γ < 1 and either |S| > [`SPARSE_ABOVE`] or the dense
-    /// plan exceeds `max_memory`; dense otherwise.
+    /// Sparse when |S| > [`SPARSE_ABOVE`] or when the dense plan exceeds
+    /// `max_memory`; dense otherwise.
     #[default]
     Auto,
     /// |S| values per vector.
     Dense,
-    /// Values on the states within one step of the backed-up belief's
-    /// support, and the floor `R_min / (1 − γ)` elsewhere (γ < 1 only: with
-    /// γ = 1 no plan's value has a floor).
+    /// Values on the states within `sparse_reach` steps of the backed-up
+    /// belief's support, and elsewhere a floor proven below the plan's value
+    /// (`backup::sparse_lower_backup`), with γ < 1 and with γ = 1.
     Sparse,
 }
 
 /// Above this many states [`AlphaStorage::Auto`] stores vectors sparsely
-/// (a dense vector is then 160 KB or more).
+/// (a dense vector is then 160 KB or more; a backup's sparse domain is
+/// usually a small part of the states on models this large, as on the
+/// people problem's 678,780 product states).
 pub const SPARSE_ABOVE: usize = 20_000;
 
 /// How an upper-bound trial chooses the observation to follow.
@@ -147,7 +161,9 @@ impl Default for PerseusParams {
             expand_steps: 1000,
             expand_epsilon: 0.1,
             trial_lower_backups: false,
+            trial_cutoff: 0.0,
             alpha_storage: AlphaStorage::Auto,
+            sparse_reach: 1,
             max_memory: None,
         }
     }
@@ -301,8 +317,8 @@ impl PerseusSolution {
     pub fn lookahead_policy<'a>(&self, pomdp: &'a Pomdp) -> LookaheadPolicy<'a> {
         LookaheadPolicy {
             pomdp,
-            by_state: std::sync::Arc::new(ByState::new(&self.lower)),
-            scratch: Vec::new(),
+            by_state: std::sync::Arc::new(ByState::new(pomdp, &self.lower)),
+            scratch: Scratch::default(),
         }
     }
 }
@@ -313,7 +329,7 @@ impl PerseusSolution {
 pub struct LookaheadPolicy<'a> {
     pomdp: &'a Pomdp,
     by_state: std::sync::Arc<ByState>,
-    scratch: Vec<f64>,
+    scratch: Scratch,
 }
 
 impl Controller<()> for LookaheadPolicy<'_> {
@@ -373,7 +389,7 @@ pub fn solve_with_progress(
     let sparse = plan_storage(pomdp, &params, &beliefs)?;
     let blind = blind_lower_bound(pomdp, &params.bounds)?;
     let lower = if sparse {
-        let mut lower = AlphaVectors::new_sparse(pomdp.n_states(), floor(pomdp));
+        let mut lower = AlphaVectors::new_sparse(pomdp.n_states());
         for k in 0..blind.len() {
             lower.push(&blind.vector(k), blind.action(k));
         }
@@ -496,11 +512,15 @@ impl State<'_> {
         let epsilon = params.target_gap.unwrap_or(0.0).max(gap0 * TRIAL_FRACTION);
         let mut path = vec![0usize];
         let mut threshold = epsilon;
+        // γ^t times the probability of the path's observations so far: the
+        // weight of the node's gap in gap(b₀).
+        let mut weight = 1.0;
         for _ in 0..params.max_depth {
             let i = *path.last().expect("the path starts at b0");
             let action = self.upper_update(i);
             let b = self.upper_points.get(i).clone();
-            if self.upper.value(&b) - self.lower_value(&b) <= threshold {
+            let gap = self.upper.value(&b) - self.lower_value(&b);
+            if gap <= threshold || weight * gap < params.trial_cutoff * gap0 {
                 break;
             }
             // The trial follows the successor of largest weighted excess gap
@@ -521,9 +541,10 @@ impl State<'_> {
                 })
                 .filter(|(excess, _)| *excess > 0.0)
                 .collect();
-            let Some(u) = pick_successor(candidates, params.trial_rule, rng) else {
+            let Some((mass, u)) = pick_successor(candidates, params.trial_rule, rng) else {
                 break;
             };
+            weight *= gamma * mass;
             let j = self.add_upper_point(u);
             self.beliefs.insert(self.upper_points.get(j).clone());
             path.push(j);
@@ -533,20 +554,19 @@ impl State<'_> {
             self.upper_update(i);
             if params.trial_lower_backups {
                 let b = self.upper_points.get(i).clone();
-                self.lower_update(&b);
+                self.lower_update(&b, params.sparse_reach);
             }
         }
     }
 
     /// Backs the lower bound up at `belief` and keeps the new vector if it
     /// raises LB(belief) (HSVI's lower update along a trial).
-    fn lower_update(&mut self, belief: &Belief) {
-        let by_state = ByState::new(&self.lower);
-        let (domain, alpha, action, value) =
-            lower_backup(self.pomdp, &self.lower, &by_state, belief);
+    fn lower_update(&mut self, belief: &Belief, reach: usize) {
+        let by_state = ByState::new(self.pomdp, &self.lower);
+        let backup = lower_backup(self.pomdp, &self.lower, &by_state, belief, reach);
         self.lower_backups += 1;
-        if value > self.lower_value(belief) {
-            push_backup(&mut self.lower, domain.as_deref(), &alpha, action);
+        if backup.value > self.lower_value(belief) {
+            backup.push_to(&mut self.lower);
         }
     }
 
@@ -574,7 +594,7 @@ impl State<'_> {
             .par_iter()
             .map(|b| lower.best(b).expect("the lower bound is never empty"))
             .collect();
-        let by_state = ByState::new(lower);
+        let by_state = ByState::new(self.pomdp, lower);
         let mut next = lower.empty_like();
         let mut kept_old = vec![false; lower.len()];
         let mut values = vec![f64::NEG_INFINITY; points.len()];
@@ -591,15 +611,23 @@ impl State<'_> {
                 let k = rng.random_range(0..pending.len());
                 picked.push(pending.swap_remove(k));
             }
-            let backed: Vec<(Option<Vec<u32>>, Vec<f64>, usize, f64)> = picked
+            let backed: Vec<_> = picked
                 .par_iter()
-                .map(|&i| lower_backup(self.pomdp, lower, &by_state, &points[i]))
+                .map(|&i| {
+                    lower_backup(
+                        self.pomdp,
+                        lower,
+                        &by_state,
+                        &points[i],
+                        params.sparse_reach,
+                    )
+                })
                 .collect();
             self.lower_backups += picked.len();
             let added_from = next.len();
-            for (&i, (domain, alpha, action, value)) in picked.iter().zip(backed) {
-                if value >= old[i].1 {
-                    push_backup(&mut next, domain.as_deref(), &alpha, action);
+            for (&i, backup) in picked.iter().zip(backed) {
+                if backup.value >= old[i].1 {
+                    backup.push_to(&mut next);
                 } else if !kept_old[old[i].0] {
                     kept_old[old[i].0] = true;
                     next.push_from(lower, old[i].0);
@@ -622,22 +650,6 @@ impl State<'_> {
     }
 }
 
-/// Adds a backed-up vector (on `domain`, or dense) to `set`.
-fn push_backup(set: &mut AlphaVectors, domain: Option<&[u32]>, alpha: &[f64], action: usize) {
-    match domain {
-        Some(domain) => set.push_on(domain, alpha, set.floor().unwrap_or(0.0), action),
-        None => set.push(alpha, action),
-    }
-}
-
-/// `R_min / (1 − γ)`: no plan's value falls below it (γ < 1).
-fn floor(pomdp: &Pomdp) -> f64 {
-    let r_min = (0..pomdp.n_states())
-        .flat_map(|s| (0..pomdp.n_actions()).map(move |a| pomdp.reward(s, a)))
-        .fold(f64::INFINITY, f64::min);
-    r_min / (1.0 - pomdp.discount())
-}
-
 /// Bytes the alpha vectors of one stage are planned to take: as many
 /// vectors as belief points, held three times (the old set, its by-state
 /// copy, the new set); a sparse vector holds the mean domain of the points.
@@ -657,25 +669,18 @@ fn plan_storage(
     beliefs: &BeliefPoints,
 ) -> Result<bool, PbviError> {
     let ns = pomdp.n_states();
-    let episodic = pomdp.discount() >= 1.0;
     let dense = planned_bytes(ns, beliefs.len(), None);
     let over = |bytes: usize| params.max_memory.is_some_and(|b| bytes > b);
     let sparse = match params.alpha_storage {
         AlphaStorage::Dense => false,
-        AlphaStorage::Sparse if episodic => {
-            return Err(PbviError::InvalidParameter {
-                name: "alpha_storage",
-                reason: "sparse alpha vectors need a floor R_min / (1 − γ), so γ < 1".into(),
-            });
-        }
         AlphaStorage::Sparse => true,
-        AlphaStorage::Auto => !episodic && (ns > SPARSE_ABOVE || over(dense)),
+        AlphaStorage::Auto => ns > SPARSE_ABOVE || over(dense),
     };
     let planned = if sparse {
         let total: usize = beliefs
             .as_slice()
             .iter()
-            .map(|b| crate::backup::domain(pomdp, b).len())
+            .map(|b| crate::backup::domain(pomdp, b, params.sparse_reach).len())
             .sum();
         planned_bytes(ns, beliefs.len(), Some(total as f64 / beliefs.len() as f64))
     } else {
@@ -694,12 +699,13 @@ fn plan_storage(
 }
 
 /// The next belief of a trial among `(weighted excess, successor)` pairs of
-/// positive excess, as `rule` says; the successor comes back normalised.
+/// positive excess, as `rule` says; the successor comes back normalised,
+/// after its probability p(z|b,a).
 fn pick_successor(
     candidates: Vec<(f64, Belief)>,
     rule: TrialRule,
     rng: &mut ChaCha8Rng,
-) -> Option<Belief> {
+) -> Option<(f64, Belief)> {
     if candidates.is_empty() {
         return None;
     }
@@ -727,7 +733,10 @@ fn pick_successor(
             pick
         }
     };
-    candidates.into_iter().nth(k).map(|(_, u)| u.normalised())
+    candidates
+        .into_iter()
+        .nth(k)
+        .map(|(_, u)| (u.mass(), u.normalised()))
 }
 
 /// The lower bound's policy with a uniformly random action with probability ε.

@@ -1,74 +1,137 @@
 //! Sparse alpha vectors and the memory budget.
 
 mod common;
+#[path = "common/mirror.rs"]
+mod mirror;
+#[path = "common/ring.rs"]
+mod ring;
 
-use pbvi::{AlphaStorage, PbviError, PerseusParams, StopReason, solve};
-use pomdp_model::{CsrMatrix, Pomdp, Space};
+use pbvi::{
+    AlphaStorage, PbviError, PerseusInfo, PerseusParams, PerseusSolution, StopReason, solve,
+};
+use pomdp_model::Pomdp;
 
 use common::{shared_model, tiger};
+use mirror::mirror_corridor;
+use ring::ring;
 
-/// A ring of `n` cells (γ = 0.95): "left"/"right" move one cell with
-/// probability 0.9 (else stay), "stay" stays; the agent observes whether it
-/// is at cell 0 (the only rewarded cell, +1 for staying there), every move
-/// costs 0.1; it starts uniformly over the first 16 cells.
-fn ring(n: usize) -> Pomdp {
-    let mv = |d: usize| {
-        CsrMatrix::from_triplets(
-            n,
-            n,
-            (0..n).flat_map(move |s| [(s, (s + d) % n, 0.9), (s, s, 0.1)]),
-        )
-        .unwrap()
+/// Tiger with γ = 1: opening ends the episode.
+fn episodic_tiger() -> Pomdp {
+    let text = std::fs::read_to_string(
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/tiger.pomdp"),
+    )
+    .unwrap()
+    .replace("discount: 0.95", "discount: 1.0");
+    let model = pomdp_model::format::read_pomdp_str(&text).unwrap();
+    assert_eq!(model.discount(), 1.0);
+    model
+}
+
+fn run(
+    model: &Pomdp,
+    params: &PerseusParams,
+    storage: AlphaStorage,
+) -> (PerseusSolution, PerseusInfo) {
+    let params = PerseusParams {
+        alpha_storage: storage,
+        ..params.clone()
     };
-    let stay = CsrMatrix::from_triplets(n, n, (0..n).map(|s| (s, s, 1.0))).unwrap();
-    let seen = CsrMatrix::from_triplets(n, 2, (0..n).map(|s| (s, usize::from(s == 0), 1.0))).unwrap();
-    let mut rewards = vec![0.0; n * 3];
-    for s in 0..n {
-        rewards[s * 3] = -0.1;
-        rewards[s * 3 + 1] = -0.1;
-        rewards[s * 3 + 2] = if s == 0 { 1.0 } else { 0.0 };
-    }
-    let mut b0 = vec![0.0; n];
-    b0[..16].iter_mut().for_each(|p| *p = 1.0 / 16.0);
-    Pomdp::builder(Space::numbered(n), Space::numbered(3), Space::numbered(2))
-        .discount(0.95)
-        .transition(0, mv(n - 1))
-        .transition(1, mv(1))
-        .transition(2, stay)
-        .observation(0, seen.clone())
-        .observation(1, seen.clone())
-        .observation(2, seen)
-        .rewards(rewards)
-        .initial_belief(b0)
-        .build()
-        .unwrap()
+    solve(model, &params).unwrap()
+}
+
+/// Every record but the wall-clock time.
+fn strip(info: &PerseusInfo) -> Vec<(usize, usize, usize, usize, usize, f64, f64)> {
+    info.history
+        .iter()
+        .map(|r| {
+            (
+                r.lower_backups,
+                r.upper_backups,
+                r.n_alpha,
+                r.n_beliefs,
+                r.n_upper_points,
+                r.lower,
+                r.upper,
+            )
+        })
+        .collect()
 }
 
 #[test]
-fn sparse_vectors_stay_below_the_upper_bound_and_near_the_dense_lower_bound() {
-    let model = shared_model("4x3.95.POMDP").unwrap_or_else(tiger);
-    let run = |storage| {
+fn sparse_vectors_over_every_reachable_state_give_the_dense_results_exactly() {
+    // A reach of |S| steps puts every state reachable from a belief in its
+    // backup's domain; on these models that is every state, so the sparse
+    // arithmetic is the dense one, in the same order.
+    let mut models = vec![("tiger", tiger()), ("tiger, γ = 1", episodic_tiger())];
+    if let Some(m) = shared_model("4x3.95.POMDP") {
+        models.push(("4x3", m));
+    }
+    models.push(("ring 40", ring(40)));
+    for (name, model) in models {
         let params = PerseusParams {
-            max_iterations: 60,
-            alpha_storage: storage,
+            max_iterations: 30,
+            belief_steps: 300,
+            sparse_reach: model.n_states(),
             ..Default::default()
         };
-        solve(&model, &params).unwrap()
+        let (dense, di) = run(&model, &params, AlphaStorage::Dense);
+        let (sparse, si) = run(&model, &params, AlphaStorage::Sparse);
+        assert!(
+            !dense.lower.is_sparse() && sparse.lower.is_sparse(),
+            "{name}"
+        );
+        assert_eq!(strip(&di), strip(&si), "{name}: histories differ");
+        assert_eq!(dense.lower.len(), sparse.lower.len(), "{name}");
+        for k in 0..dense.lower.len() {
+            assert_eq!(dense.lower.action(k), sparse.lower.action(k), "{name}");
+            assert_eq!(
+                dense.lower.vector(k),
+                sparse.lower.vector(k),
+                "{name}: vector {k}"
+            );
+        }
+        assert_eq!(dense.upper, sparse.upper, "{name}");
+        eprintln!(
+            "{name}: {} iterations, LB {} UB {}",
+            di.last().iteration,
+            di.last().lower,
+            di.last().upper
+        );
+    }
+}
+
+#[test]
+fn sparse_vectors_with_a_short_reach_stay_valid_lower_bounds() {
+    // With a reach of 1 the vectors hold their floors outside a small
+    // domain: still lower bounds, below every upper bound (at every corner
+    // too, where a state outside a domain is valued at the floor) and not
+    // far from the dense lower bound.
+    let model = ring(200);
+    let params = PerseusParams {
+        max_iterations: 60,
+        belief_steps: 500,
+        ..Default::default()
     };
-    let (dense, di) = run(AlphaStorage::Dense);
-    let (sparse, si) = run(AlphaStorage::Sparse);
-    assert!(!dense.lower.is_sparse() && sparse.lower.is_sparse());
+    let (dense, di) = run(&model, &params, AlphaStorage::Dense);
+    let (sparse, si) = run(&model, &params, AlphaStorage::Sparse);
     let (d, s) = (di.last(), si.last());
     eprintln!("dense {d:?}\nsparse {s:?}");
-    assert!(s.lower <= s.upper && d.lower <= d.upper);
-    // Both lower bounds lie below both upper bounds.
     assert!(s.lower <= d.upper + 1e-9 && d.lower <= s.upper + 1e-9);
     assert!(
-        (s.lower - d.lower).abs() <= 0.01 * d.lower.abs().max(1.0),
+        (s.lower - d.lower).abs() <= 0.05 * d.lower.abs().max(1.0),
         "sparse {} dense {}",
         s.lower,
         d.lower
     );
+    for state in 0..model.n_states() {
+        let mut e = vec![0.0; model.n_states()];
+        e[state] = 1.0;
+        assert!(
+            sparse.lower_bound(&e) <= dense.upper_bound(&e) + 1e-9,
+            "state {state}"
+        );
+    }
+    assert!(sparse.lower.stored_entries() < sparse.lower.len() * model.n_states());
 }
 
 #[test]
@@ -96,6 +159,31 @@ fn a_large_model_gets_sparse_vectors_far_smaller_than_dense_ones() {
 }
 
 #[test]
+fn sparse_results_are_bit_identical_with_one_and_two_threads() {
+    let model = ring(3_000);
+    let params = PerseusParams {
+        max_iterations: 15,
+        belief_steps: 400,
+        batch: 4,
+        alpha_storage: AlphaStorage::Sparse,
+        trial_lower_backups: true,
+        ..Default::default()
+    };
+    let go = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| solve(&model, &params).unwrap())
+    };
+    let (s1, i1) = go(1);
+    let (s2, i2) = go(2);
+    assert!(s1.lower.is_sparse());
+    assert_eq!(s1, s2);
+    assert_eq!(strip(&i1), strip(&i2));
+}
+
+#[test]
 fn the_memory_budget_is_checked_before_allocating_and_during_the_run() {
     let model = ring(2_000);
     let planned = PerseusParams {
@@ -111,6 +199,17 @@ fn the_memory_budget_is_checked_before_allocating_and_during_the_run() {
         }) => {
             assert!(planned > budget && !sparse);
             assert_eq!(budget, 1_000_000);
+            // The message names both sizes.
+            let text = PbviError::MemoryBudget {
+                planned,
+                budget,
+                sparse,
+            }
+            .to_string();
+            assert!(
+                text.contains(&planned.to_string()) && text.contains("1000000"),
+                "{text}"
+            );
         }
         other => panic!("expected MemoryBudget, got {:?}", other.map(|_| ())),
     }
@@ -123,7 +222,12 @@ fn the_memory_budget_is_checked_before_allocating_and_during_the_run() {
     };
     let (solution, info) = solve(&model, &auto).unwrap();
     assert!(solution.lower.is_sparse());
-    eprintln!("{:?} {:?} {} bytes", info.stop, info.last(), solution.lower.bytes());
+    eprintln!(
+        "{:?} {:?} {} bytes",
+        info.stop,
+        info.last(),
+        solution.lower.bytes()
+    );
     if info.stop == StopReason::MemoryLimit {
         assert!(3 * solution.lower.bytes() > 4_000_000);
     } else {
@@ -132,27 +236,26 @@ fn the_memory_budget_is_checked_before_allocating_and_during_the_run() {
 }
 
 #[test]
-fn sparse_vectors_are_refused_with_discount_1() {
-    let text = std::fs::read_to_string(
-        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/tiger.pomdp"),
-    )
-    .unwrap()
-    .replace("discount: 0.95", "discount: 1.0");
-    let model = pomdp_model::format::read_pomdp_str(&text).unwrap();
-    assert_eq!(model.discount(), 1.0);
-    let err = solve(
-        &model,
-        &PerseusParams {
-            alpha_storage: AlphaStorage::Sparse,
-            ..Default::default()
-        },
-    )
-    .unwrap_err();
-    assert!(matches!(
-        err,
-        PbviError::InvalidParameter {
-            name: "alpha_storage",
-            ..
-        }
-    ));
+fn sparse_vectors_with_discount_1_stay_below_the_upper_bound() {
+    // γ = 1 (no R_min / (1 − γ)): the floors are carried per vector.
+    let model = mirror_corridor();
+    let params = PerseusParams {
+        max_iterations: 20,
+        trial_cutoff: 1e-3,
+        ..Default::default()
+    };
+    let (dense, di) = run(&model, &params, AlphaStorage::Dense);
+    let (sparse, si) = run(&model, &params, AlphaStorage::Sparse);
+    let (d, s) = (di.last(), si.last());
+    eprintln!("dense {d:?}\nsparse {s:?}");
+    assert!(sparse.lower.is_sparse());
+    assert!(s.lower <= d.upper + 1e-9 && s.lower > di.history[0].lower);
+    for state in 0..model.n_states() {
+        let mut e = vec![0.0; model.n_states()];
+        e[state] = 1.0;
+        assert!(
+            sparse.lower_bound(&e) <= dense.upper_bound(&e) + 1e-9,
+            "state {state}"
+        );
+    }
 }

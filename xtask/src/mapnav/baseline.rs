@@ -5,12 +5,14 @@
 //! (`pbvi::ends_episode`), exactly as a trial ends at `at_goal`, so its
 //! bounds at b₀ and the achieved mean reward measure the same thing.
 //!
-//! Perseus runs with three options of `pbvi` that the corridor needs
-//! (docs/wean.md, "Why Perseus did not converge"): each upper-bound trial
-//! also backs the lower bound up along its path (`trial_lower_backups`), a
-//! trial draws its observations (`TrialRule::Sampled`), and every 5
-//! iterations the beliefs of the lower bound's ε-greedy policy join the set
-//! (`expand_every`, `belief_steps` steps). The trials act by the one-step
+//! Perseus runs with four options of `pbvi` that the corridor needs
+//! (docs/wean.md, "Why Perseus did not converge"): a trial ends where its
+//! node's weighted gap is below 0.1% of gap(b₀) (`trial_cutoff`), each
+//! upper-bound trial also backs the lower bound up along its path
+//! (`trial_lower_backups`), a trial draws its observations
+//! (`TrialRule::Sampled`), and every 5 iterations the beliefs of the lower
+//! bound's ε-greedy policy join the set (`expand_every`, `belief_steps`
+//! steps). The trials act by the one-step
 //! lookahead on the lower bound (`PerseusSolution::lookahead_policy`): the
 //! greedy argmax-α policy can put off `at_goal` for ever at γ = 1.
 
@@ -25,6 +27,11 @@ use scenarios::navigation::{Baseline, NavEvaluation, TrialParams, run_trials};
 /// Iterations between two expansions of the belief set by the lower
 /// bound's policy.
 pub const EXPAND_EVERY: usize = 5;
+
+/// `PerseusParams::trial_cutoff`: a trial ends where its node's weighted
+/// gap falls below this fraction of gap(b₀) (with γ = 1 HSVI's depth rule
+/// alone runs every trial to `max_depth`).
+pub const TRIAL_CUTOFF: f64 = 1e-3;
 
 /// Solves `nav` with Perseus within the budget of `settings` (belief set:
 /// b₀, `belief_steps` random steps from stream `seed`, and `training` when
@@ -56,6 +63,7 @@ pub fn perseus<P: NavProblem + ?Sized>(
         trial_lower_backups: true,
         expand_every: EXPAND_EVERY,
         expand_steps: settings.belief_steps,
+        trial_cutoff: TRIAL_CUTOFF,
         ..Default::default()
     };
     let (solution, info) = pbvi::solve(nav.pomdp(), &params)?;

@@ -90,7 +90,8 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
         "\nPoint-based baseline (Perseus, issue 15) on the same model and trials: {}; \
          budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}, grown every {} \
          iterations by {} steps of the lower bound's ε-greedy policy (ε = {}); each upper-bound \
-         trial draws its observations and backs both bounds up along its path; the trials act by \
+         trial draws its observations, ends where its weighted gap is below {} of gap(b₀), and \
+         backs both bounds up along its path; the trials act by \
          the one-step lookahead on the lower bound (docs/wean.md says why). With γ = 1 \
          `at_goal` ends the episode for Perseus as it ends a trial, so its bounds and the \
          achieved rewards measure the same return; with γ < 1 (this run: γ = {}) the bounds \
@@ -109,6 +110,7 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
         super::baseline::EXPAND_EVERY,
         s.belief_steps,
         pbvi::PerseusParams::default().expand_epsilon,
+        super::baseline::TRIAL_CUTOFF,
         m.model.pomdp().discount(),
     );
     if let (Some(e), Some(lb), Some(ub)) = (m.find("epca"), b.planned_value, b.upper_bound) {
