@@ -1,6 +1,8 @@
 //! Measures Perseus with dense and with sparse alpha vectors on the same
-//! model: seconds, backups per second, bytes of the lower bound, LB(b₀) and
-//! UB(b₀).
+//! model: seconds in all and in the iterations (after the fast informed
+//! bound, the blind policies and the belief set), lower- and upper-bound
+//! backups and their rate over the iterations' time, bytes of the lower
+//! bound, LB(b₀) and UB(b₀).
 //!
 //! `storage N [iterations] [belief_steps]` runs the ring of N cells
 //! (`tests/common/ring.rs`); `storage FILE.pomdp [iterations]
@@ -33,8 +35,8 @@ fn main() {
         model.n_observations()
     );
     println!(
-        "{:>7} {:>9} {:>9} {:>12} {:>12} {:>6} {:>14} {:>12} {:>12}",
-        "storage", "seconds", "backups", "lower/s", "all/s", "#α", "bytes", "LB(b0)", "UB(b0)"
+        "{:>7} {:>9} {:>9} {:>9} {:>12} {:>6} {:>14} {:>12} {:>12}",
+        "storage", "seconds", "iterated", "backups", "backups/s", "#α", "bytes", "LB(b0)", "UB(b0)"
     );
     for (name, storage) in [
         ("dense", AlphaStorage::Dense),
@@ -57,9 +59,8 @@ fn main() {
         // before iteration 0.
         let backup_seconds = seconds - info.history[0].seconds;
         println!(
-            "{name:>7} {seconds:>9.2} {:>9} {:>12.1} {:>12.1} {:>6} {:>14} {:>12.5} {:>12.5}",
+            "{name:>7} {seconds:>9.2} {backup_seconds:>9.2} {:>9} {:>12.1} {:>6} {:>14} {:>12.5} {:>12.5}",
             last.lower_backups + last.upper_backups,
-            last.lower_backups as f64 / backup_seconds,
             (last.lower_backups + last.upper_backups) as f64 / backup_seconds,
             last.n_alpha,
             solution.lower.bytes(),
