@@ -7,8 +7,11 @@
 //! after the fast informed bound, the blind policies and the belief set)
 //! until the time budget.
 //!
-//! `people_flat MAP [seconds] [belief_steps] [--quick]` (the settings of
-//! `fixtures/people.toml`, or its `[quick]` ones).
+//! `people_flat MAP [seconds] [belief_steps] [--quick] [--absorbing G]`
+//! (the settings of `fixtures/people.toml`, or its `[quick]` ones;
+//! `--absorbing G` solves `pbvi::absorbing_form` with discount G < 1
+//! instead of the γ = 1 model, whose initial lower bound, the blind
+//! policies, converges very slowly: docs/people.md).
 
 use std::time::{Duration, Instant};
 
@@ -82,6 +85,10 @@ fn main() {
     let seconds: f64 = args.get(1).map_or(300.0, |s| s.parse().unwrap());
     let belief_steps: usize = args.get(2).map_or(200, |s| s.parse().unwrap());
     let quick = args.iter().any(|a| a == "--quick");
+    let absorbing: Option<f64> = args
+        .iter()
+        .position(|a| a == "--absorbing")
+        .map(|i| args[i + 1].parse().unwrap());
     let text = std::fs::read_to_string(
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/people.toml"),
     )
@@ -92,13 +99,18 @@ fn main() {
     let occupancy = scenarios::maps::read_map(map).unwrap();
     let model = PeopleFinding::new(&occupancy, settings.problem.clone()).unwrap();
     let pomdp = flat(&model);
+    let pomdp = match absorbing {
+        Some(g) => pbvi::absorbing_form(&pomdp, g).unwrap(),
+        None => pomdp,
+    };
     let nnz: usize = (0..4).map(|a| pomdp.transition_nnz(a)).sum();
     println!(
-        "{} poses x {} = {} states, {} transition entries; built in {:.1} s",
+        "{} poses x {} (+ episode end if absorbing) = {} states, {} transition entries, discount {}; built in {:.1} s",
         model.layout().nodes().len(),
         model.n_cells() + 1,
         pomdp.n_states(),
         nnz,
+        pomdp.discount(),
         start.elapsed().as_secs_f64()
     );
     let params = PerseusParams {
