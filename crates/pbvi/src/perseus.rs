@@ -190,6 +190,12 @@ impl PerseusParams {
                 format!("must be a finite number >= 0 (got {g})"),
             );
         }
+        if !(self.trial_cutoff.is_finite() && self.trial_cutoff >= 0.0) {
+            return bad(
+                "trial_cutoff",
+                format!("must be a finite number >= 0 (got {})", self.trial_cutoff),
+            );
+        }
         if !(0.0..=1.0).contains(&self.expand_epsilon) {
             return bad(
                 "expand_epsilon",

@@ -6,7 +6,7 @@
 #[path = "common/mirror.rs"]
 mod mirror;
 
-use pbvi::{BoundsParams, PerseusParams, TrialRule, solve, upper_bounds};
+use pbvi::{BoundsParams, PbviError, PerseusParams, TrialRule, solve, upper_bounds};
 
 use mirror::mirror_corridor;
 
@@ -68,4 +68,18 @@ fn sampled_trials_keep_moving_the_upper_bound_where_the_largest_gap_rule_stalls(
     assert!(l.lower <= l.upper && s.lower <= s.upper);
     assert!(s.upper < l.upper - 0.5, "largest {l:?} sampled {s:?}");
     assert!(s.lower > 10.0 && s.gap() < 40.0, "{s:?}");
+}
+
+#[test]
+fn a_bad_trial_cutoff_is_named() {
+    for cutoff in [-1.0, f64::NAN, f64::INFINITY] {
+        let params = PerseusParams {
+            trial_cutoff: cutoff,
+            ..Default::default()
+        };
+        match solve(&mirror_corridor(), &params) {
+            Err(PbviError::InvalidParameter { name, .. }) => assert_eq!(name, "trial_cutoff"),
+            other => panic!("expected InvalidParameter, got {:?}", other.map(|_| ())),
+        }
+    }
 }
