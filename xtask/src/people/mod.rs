@@ -10,14 +10,14 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use belief_filter::{BeliefSet, Controller, GenerativeModel, filter};
-use belief_mdp::support::compress_beliefs;
-use belief_mdp::{EvaluationParams, VisibleBeliefMdp, trial_rng};
+use belief_mdp::{EvaluationParams, trial_rng};
 use epca::{Compressor, ErrorRow, FittedModel};
 use scenarios::maps::OccupancyMap;
 use scenarios::people::{
-    Closest, Densest, MostLikely, PeopleExperiment, PeopleFinding, TimeToFind,
-    collect_people_beliefs, compressed_time_to_find, fully_observed_time, people_belief_mdp,
-    plan_people, refine_people, support_from_points, time_to_find,
+    Closest, Densest, ExactLookahead, ExactSupport, MostLikely, PeopleExperiment, PeopleFinding,
+    SuccessorStats, TimeToFind, collect_people_beliefs, exact_seen_support, exact_time_to_find,
+    fully_observed_time, people_belief_mdp, plan_exact, refine_exact, search_beliefs,
+    successor_stats, time_to_find,
 };
 use scenarios::toy::{error_row, fit_epca, fit_pca};
 use serde::{Deserialize, Serialize};
@@ -78,8 +78,8 @@ pub struct Measured {
     pub fit_times: Vec<FitTime>,
     /// Figures 20 and 21: the MDP heuristic's and the E-PCA controller's trajectory.
     pub trajectories: (Vec<Frame>, Vec<Frame>),
-    /// Support points and plan build seconds per compressed controller.
-    pub plans: Vec<(String, usize, f64)>,
+    /// Support points, plan build seconds and where T̃*'s successors land, per compressed controller.
+    pub plans: Vec<(String, usize, f64, SuccessorStats)>,
     /// Refined E-PCA's rounds: points before, judged pairs, largest
     /// disagreement, points added, V(b̃₀) after.
     pub refine_rounds: Vec<(usize, usize, f64, usize, f64)>,
@@ -91,19 +91,24 @@ pub struct Measured {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct SavedRefined {
     values: Vec<f64>,
-    points: Vec<Vec<f64>>,
+    /// The points refinement added: (pose, b̃, exact belief).
+    added: Vec<(usize, Vec<f64>, Option<Vec<f64>>)>,
     /// Per round: points before, judged pairs, largest disagreement, added, V(b̃₀).
     rounds: Vec<(usize, usize, f64, usize, f64)>,
     build_seconds: f64,
+    stats: SuccessorStats,
 }
 
-/// Plan values and build statistics of a compressed controller.
+/// Plan values, support (encoded points `[pose, b̃…]`) and build time of a
+/// compressed controller.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct SavedPlan {
     values: Vec<f64>,
-    points: usize,
     build_seconds: f64,
+    stats: SuccessorStats,
 }
+
+
 
 /// Runs (or resumes) every stage and writes every output into `opts.out`.
 pub fn reproduce(opts: &Options) -> Result<()> {
@@ -267,22 +272,33 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     bar.finish_and_clear();
     timings.push(("heuristics".into(), t.elapsed().as_secs_f64(), all_resumed));
 
+    // The compressed controllers' support: search paths' beliefs at their poses.
+    let t = Instant::now();
+    let search_seed = opts.seed.wrapping_add(4);
+    let seen_fp = stages.fingerprint(
+        "search",
+        &(map_choice.hash, &settings.problem, &p.search, p.closest_min_ratio, search_seed),
+    )?;
+    let seen = search_beliefs(&model, &p.search, p.closest_min_ratio, search_seed)?;
+    timings.push(("search beliefs".into(), t.elapsed().as_secs_f64(), false));
+    eprintln!("people: {} search beliefs", seen.len());
+
     let mut plans = Vec::new();
     let mut epca_trajectory = Vec::new();
     let traj_trial = 0;
     macro_rules! compressed {
-        ($name:expr, $comp:expr, $fp:expr) => {{
+        ($name:expr, $comp:expr, $per_pose:expr, $fp:expr) => {{
             let comp = $comp;
             let name: &str = $name;
+            let per_pose: usize = $per_pose;
             let mdp = people_belief_mdp(&model, comp)?;
-            let train = compress_beliefs(comp, &beliefs)?;
             let t = Instant::now();
             let plan_fp = stages.fingerprint(
                 &format!("{name}-plan"),
-                &($fp, p.beliefs_per_pose, p.backups),
+                &($fp, &seen_fp, per_pose, p.backups),
             )?;
+            let support = exact_seen_support(&mdp, &seen, per_pose)?;
             let mut resumed = true;
-            let mut support_holder = None;
             let mut plan_holder = None;
             let saved: SavedPlan = stages.cached_policy(
                 out,
@@ -290,49 +306,37 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 &plan_fp,
                 &mut resumed,
                 || {
-                    let n = model.layout().nodes().len() as u64 * (p.beliefs_per_pose as u64 + 1);
+                    let n = belief_mdp::Averager::n_points(&support.support) as u64;
                     let bar = progress::bar(&format!("{name} plan"), n);
-                    let (support, plan) =
-                        plan_people(&mdp, &train, p.beliefs_per_pose, p.backups, &|d| {
-                            bar.set_position(d as u64)
-                        })?;
+                    let plan = plan_exact(&mdp, &support, p.backups, &|d| {
+                        bar.set_position(d as u64)
+                    })?;
                     bar.finish_and_clear();
                     let saved = SavedPlan {
                         values: plan.solution.values.clone(),
-                        points: plan.solution.values.len(),
                         build_seconds: plan.build_seconds,
+                        stats: successor_stats(&support.support, &plan, mdp.initial_coordinates()),
                     };
-                    support_holder = Some(support);
                     plan_holder = Some(plan);
                     Ok(saved)
                 },
             )?;
             timings.push((
-                format!("{name}: belief MDP build and value iteration"),
+                format!("{name}: support, belief MDP build and value iteration"),
                 t.elapsed().as_secs_f64(),
                 resumed,
             ));
-            plans.push((name.to_string(), saved.points, saved.build_seconds));
-            let support = match support_holder {
-                Some(s) => s,
-                None => scenarios::people::pose_support(
-                    &model,
-                    &train,
-                    mdp.initial_coordinates(),
-                    p.beliefs_per_pose,
-                )?,
-            };
+            plans.push((name.to_string(), saved.values.len(), saved.build_seconds, saved.stats));
             anyhow::ensure!(
-                saved.values.len() == belief_mdp::Averager::n_points(&support),
+                saved.values.len() == belief_mdp::Averager::n_points(&support.support),
                 "{name}: saved plan does not fit its support"
             );
-            let vmdp = VisibleBeliefMdp::new(&mdp, &support)?;
             let t = Instant::now();
             let fp = stages.fingerprint(name, &(&plan_fp, &eval_fp))?;
             let mut resumed = true;
             let row = stages.cached_policy(out, name, &fp, &mut resumed, || {
                 let bar = progress::bar(name, 1);
-                let row = compressed_time_to_find(&vmdp, &saved.values, name, &eval)?;
+                let row = exact_time_to_find(&mdp, &support, &saved.values, name, &eval)?;
                 bar.finish_and_clear();
                 Ok(row)
             })?;
@@ -343,16 +347,33 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             ));
             policy.push(row);
             if name == "epca" {
-                let mut k = belief_mdp::VisibleController::new(&vmdp, &saved.values)?;
+                let mut k = ExactLookahead::new(&mdp, &support, &saved.values)?;
                 epca_trajectory = record(&model, &mut k, trials_seed, traj_trial, p.horizon)?;
+                if std::env::var("PEOPLE_DIAG").is_ok() {
+                    let k = ExactLookahead::new(&mdp, &support, &saved.values)?;
+                    for f in epca_trajectory.iter().take(12) {
+                        let q: Vec<String> = k
+                            .action_values(f.pose, &f.belief)
+                            .into_iter()
+                            .map(|v| v.map_or("err".into(), |v| format!("{v:.2}")))
+                            .collect();
+                        eprintln!("diag pose {} q {:?}", f.pose, q);
+                    }
+                }
             }
-            (support, plan_holder, train, plan_fp)
+            (support, plan_holder, plan_fp)
         }};
     }
-    compressed!("pca", &pca, (&beliefs_fp, c.pca_controller_bases));
-    let (epca_support, epca_plan, epca_train, epca_fp) = compressed!(
+    compressed!(
+        "pca",
+        &pca,
+        p.search.pca_per_pose,
+        (&beliefs_fp, c.pca_controller_bases)
+    );
+    let (epca_support, epca_plan, epca_fp) = compressed!(
         "epca",
         &epca,
+        p.search.per_pose,
         (&beliefs_fp, c.epca_controller_bases, &c.epca, epca_seed)
     );
 
@@ -365,47 +386,49 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         &(&epca_fp, &p.refine, refine_seed, p.backups),
     )?;
     let mut resumed = true;
+    let base_points = belief_mdp::Averager::n_points(&epca_support.support);
     let refined: SavedRefined =
         stages.cached_policy(out, "refined-plan", &refine_fp, &mut resumed, || {
             let plan = match epca_plan {
                 Some(plan) => plan,
                 None => {
                     let bar = progress::bar("epca plan (for refinement)", 1);
-                    let (_, plan) =
-                        plan_people(&mdp, &epca_train, p.beliefs_per_pose, p.backups, &|_| {})?;
+                    let plan = plan_exact(&mdp, &epca_support, p.backups, &|_| {})?;
                     bar.finish_and_clear();
                     plan
                 }
             };
             let bar = progress::bar("refinement rounds", p.refine.rounds as u64);
-            let (support, plan, rounds) = refine_people(
+            let (support, plan, rounds) = refine_exact(
                 &mdp,
-                epca_support,
+                epca_support.clone(),
                 plan,
                 p.backups,
-                &p.refine_params(refine_seed)?,
+                &p.refine,
+                refine_seed,
                 &|_| {},
             )?;
             bar.finish_and_clear();
-            let n = belief_mdp::Averager::n_points(&support);
             Ok(SavedRefined {
                 values: plan.solution.values.clone(),
-                points: (0..n)
-                    .map(|i| belief_mdp::Averager::point(&support, i).to_vec())
-                    .collect(),
-                rounds: rounds
-                    .iter()
-                    .map(|r| {
-                        (
-                            r.points_before,
-                            r.judged,
-                            r.max_disagreement,
-                            r.added,
-                            r.value_initial,
-                        )
+                // The points added to the E-PCA support (new points come last in their pose).
+                added: support
+                    .points()
+                    .into_iter()
+                    .filter(|(pose, x, _)| {
+                        epca_support
+                            .support
+                            .encode(pose, x)
+                            .map(|e| {
+                                let i = belief_mdp::Averager::nearest_point(&epca_support.support, &e);
+                                belief_mdp::Averager::point(&epca_support.support, i) != e.as_slice()
+                            })
+                            .unwrap_or(true)
                     })
                     .collect(),
+                rounds,
                 build_seconds: plan.build_seconds,
+                stats: successor_stats(&support.support, &plan, mdp.initial_coordinates()),
             })
         })?;
     timings.push((
@@ -417,15 +440,27 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         "refined epca".to_string(),
         refined.values.len(),
         refined.build_seconds,
+        refined.stats,
     ));
-    let support = support_from_points(&model, &refined.points)?;
-    let vmdp = VisibleBeliefMdp::new(&mdp, &support)?;
+    let mut points = epca_support.points();
+    points.extend(refined.added.iter().cloned());
+    let b0 = model.initial().1;
+    let support = ExactSupport::new(
+        model.layout().nodes().len(),
+        points,
+        (mdp.initial_coordinates(), &b0),
+    )?;
+    anyhow::ensure!(
+        refined.values.len() == belief_mdp::Averager::n_points(&support.support)
+            && base_points <= refined.values.len(),
+        "refined epca: saved plan does not fit its support"
+    );
     let t = Instant::now();
     let fp = stages.fingerprint("refined", &(&refine_fp, &eval_fp))?;
     let mut resumed = true;
     let row = stages.cached_policy(out, "refined", &fp, &mut resumed, || {
         let bar = progress::bar("refined epca", 1);
-        let row = compressed_time_to_find(&vmdp, &refined.values, "refined epca", &eval)?;
+        let row = exact_time_to_find(&mdp, &support, &refined.values, "refined epca", &eval)?;
         bar.finish_and_clear();
         Ok(row)
     })?;

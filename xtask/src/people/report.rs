@@ -189,11 +189,12 @@ pub fn render(m: &Measured) -> String {
     let rf = &s.policy.refine;
     let _ = writeln!(
         r,
-        "\nRefinement (`belief_mdp::refine::refine_visible`): per round {} episodes of at most {} steps with the current \
-         policy; a (support point, action) pair with at least {} visits whose simulated next-point distribution differs from \
-         T̃* by more than {} (total variation) is split (the mean of the beliefs seen in it joins its pose); at most {} new \
-         points per round, at most {} rounds, each followed by a rebuild.\n",
-        rf.episodes, rf.horizon, rf.min_visits, rf.threshold, rf.max_new_points, rf.rounds
+        "\nRefinement (`scenarios::people::refine_exact`): per round {} episodes of at most {} steps with the current \
+         policy and random moves with probability {}; a (support point, action) pair with at least {} visits whose simulated \
+         next-point distribution differs from T̃* by more than {} (total variation) is split (of the beliefs seen in it, the \
+         one nearest their mean joins its pose, with its exact belief); at most {} new points per round, at most {} rounds, \
+         each followed by a rebuild.\n",
+        rf.episodes, rf.horizon, rf.explore_probability, rf.min_visits, rf.threshold, rf.max_new_points, rf.rounds
     );
     let _ = writeln!(
         r,
@@ -207,17 +208,31 @@ pub fn render(m: &Measured) -> String {
         );
     }
     let _ = writeln!(r);
+    let q = &s.policy.search;
     let _ = writeln!(
         r,
-        "Planning: support points are, at every robot pose, the same {} compressed training beliefs plus b̃₀, 1-nearest-neighbour \
-         within the pose; value iteration runs {} backups (the finite-horizon value). The paper's PCA controller used \"500 grid points\" \
-         and its E-PCA controller a variable-resolution set; neither says how the robot pose entered, so these support sets are ours.\n",
-        s.policy.beliefs_per_pose, s.policy.backups
+        "Planning (docs/people.md): the support points are the beliefs of {} search paths per collector (the MDP heuristic, \
+         Densest, Closest; random moves with probability {}; at most {} steps; `not seen` at every step), each compressed and put \
+         at the pose where it was seen: at most {} per pose for E-PCA, {} for PCA (the paper's PCA controller had \"500 grid \
+         points\"), plus b̃₀ at every pose; 1-nearest-neighbour within the pose. A support point keeps the belief it was \
+         compressed from: its row of T̃* filters that exact belief (Table 2 filters the reconstruction instead, which refills the \
+         area just seen: see docs/people.md), and the controllers act by one-step lookahead on the exact belief, each successor \
+         compressed and valued at its nearest support point. Value iteration runs at most {} backups (the finite-horizon value). \
+         The paper does not say how the robot pose entered its support sets, so these are ours.\n",
+        q.episodes, q.explore_probability, q.horizon, q.per_pose, q.pca_per_pose, s.policy.backups
     );
-    for (name, points, secs) in &m.plans {
+    let _ = writeln!(
+        r,
+        "| controller | support points | build (s) | successors at the parent's belief | successors at b̃₀ | V range |\n|---|---|---|---|---|---|"
+    );
+    for (name, points, secs, st) in &m.plans {
         let _ = writeln!(
             r,
-            "- {name}: {points} support points, belief MDP built in {secs:.1} s."
+            "| {name} | {points} | {secs:.1} | {:.1}% | {:.1}% | [{:.1}, {:.1}] |",
+            100.0 * st.same_belief,
+            100.0 * st.to_initial,
+            st.value_range.0,
+            st.value_range.1
         );
     }
 

@@ -2,7 +2,7 @@
 //! controllers (planned with the robot pose as the visible part) and the
 //! time to find of every controller of Figure 22.
 
-use belief_filter::{BeliefSet, CollectParams, Controller, collect_episodes};
+use belief_filter::{BeliefSet, CollectParams, Controller, GenerativeModel, collect_episodes};
 use belief_mdp::refine::{VisibleRefinement, refine_visible};
 use belief_mdp::support::deduplicate;
 use belief_mdp::{
@@ -118,6 +118,129 @@ pub fn pose_support(
         .map(|pose| Ok((pose, KnnAverager::new(&points, 1, KnnWeighting::Uniform)?)))
         .collect::<Result<Vec<_>, fvi::FviError>>()?;
     Ok(VisibleSupport::new(groups)?)
+}
+
+/// How the seen-pose support ([`seen_pose_support`]) is collected.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchSettings {
+    /// Search paths per collector (the MDP heuristic, Densest, Closest).
+    pub episodes: usize,
+    /// Steps per path.
+    pub horizon: usize,
+    /// Probability of a uniformly random move at each step.
+    pub explore_probability: f64,
+    /// E-PCA's support points per pose at most (evenly thinned), besides b̃₀.
+    pub per_pose: usize,
+    /// PCA's (the paper's PCA controller has "500 grid points").
+    pub pca_per_pose: usize,
+}
+
+/// The beliefs of search paths, each with the pose it was seen at: from
+/// the initial belief, a collector (cycling over the MDP heuristic,
+/// Densest and Closest, each with random moves of probability
+/// `explore_probability`) drives the robot and the filter is updated with
+/// `not seen` at every step, for `horizon` steps or until `not seen` is
+/// impossible. Until the person is found the belief depends only on the
+/// robot's path, so these are the beliefs the belief MDP can reach without
+/// ending; no person is simulated.
+///
+/// # Errors
+/// The filter's errors other than an impossible `not seen`.
+pub fn search_beliefs(
+    model: &PeopleFinding,
+    search: &SearchSettings,
+    closest_min_ratio: f64,
+    seed: u64,
+) -> Result<Vec<(usize, Vec<f64>)>, ScenarioError> {
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    for e in 0..3 * search.episodes {
+        let mut collector: Box<dyn Controller<usize> + '_> = match e % 3 {
+            0 => Box::new(MostLikely::new(model)),
+            1 => Box::new(super::Densest::new(model)),
+            _ => Box::new(super::Closest::new(model, closest_min_ratio)),
+        };
+        let (mut pose, mut belief) = model.initial();
+        for _ in 0..search.horizon {
+            out.push((pose, belief.clone()));
+            let action = if rng.random::<f64>() < search.explore_probability {
+                rng.random_range(0..crate::nav::AXES.len())
+            } else {
+                collector.act(&pose, &belief, &mut rng)
+            };
+            match belief_filter::filter::step(model, &pose, &belief, action, super::NOT_SEEN) {
+                Ok((p, b)) => (pose, belief) = (p, b),
+                Err(belief_filter::FilterError::ImpossibleObservation { .. }) => break,
+                Err(e) => return Err(e.into()),
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The seen-pose support of a compressed controller: each belief of
+/// `seen` compressed and put at the pose where it was seen (so successive
+/// beliefs of a path are points of different groups, and a transition of
+/// the belief MDP moves to a belief that has been through what the robot
+/// saw), at most `per_pose` distinct points per pose (evenly thinned over
+/// their lexicographic order),
+/// plus b̃₀ at every pose (a pose no path visited holds b̃₀ only),
+/// 1-nearest-neighbour within the pose.
+///
+/// # Errors
+/// Compression failures, or fvi refusing the points.
+pub fn seen_pose_support<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    seen: &[(usize, Vec<f64>)],
+    per_pose: usize,
+) -> Result<VisibleSupport<usize, KnnAverager>, ScenarioError> {
+    use rayon::prelude::*;
+    let n_poses = mdp.model().layout().nodes().len();
+    let coordinates: Vec<Vec<f64>> = seen
+        .par_iter()
+        .map(|(_, b)| mdp.compress(b, None))
+        .collect::<Result<_, _>>()?;
+    let mut per: Vec<Vec<Vec<f64>>> = vec![Vec::new(); n_poses];
+    for ((pose, _), x) in seen.iter().zip(coordinates) {
+        per[*pose].push(x);
+    }
+    let groups = per
+        .into_iter()
+        .enumerate()
+        .map(|(pose, points)| {
+            let distinct = deduplicate(points);
+            let n = distinct.len();
+            let mut points: Vec<Vec<f64>> = if n <= per_pose {
+                distinct
+            } else {
+                (0..per_pose)
+                    .map(|i| distinct[i * n / per_pose].clone())
+                    .collect()
+            };
+            points.push(mdp.initial_coordinates().to_vec());
+            let points = deduplicate(points);
+            Ok((pose, KnnAverager::new(&points, 1, KnnWeighting::Uniform)?))
+        })
+        .collect::<Result<Vec<_>, fvi::FviError>>()?;
+    Ok(VisibleSupport::new(groups)?)
+}
+
+/// Builds (T̃*, R̃*) over `support` and runs at most `backups` backups of
+/// value iteration (see [`plan_people`]).
+///
+/// # Errors
+/// Planning failures.
+pub fn plan_on_support<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    support: &VisibleSupport<usize, KnnAverager>,
+    backups: usize,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<VisiblePlan, ScenarioError> {
+    let params = people_plan_params(backups)?;
+    let vmdp = VisibleBeliefMdp::new(mdp, support)?;
+    Ok(solve_visible(&vmdp, &params, progress)?)
 }
 
 /// Plans a compressed controller: the support of [`pose_support`], then
@@ -306,4 +429,58 @@ pub fn compressed_time_to_find<C: Compressor>(
     let f = controller.failures();
     row.failures = f.failures + f.fallbacks;
     Ok(row)
+}
+
+/// Where the successors of a compressed controller's T̃* land: the
+/// diagnostic of "frozen" beliefs (docs/people.md).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SuccessorStats {
+    /// Support points.
+    pub points: usize,
+    /// (support point, action) pairs with a non-terminal successor.
+    pub pairs: usize,
+    /// Share of those pairs whose successor holds the same coordinates as
+    /// the parent (the same belief, at the pose reached: the belief frozen).
+    pub same_belief: f64,
+    /// Share whose successor is b̃₀ of the pose reached (back to the start).
+    pub to_initial: f64,
+    /// Smallest and largest V over the support points.
+    pub value_range: (f64, f64),
+}
+
+/// [`SuccessorStats`] of a plan on `support` (1-NN: one successor per pair).
+pub fn successor_stats(
+    support: &VisibleSupport<usize, KnnAverager>,
+    plan: &VisiblePlan,
+    initial: &[f64],
+) -> SuccessorStats {
+    use belief_mdp::Averager;
+    let t = &plan.tabular;
+    let (mut pairs, mut same, mut init) = (0usize, 0usize, 0usize);
+    for i in 0..t.n_states() {
+        let (_, xi) = support.support_point(i);
+        for a in 0..t.n_actions() {
+            for (j, p) in t.transitions(i, a) {
+                if p <= 0.0 {
+                    continue;
+                }
+                pairs += 1;
+                let (_, xj) = support.support_point(j);
+                same += usize::from(xj == xi);
+                init += usize::from(xj == initial);
+                break;
+            }
+        }
+    }
+    let v = &plan.solution.values;
+    SuccessorStats {
+        points: support.n_points(),
+        pairs,
+        same_belief: same as f64 / pairs.max(1) as f64,
+        to_initial: init as f64 / pairs.max(1) as f64,
+        value_range: (
+            v.iter().copied().fold(f64::INFINITY, f64::min),
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ),
+    }
 }

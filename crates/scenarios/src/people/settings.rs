@@ -70,27 +70,12 @@ pub struct PolicySettings {
     /// Closest's threshold, as a share of the uniform probability 1 / n_cells.
     pub closest_min_ratio: f64,
     /// The refinement of the Refined E-PCA controller (section 7), by
-    /// transition disagreement (`belief_mdp::refine::refine_visible`); its
-    /// seed is not read but derived from the run's ([`Self::refine_params`]).
-    pub refine: belief_mdp::RefineParams,
-}
-
-impl PolicySettings {
-    /// The checked refinement parameters, episodes seeded by `seed`.
-    ///
-    /// # Errors
-    /// [`ScenarioError::Config`] naming the value that breaks its rule.
-    pub fn refine_params(
-        &self,
-        seed: u64,
-    ) -> Result<belief_mdp::Checked<belief_mdp::RefineParams>, ScenarioError> {
-        belief_mdp::RefineParams {
-            seed,
-            ..self.refine.clone()
-        }
-        .check()
-        .map_err(|e| ScenarioError::Config(format!("policy.refine: {e}")))
-    }
+    /// transition disagreement ([`super::refine_exact`]); its seed is
+    /// derived from the run's.
+    pub refine: super::ExactRefineSettings,
+    /// The search paths whose beliefs, at the pose each was seen at, are
+    /// the support of the compressed controllers ([`super::seen_pose_support`]).
+    pub search: super::SearchSettings,
 }
 
 /// Figure 23: fit times on coarser discretisations of the same beliefs.
@@ -126,6 +111,8 @@ pub struct QuickSettings {
     pub horizon: usize,
     /// Fewer discretisations.
     pub fit_blocks: Vec<usize>,
+    /// Fewer search paths per collector.
+    pub search_episodes: usize,
 }
 
 impl PeopleExperiment {
@@ -176,7 +163,28 @@ impl PeopleExperiment {
                 p.closest_min_ratio
             ));
         }
-        p.refine_params(0)?;
+        let f = &p.refine;
+        if f.episodes == 0
+            || f.horizon == 0
+            || f.min_visits == 0
+            || !(0.0..=1.0).contains(&f.explore_probability)
+            || !(f.threshold >= 0.0)
+        {
+            return bad(format!("policy.refine: {f:?}: episodes, horizon and min_visits must be \
+                 positive, explore_probability in [0, 1], threshold non-negative"));
+        }
+        let r = &p.search;
+        if r.episodes == 0
+            || r.horizon == 0
+            || r.per_pose == 0
+            || !(0.0..=1.0).contains(&r.explore_probability)
+        {
+            return bad(format!(
+                "policy.search: episodes = {}, horizon = {}, per_pose = {} (each at least 1), \
+                 explore_probability = {} (in [0, 1])",
+                r.episodes, r.horizon, r.per_pose, r.explore_probability
+            ));
+        }
         if self.fit_time.blocks.is_empty() || self.fit_time.blocks.contains(&0) {
             return bad("fit_time.blocks must list block sides of at least 1".into());
         }
@@ -198,6 +206,8 @@ impl PeopleExperiment {
         s.policy.backups = s.policy.backups.min(q.horizon);
         s.policy.refine.horizon = s.policy.refine.horizon.min(q.horizon);
         s.fit_time.blocks.clone_from(&q.fit_blocks);
+        s.policy.search.episodes = q.search_episodes;
+        s.policy.search.horizon = s.policy.search.horizon.min(q.horizon);
         s.fit_time.pca_bases = s.fit_time.pca_bases.min(s.compression.pca_controller_bases);
         s
     }

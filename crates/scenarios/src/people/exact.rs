@@ -1,0 +1,655 @@
+//! The compressed controllers' planner with support points that keep the
+//! exact belief they were compressed from (docs/people.md, "Planning").
+//!
+//! Table 2 recovers the belief of a support point from its coordinates
+//! (eq. 28) before filtering it. On this problem that recovery is what
+//! freezes the plan: the belief the robot has just seen is empty inside
+//! the sensor's view, and a 6-basis reconstruction fills the hole back in
+//! (measured: the predicted probability of finding the person in the next
+//! step is on average 2.6 times the exact belief's), so the belief MDP
+//! expects to find the person by staying where it already looked. Here a
+//! support point that is a compressed sample belief keeps that belief: its
+//! row of T̃* filters the exact belief, and only the successors pass
+//! through the compression (to find their nearest support point in the
+//! pose reached). A point without an exact belief (a refinement's mean)
+//! is recovered as in Table 2. The controller ([`ExactLookahead`]) does
+//! the same on the belief it keeps with the Bayes filter.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use belief_filter::{Controller, FilterModel, GenerativeModel, filter};
+use belief_mdp::{Averager, BeliefMdp, BeliefMdpError, VisiblePlan, VisibleSupport, trial_rng};
+use epca::Compressor;
+use fvi::{
+    ActionModel, BuildParams, ContinuousMdp, KnnAverager, KnnWeighting, ViParams,
+    build_tabular_observed, value_iteration,
+};
+use rand::{Rng, RngCore};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::PeopleFinding;
+use crate::ScenarioError;
+
+/// A pose-grouped 1-NN support whose points may keep their exact belief.
+#[derive(Debug, Clone)]
+pub struct ExactSupport {
+    /// The support (encoded points `[pose, b̃…]`).
+    pub support: VisibleSupport<usize, KnnAverager>,
+    /// Per support point, the belief it was compressed from (`None`: the
+    /// reconstruction stands for it).
+    pub beliefs: Vec<Option<Vec<f64>>>,
+}
+
+impl ExactSupport {
+    /// Groups `(pose, coordinates, exact belief)` points by pose, one group
+    /// per pose of the model (`n_poses`); every group also holds b̃₀ with
+    /// the initial belief. Points with the same pose and coordinates are
+    /// kept once (the first).
+    ///
+    /// # Errors
+    /// fvi refusing the points.
+    pub fn new(
+        n_poses: usize,
+        points: Vec<(usize, Vec<f64>, Option<Vec<f64>>)>,
+        initial: (&[f64], &[f64]),
+    ) -> Result<Self, ScenarioError> {
+        let mut per: Vec<Vec<(Vec<f64>, Option<Vec<f64>>)>> = vec![Vec::new(); n_poses];
+        for (pose, x, b) in points {
+            if !per[pose].iter().any(|(y, _)| *y == x) {
+                per[pose].push((x, b));
+            }
+        }
+        let mut beliefs = Vec::new();
+        let mut groups = Vec::with_capacity(n_poses);
+        for (pose, mut list) in per.into_iter().enumerate() {
+            if !list.iter().any(|(y, _)| y == initial.0) {
+                list.push((initial.0.to_vec(), Some(initial.1.to_vec())));
+            }
+            let coords: Vec<&[f64]> = list.iter().map(|(x, _)| x.as_slice()).collect();
+            groups.push((pose, KnnAverager::new(&coords, 1, KnnWeighting::Uniform)?));
+            beliefs.extend(list.into_iter().map(|(_, b)| b));
+        }
+        let support = VisibleSupport::new(groups)?;
+        Ok(Self { support, beliefs })
+    }
+
+    /// The support point a successor `x` (encoded) stands for, given the
+    /// support point `parent` it came from: the nearest point of its
+    /// pose's group, except that a successor nearest its own parent goes
+    /// to the nearest other point of the group (if any). The belief has
+    /// moved (one more step of the filter), and a self-loop would let the
+    /// plan collect the parent's probability of finding the person at
+    /// every step forever, while the real belief has just lost the mass
+    /// in view (docs/people.md, "frozen" beliefs).
+    pub fn successor_point(&self, x: &[f64], parent: Option<usize>) -> usize {
+        let nearest = self.support.nearest_point(x);
+        if Some(nearest) != parent {
+            return nearest;
+        }
+        let g = x[0] as usize;
+        let averager = self.support.averager(g);
+        let offset = nearest - averager.nearest_point(&x[1..]);
+        let d2 = |k: usize| -> f64 {
+            averager
+                .point(k)
+                .iter()
+                .zip(&x[1..])
+                .map(|(p, q)| (p - q) * (p - q))
+                .sum()
+        };
+        (0..averager.n_points())
+            .filter(|&k| offset + k != nearest)
+            .min_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)))
+            .map_or(nearest, |k| offset + k)
+    }
+
+    /// The points as `(pose, coordinates, exact belief)`.
+    pub fn points(&self) -> Vec<(usize, Vec<f64>, Option<Vec<f64>>)> {
+        (0..self.support.n_points())
+            .map(|i| {
+                let (v, x) = self.support.support_point(i);
+                (*v, x.to_vec(), self.beliefs[i].clone())
+            })
+            .collect()
+    }
+}
+
+/// The seen-pose support ([`super::seen_pose_support`]) keeping each
+/// point's exact belief: every belief of `seen` compressed, at most
+/// `per_pose` distinct points per pose (evenly thinned over their
+/// lexicographic order), plus b̃₀ at every pose.
+///
+/// # Errors
+/// Compression failures, or fvi refusing the points.
+pub fn exact_seen_support<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    seen: &[(usize, Vec<f64>)],
+    per_pose: usize,
+) -> Result<ExactSupport, ScenarioError> {
+    let n_poses = mdp.model().layout().nodes().len();
+    let coordinates: Vec<Vec<f64>> = seen
+        .par_iter()
+        .map(|(_, b)| mdp.compress(b, None))
+        .collect::<Result<_, _>>()?;
+    let mut per: Vec<Vec<(Vec<f64>, usize)>> = vec![Vec::new(); n_poses];
+    for (k, ((pose, _), x)) in seen.iter().zip(coordinates).enumerate() {
+        per[*pose].push((x, k));
+    }
+    let mut points = Vec::new();
+    for (pose, mut list) in per.into_iter().enumerate() {
+        list.sort_by(|a, b| {
+            a.0.iter()
+                .zip(&b.0)
+                .map(|(x, y)| x.total_cmp(y))
+                .find(|o| o.is_ne())
+                .unwrap_or(std::cmp::Ordering::Equal)
+                .then(a.1.cmp(&b.1))
+        });
+        list.dedup_by(|a, b| a.0 == b.0);
+        let n = list.len();
+        let chosen: Vec<usize> = if n <= per_pose {
+            (0..n).collect()
+        } else {
+            (0..per_pose).map(|i| i * n / per_pose).collect()
+        };
+        for i in chosen {
+            let (x, k) = &list[i];
+            points.push((pose, x.clone(), Some(seen[*k].1.clone())));
+        }
+    }
+    let b0 = mdp.model().initial().1;
+    ExactSupport::new(n_poses, points, (mdp.initial_coordinates(), &b0))
+}
+
+/// The belief MDP over an [`ExactSupport`] (a [`ContinuousMdp`] for fvi).
+pub struct ExactMdp<'s, 'm, C> {
+    mdp: &'s BeliefMdp<'m, PeopleFinding, C>,
+    support: &'s ExactSupport,
+}
+
+impl<'s, 'm, C: Compressor> ExactMdp<'s, 'm, C> {
+    /// The belief MDP of `mdp` on `support`.
+    pub fn new(mdp: &'s BeliefMdp<'m, PeopleFinding, C>, support: &'s ExactSupport) -> Self {
+        Self { mdp, support }
+    }
+
+    /// fvi's model of one transition from `(pose, belief)`, warm-started
+    /// from `coordinates`.
+    fn model_of(
+        &self,
+        pose: usize,
+        belief: &[f64],
+        coordinates: &[f64],
+        parent: Option<usize>,
+        action: usize,
+    ) -> Result<ActionModel, BeliefMdpError> {
+        let t = self
+            .mdp
+            .transition(&pose, belief, Some(coordinates), action)?;
+        let successors = t
+            .successors
+            .into_iter()
+            .map(|s| {
+                let x = self.support.support.encode(&s.visible, &s.coordinates)?;
+                let j = self.support.successor_point(&x, parent);
+                Ok((s.probability, self.support.support.point(j).to_vec()))
+            })
+            .collect::<Result<Vec<_>, BeliefMdpError>>()?;
+        Ok(ActionModel {
+            reward: t.reward,
+            successors,
+            terminal_probability: t.terminal_probability,
+        })
+    }
+}
+
+impl<C: Compressor> ContinuousMdp for ExactMdp<'_, '_, C> {
+    type Error = BeliefMdpError;
+
+    fn dim(&self) -> usize {
+        self.support.support.dim()
+    }
+
+    fn n_actions(&self) -> usize {
+        self.mdp.model().n_actions()
+    }
+
+    /// At a support point with an exact belief: that belief filtered; else
+    /// the reconstruction of the coordinates (Table 2, step 3b).
+    ///
+    /// A move that leaves the pose unchanged (into a wall) is modelled as
+    /// a step that finds nobody and stays at the point: never better than
+    /// moving (see [`ExactLookahead`]).
+    fn action_model(&self, x: &[f64], action: usize) -> Result<ActionModel, BeliefMdpError> {
+        let i = self.support.support.nearest_point(x);
+        let (pose, coordinates) = self.support.support.support_point(i);
+        let pose = *pose;
+        if self.mdp.model().next_visible(&pose, action) == pose {
+            return Ok(ActionModel {
+                reward: -1.0,
+                successors: vec![(1.0, x.to_vec())],
+                terminal_probability: 0.0,
+            });
+        }
+        if self.support.support.point(i) == x
+            && let Some(b) = &self.support.beliefs[i]
+        {
+            return self.model_of(pose, b, coordinates, Some(i), action);
+        }
+        let parent = (self.support.support.point(i) == x).then_some(i);
+        let coordinates = &x[1..];
+        let belief = self.mdp.reconstruct(coordinates)?;
+        self.model_of(pose, &belief, coordinates, parent, action)
+    }
+}
+
+/// Builds (T̃*, R̃*) over `support` ([`ExactMdp`]; in parallel,
+/// `progress(done)` after each support point) and runs at most `backups`
+/// backups of value iteration from V = 0.
+///
+/// # Errors
+/// The model or compressor failing at a support point, or fvi refusing
+/// the tabular MDP.
+pub fn plan_exact<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    support: &ExactSupport,
+    backups: usize,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<VisiblePlan, ScenarioError> {
+    let start = std::time::Instant::now();
+    let emdp = ExactMdp::new(mdp, support);
+    let tabular = build_tabular_observed(
+        &emdp,
+        &support.support,
+        &BuildParams::default(),
+        progress,
+    )?;
+    let build_seconds = start.elapsed().as_secs_f64();
+    let start = std::time::Instant::now();
+    let vi = ViParams::new(mdp.model().discount())
+        .tolerance(1e-6)
+        .max_iterations(backups);
+    let solution = value_iteration(&tabular, &vi)?;
+    Ok(VisiblePlan {
+        tabular,
+        solution,
+        build_seconds,
+        solve_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The compressed controller on the exact belief: for every action, the
+/// exact belief (kept by the caller's Bayes filter) is filtered, each
+/// posterior compressed (warm-started from the previous step's choice) and
+/// valued by its nearest support point in the pose reached:
+/// `argmax_a R(b,a) + γ Σ_z p(z|b,a) V(NN(pose', b̃'_z))` (ties: lowest
+/// action). A failing action is skipped and counted; if all fail, action 0.
+///
+/// Moves that leave the pose unchanged are never taken. In the 1-NN belief
+/// MDP a robot that stays sees a belief that changes too little to leave
+/// its support point (the mass in view is already gone, and the compressed
+/// coordinates hardly move), so the plan values staying as collecting that
+/// point's probability of finding the person at every step forever; the
+/// real belief has lost the mass in view, and the person is found there
+/// only when they walk in.
+pub struct ExactLookahead<'p, 'm, C> {
+    mdp: &'p BeliefMdp<'m, PeopleFinding, C>,
+    support: &'p ExactSupport,
+    values: &'p [f64],
+    warm: Option<Vec<f64>>,
+    failures: Arc<AtomicUsize>,
+}
+
+impl<C> Clone for ExactLookahead<'_, '_, C> {
+    fn clone(&self) -> Self {
+        Self {
+            mdp: self.mdp,
+            support: self.support,
+            values: self.values,
+            warm: self.warm.clone(),
+            failures: Arc::clone(&self.failures),
+        }
+    }
+}
+
+impl<'p, 'm, C: Compressor> ExactLookahead<'p, 'm, C> {
+    /// A controller greedy on `values` (one per support point).
+    ///
+    /// # Errors
+    /// [`ScenarioError::Config`] when `values` is not one per support point.
+    pub fn new(
+        mdp: &'p BeliefMdp<'m, PeopleFinding, C>,
+        support: &'p ExactSupport,
+        values: &'p [f64],
+    ) -> Result<Self, ScenarioError> {
+        if values.len() != support.support.n_points() {
+            return Err(ScenarioError::Config(format!(
+                "{} values for {} support points",
+                values.len(),
+                support.support.n_points()
+            )));
+        }
+        Ok(Self {
+            mdp,
+            support,
+            values,
+            warm: None,
+            failures: Arc::default(),
+        })
+    }
+
+    /// Failed action values so far (this controller and all its clones).
+    pub fn failures(&self) -> usize {
+        self.failures.load(Ordering::Relaxed)
+    }
+
+    /// The support point the current belief stands for: the nearest, in
+    /// the pose's group, to the kept coordinates (the compressed posterior
+    /// the previous step chose; b̃₀ at the start).
+    fn parent(&self, pose: usize) -> Option<usize> {
+        let x = self.warm.as_deref().unwrap_or(self.mdp.initial_coordinates());
+        let x = self.support.support.encode(&pose, x).ok()?;
+        Some(self.support.support.nearest_point(&x))
+    }
+
+    /// The value of every action at `(pose, belief)` (the step's lookahead).
+    pub fn action_values(&self, pose: usize, belief: &[f64]) -> Vec<Result<f64, BeliefMdpError>> {
+        let parent = self.parent(pose);
+        (0..self.mdp.model().n_actions())
+            .map(|a| self.value(pose, belief, parent, a).map(|(q, _)| q))
+            .collect()
+    }
+
+    /// The value of `action` at `(pose, belief)` and the compressed
+    /// posterior of its most likely observation.
+    fn value(
+        &self,
+        pose: usize,
+        belief: &[f64],
+        parent: Option<usize>,
+        action: usize,
+    ) -> Result<(f64, Option<Vec<f64>>), BeliefMdpError> {
+        let t = self
+            .mdp
+            .transition(&pose, belief, self.warm.as_deref(), action)?;
+        let mut future = 0.0;
+        let mut best: Option<(f64, Vec<f64>)> = None;
+        for s in t.successors {
+            let x = self.support.support.encode(&s.visible, &s.coordinates)?;
+            let j = self.support.successor_point(&x, parent);
+            future += s.probability * self.values[j];
+            if best.as_ref().is_none_or(|(p, _)| s.probability > *p) {
+                best = Some((s.probability, s.coordinates));
+            }
+        }
+        Ok((
+            t.reward + self.mdp.model().discount() * future,
+            best.map(|(_, x)| x),
+        ))
+    }
+}
+
+impl<C: Compressor> Controller<usize> for ExactLookahead<'_, '_, C> {
+    fn act(&mut self, pose: &usize, belief: &[f64], _: &mut dyn RngCore) -> usize {
+        let mut best: Option<(usize, f64, Option<Vec<f64>>)> = None;
+        let parent = self.parent(*pose);
+        for a in 0..self.mdp.model().n_actions() {
+            if self.mdp.model().next_visible(pose, a) == *pose {
+                continue;
+            }
+            match self.value(*pose, belief, parent, a) {
+                Ok((q, x)) if best.as_ref().is_none_or(|(_, b, _)| q > *b) => {
+                    best = Some((a, q, x));
+                }
+                Ok(_) => {}
+                Err(_) => {
+                    self.failures.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        }
+        match best {
+            Some((a, _, x)) => {
+                if x.is_some() {
+                    self.warm = x;
+                }
+                a
+            }
+            None => 0,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.warm = None;
+    }
+}
+
+/// The refinement of the Refined E-PCA controller on an [`ExactSupport`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExactRefineSettings {
+    /// Rounds at most.
+    pub rounds: usize,
+    /// Episodes per round.
+    pub episodes: usize,
+    /// Steps per episode at most.
+    pub horizon: usize,
+    /// Probability of a uniformly random move in the episodes (so the
+    /// policy's episodes also visit pairs the policy itself avoids).
+    pub explore_probability: f64,
+    /// Total-variation disagreement above which a pair is split.
+    pub threshold: f64,
+    /// Visits a pair needs to be judged.
+    pub min_visits: usize,
+    /// New points per round at most.
+    pub max_new_points: usize,
+}
+
+/// One refinement round: points before, judged pairs, largest
+/// disagreement, points added, V(b̃₀) after.
+pub type ExactRound = (usize, usize, f64, usize, f64);
+
+/// A recorded step: support point acted at, action, next support point
+/// (`None`: the episode ended), the pose and the exact belief (as f32).
+type Step = (usize, usize, Option<usize>, usize, Vec<f32>, Vec<f64>);
+
+/// Refinement by transition disagreement (section 7) on an
+/// [`ExactSupport`]: per round, `episodes` seeded episodes of the current
+/// [`ExactLookahead`] policy with random moves of probability
+/// `explore_probability`, each step's nearest support point `i`, action
+/// `a` and the nearest support point of the next step (or the end)
+/// recorded; a pair (i, a) with at least `min_visits` visits whose seen
+/// next-point distribution (and ending rate) differs from T̃*(i, a, ·) by
+/// more than `threshold` in total variation is split: of the beliefs seen
+/// in it, the one whose coordinates are nearest their mean joins the pose
+/// it was seen at, with its exact belief. Then T̃* is rebuilt and solved.
+/// Points are only added. Stops early when nothing is split.
+///
+/// # Errors
+/// Planning, compression or filter failures.
+#[allow(clippy::too_many_arguments)]
+pub fn refine_exact<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    support: ExactSupport,
+    plan: VisiblePlan,
+    backups: usize,
+    settings: &ExactRefineSettings,
+    seed: u64,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<(ExactSupport, VisiblePlan, Vec<ExactRound>), ScenarioError> {
+    let model = mdp.model();
+    let (mut support, mut plan) = (support, plan);
+    let mut rounds = Vec::new();
+    let n_poses = model.layout().nodes().len();
+    let b0 = model.initial().1;
+    for round in 0..settings.rounds {
+        let round_seed = seed ^ (round as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let controller = ExactLookahead::new(mdp, &support, &plan.solution.values)?;
+        let steps: Vec<Vec<Step>> = (0..settings.episodes)
+            .into_par_iter()
+            .map(|e| refine_episode(mdp, &support, controller.clone(), settings, round_seed, e))
+            .collect::<Result<_, _>>()?;
+        let steps: Vec<Step> = steps.into_iter().flatten().collect();
+        let mut cells: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+        for (k, s) in steps.iter().enumerate() {
+            cells.entry((s.0, s.1)).or_default().push(k);
+        }
+        let mut judged = 0;
+        let mut max_tv: f64 = 0.0;
+        let mut split: Vec<(f64, usize)> = Vec::new();
+        for (&(i, a), visits) in &cells {
+            if visits.len() < settings.min_visits {
+                continue;
+            }
+            judged += 1;
+            let n = visits.len() as f64;
+            let mut seen: BTreeMap<usize, f64> = BTreeMap::new();
+            let mut ended = 0.0;
+            for &k in visits {
+                match steps[k].2 {
+                    Some(j) => *seen.entry(j).or_insert(0.0) += 1.0 / n,
+                    None => ended += 1.0 / n,
+                }
+            }
+            let mut predicted: BTreeMap<usize, f64> = plan.tabular.transitions(i, a).collect();
+            let mut tv = (ended - plan.tabular.terminal_probability(i, a)).abs();
+            for (j, w) in &seen {
+                tv += (w - predicted.remove(j).unwrap_or(0.0)).abs();
+            }
+            tv += predicted.values().sum::<f64>();
+            let tv = 0.5 * tv;
+            max_tv = max_tv.max(tv);
+            if tv > settings.threshold {
+                // The visit nearest the mean coordinates of the visits.
+                let l = steps[visits[0]].5.len();
+                let mut mean = vec![0.0; l];
+                for &k in visits {
+                    mean.iter_mut()
+                        .zip(&steps[k].5)
+                        .for_each(|(m, x)| *m += x / n);
+                }
+                let d2 = |k: usize| -> f64 {
+                    steps[k]
+                        .5
+                        .iter()
+                        .zip(&mean)
+                        .map(|(x, m)| (x - m) * (x - m))
+                        .sum()
+                };
+                let k = *visits
+                    .iter()
+                    .min_by(|&&p, &&q| d2(p).total_cmp(&d2(q)).then(p.cmp(&q)))
+                    .expect("a judged pair has visits");
+                split.push((tv, k));
+            }
+        }
+        split.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let points_before = support.support.n_points();
+        let mut points = support.points();
+        let mut added = 0;
+        for &(_, k) in split.iter().take(settings.max_new_points) {
+            let s = &steps[k];
+            if points.iter().any(|(p, x, _)| *p == s.3 && *x == s.5) {
+                continue;
+            }
+            let total: f64 = s.4.iter().map(|&v| f64::from(v)).sum();
+            let belief: Vec<f64> = s.4.iter().map(|&v| f64::from(v) / total).collect();
+            points.push((s.3, s.5.clone(), Some(belief)));
+            added += 1;
+        }
+        if added > 0 {
+            support = ExactSupport::new(n_poses, points, (mdp.initial_coordinates(), &b0))?;
+            plan = plan_exact(mdp, &support, backups, progress)?;
+        }
+        let x0 = support
+            .support
+            .encode(&model.initial().0, mdp.initial_coordinates())?;
+        rounds.push((
+            points_before,
+            judged,
+            max_tv,
+            added,
+            support.support.interpolate(&x0, &plan.solution.values),
+        ));
+        if added == 0 {
+            break;
+        }
+    }
+    Ok((support, plan, rounds))
+}
+
+/// One refinement episode (see [`refine_exact`]).
+fn refine_episode<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    support: &ExactSupport,
+    mut controller: ExactLookahead<'_, '_, C>,
+    settings: &ExactRefineSettings,
+    seed: u64,
+    index: usize,
+) -> Result<Vec<Step>, ScenarioError> {
+    let model = mdp.model();
+    let mut rng = trial_rng(seed, index);
+    let mut explore = trial_rng(seed ^ 0x5EED, index);
+    let (mut pose, mut person) = model.sample_initial(&mut rng);
+    let mut belief = model.initial().1;
+    controller.reset();
+    let mut warm: Option<Vec<f64>> = None;
+    let mut steps: Vec<Step> = Vec::new();
+    for _ in 0..settings.horizon {
+        let x = mdp.compress(&belief, warm.as_deref())?;
+        let i = support.support.nearest_point(&support.support.encode(&pose, &x)?);
+        if let Some(last) = steps.last_mut()
+            && last.2.is_none()
+        {
+            last.2 = Some(i);
+        }
+        let mut action = controller.act(&pose, &belief, &mut rng);
+        if explore.random::<f64>() < settings.explore_probability {
+            action = explore.random_range(0..model.n_actions());
+        }
+        let o = model.step(&pose, person, action, &mut rng);
+        steps.push((
+            i,
+            action,
+            None,
+            pose,
+            belief.iter().map(|&v| v as f32).collect(),
+            x.clone(),
+        ));
+        if o.hidden == model.found() {
+            return Ok(steps);
+        }
+        (pose, belief) = filter::step(model, &pose, &belief, action, o.observation)?;
+        person = o.hidden;
+        warm = Some(x);
+    }
+    // The last step's successor was never acted on: not recorded.
+    steps.pop();
+    Ok(steps)
+}
+
+/// The time to find of an [`ExactLookahead`] controller over seeded
+/// trials, with its failure count.
+///
+/// # Errors
+/// Evaluation errors.
+pub fn exact_time_to_find<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    support: &ExactSupport,
+    values: &[f64],
+    name: &str,
+    params: &belief_mdp::Checked<belief_mdp::EvaluationParams>,
+) -> Result<super::TimeToFind, ScenarioError> {
+    let controller = ExactLookahead::new(mdp, support, values)?;
+    let mut row = super::time_to_find(
+        mdp.model(),
+        name,
+        mdp.compressor().n_bases(),
+        || controller.clone(),
+        params,
+    )?;
+    row.failures = controller.failures();
+    Ok(row)
+}
