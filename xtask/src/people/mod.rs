@@ -10,14 +10,14 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use belief_filter::{BeliefSet, Controller, GenerativeModel, filter};
-use belief_mdp::{EvaluationParams, trial_rng};
+use belief_mdp::{EvaluationParams, VisibleBeliefMdp, trial_rng};
 use epca::{Compressor, ErrorRow, FittedModel};
 use scenarios::maps::OccupancyMap;
 use scenarios::people::{
     Closest, Densest, ExactLookahead, ExactSupport, MostLikely, PeopleExperiment, PeopleFinding,
     SuccessorStats, TimeToFind, collect_people_beliefs, exact_seen_support, exact_time_to_find,
-    fully_observed_time, people_belief_mdp, plan_exact, refine_exact, search_beliefs,
-    successor_stats, time_to_find,
+    fully_observed_time, paper_time_to_find, people_belief_mdp, plan_exact, plan_on_support,
+    refine_exact, search_beliefs, successor_stats, time_to_find,
 };
 use scenarios::toy::{error_row, fit_epca, fit_pca};
 use serde::{Deserialize, Serialize};
@@ -108,7 +108,8 @@ struct SavedPlan {
     stats: SuccessorStats,
 }
 
-
+/// The `policy.csv` name of the paper's variant of the E-PCA controller.
+pub(crate) const PAPER_ROW: &str = "epca table 2";
 
 /// Runs (or resumes) every stage and writes every output into `opts.out`.
 pub fn reproduce(opts: &Options) -> Result<()> {
@@ -470,6 +471,57 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         resumed,
     ));
     policy.push(row);
+
+    // The paper's variant of the E-PCA row (Table 2: the belief of a support
+    // point recovered from its coordinates, eq. 28) on the same support.
+    let t = Instant::now();
+    let t2_fp = stages.fingerprint("epca-table2-plan", &(&epca_fp, p.backups))?;
+    let mut resumed = true;
+    let t2: SavedPlan =
+        stages.cached_policy(out, "epca-table2-plan", &t2_fp, &mut resumed, || {
+            let n = belief_mdp::Averager::n_points(&epca_support.support) as u64;
+            let bar = progress::bar("epca (table 2) plan", n);
+            let plan = plan_on_support(&mdp, &epca_support.support, p.backups, &|d| {
+                bar.set_position(d as u64)
+            })?;
+            bar.finish_and_clear();
+            Ok(SavedPlan {
+                values: plan.solution.values.clone(),
+                build_seconds: plan.build_seconds,
+                stats: successor_stats(&epca_support.support, &plan, mdp.initial_coordinates()),
+            })
+        })?;
+    timings.push((
+        "epca table 2: belief MDP build and value iteration".into(),
+        t.elapsed().as_secs_f64(),
+        resumed,
+    ));
+    plans.push((
+        PAPER_ROW.to_string(),
+        t2.values.len(),
+        t2.build_seconds,
+        t2.stats,
+    ));
+    anyhow::ensure!(
+        t2.values.len() == belief_mdp::Averager::n_points(&epca_support.support),
+        "epca table 2: saved plan does not fit its support"
+    );
+    let vmdp = VisibleBeliefMdp::new(&mdp, &epca_support.support)?;
+    let t = Instant::now();
+    let fp = stages.fingerprint("epca-table2", &(&t2_fp, &eval_fp))?;
+    let mut resumed = true;
+    let row = stages.cached_policy(out, "epca-table2", &fp, &mut resumed, || {
+        let bar = progress::bar(PAPER_ROW, 1);
+        let row = paper_time_to_find(&vmdp, &t2.values, PAPER_ROW, &eval)?;
+        bar.finish_and_clear();
+        Ok(row)
+    })?;
+    timings.push((
+        format!("{PAPER_ROW}: {} trials", p.trials),
+        t.elapsed().as_secs_f64(),
+        resumed,
+    ));
+    policy.push(row);
     let refine_rounds = refined.rounds.clone();
     write_csv(
         &out.join("policy.csv"),
@@ -559,16 +611,22 @@ fn training<M: FittedModel>(model: &M, j: usize) -> Vec<f64> {
 
 /// The plan is checked against the memory it needs before anything is
 /// allocated: the support points' transition rows (one successor per
-/// action, one weight each: 1-NN), the beliefs, and the fits' dense matrices.
+/// action, one weight each: 1-NN) and the exact belief each keeps (E-PCA,
+/// refined E-PCA and PCA at once, at most), the search paths' beliefs, the
+/// sample beliefs, and the fits' dense matrices.
 fn plan_memory(model: &PeopleFinding, s: &PeopleExperiment) -> Result<()> {
     let n = model.n_cells() as u128 + 1;
-    let points = model.layout().nodes().len() as u128 * (s.policy.beliefs_per_pose as u128 + 1);
+    let q = &s.policy.search;
+    let poses = model.layout().nodes().len() as u128;
+    let points = poses * (q.per_pose as u128 + 1) + s.policy.refine.max_new_points as u128 * s.policy.refine.rounds as u128;
     let samples = s.beliefs.samples as u128;
     let tabular =
         belief_mdp::estimated_bytes(n as usize, 4, 1, points as usize, 1, s.beliefs.samples);
+    let exact = 8 * n * (2 * points + poses * (q.pca_per_pose as u128 + 1));
+    let search = 8 * n * 3 * q.episodes as u128 * q.horizon as u128;
     let whole = 20_230u128.max(n);
     let fits = 8 * samples * whole * 4 + 8 * whole * 48;
-    let total = tabular + fits;
+    let total = tabular + exact + search + fits;
     const LIMIT: u128 = 16 << 30;
     anyhow::ensure!(
         total < LIMIT,

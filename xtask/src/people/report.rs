@@ -177,6 +177,24 @@ pub fn render(m: &Measured) -> String {
             refined.failures
         );
     }
+    if let (Some(e), Some(t2)) = (row("epca"), row(super::PAPER_ROW)) {
+        let _ = writeln!(
+            r,
+            "- Ours beside the paper's: `epca` keeps the exact belief at each support point and acts by lookahead on the \
+             exact belief; `{}` is Table 2 as written (the belief of a support point recovered from its coordinates, eq. 28; \
+             the action greedy on the model at b̃), on the same support and the same trials: {:.1} [{:.1}, {:.1}], {:.1}% \
+             found, against {:.1} [{:.1}, {:.1}] for ours (failures: {}). Figure 22 shows both rows.",
+            super::PAPER_ROW,
+            t2.mean_time,
+            t2.ci95.0,
+            t2.ci95.1,
+            100.0 * t2.found_rate,
+            e.mean_time,
+            e.ci95.0,
+            e.ci95.1,
+            t2.failures
+        );
+    }
     let _ = writeln!(
         r,
         "- Point-based baseline (Perseus, issue 15): **not run on this model**. As a flat POMDP it has {} × {} = {} product \

@@ -16,11 +16,12 @@
 //! the same on the belief it keeps with the Bayes filter.
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use belief_filter::{Controller, FilterModel, GenerativeModel, filter};
-use belief_mdp::{Averager, BeliefMdp, BeliefMdpError, VisiblePlan, VisibleSupport, trial_rng};
+use belief_mdp::{
+    Averager, BeliefMdp, BeliefMdpError, VisibleBeliefMdp, VisibleController, VisiblePlan,
+    VisibleSupport, trial_rng,
+};
 use epca::Compressor;
 use fvi::{
     ActionModel, BuildParams, ContinuousMdp, KnnAverager, KnnWeighting, ViParams,
@@ -300,7 +301,8 @@ pub struct ExactLookahead<'p, 'm, C> {
     support: &'p ExactSupport,
     values: &'p [f64],
     warm: Option<Vec<f64>>,
-    failures: Arc<AtomicUsize>,
+    /// Failed action values in the last step.
+    step_failures: usize,
 }
 
 impl<C> Clone for ExactLookahead<'_, '_, C> {
@@ -310,7 +312,7 @@ impl<C> Clone for ExactLookahead<'_, '_, C> {
             support: self.support,
             values: self.values,
             warm: self.warm.clone(),
-            failures: Arc::clone(&self.failures),
+            step_failures: self.step_failures,
         }
     }
 }
@@ -337,13 +339,8 @@ impl<'p, 'm, C: Compressor> ExactLookahead<'p, 'm, C> {
             support,
             values,
             warm: None,
-            failures: Arc::default(),
+            step_failures: 0,
         })
-    }
-
-    /// Failed action values so far (this controller and all its clones).
-    pub fn failures(&self) -> usize {
-        self.failures.load(Ordering::Relaxed)
     }
 
     /// The support point the current belief stands for: the nearest, in
@@ -396,6 +393,7 @@ impl<C: Compressor> Controller<usize> for ExactLookahead<'_, '_, C> {
     fn act(&mut self, pose: &usize, belief: &[f64], _: &mut dyn RngCore) -> usize {
         let mut best: Option<(usize, f64, Option<Vec<f64>>)> = None;
         let parent = self.parent(*pose);
+        self.step_failures = 0;
         for a in 0..self.mdp.model().n_actions() {
             if self.mdp.model().next_visible(pose, a) == *pose {
                 continue;
@@ -405,9 +403,7 @@ impl<C: Compressor> Controller<usize> for ExactLookahead<'_, '_, C> {
                     best = Some((a, q, x));
                 }
                 Ok(_) => {}
-                Err(_) => {
-                    self.failures.fetch_add(1, Ordering::Relaxed);
-                }
+                Err(_) => self.step_failures += 1,
             }
         }
         match best {
@@ -417,12 +413,21 @@ impl<C: Compressor> Controller<usize> for ExactLookahead<'_, '_, C> {
                 }
                 a
             }
-            None => 0,
+            None => {
+                self.step_failures += 1;
+                0
+            }
         }
     }
 
     fn reset(&mut self) {
         self.warm = None;
+    }
+}
+
+impl<C> super::memo::StepFailures for ExactLookahead<'_, '_, C> {
+    fn step_failures(&self) -> usize {
+        self.step_failures
     }
 }
 
@@ -631,7 +636,8 @@ fn refine_episode<C: Compressor>(
 }
 
 /// The time to find of an [`ExactLookahead`] controller over seeded
-/// trials, with its failure count.
+/// trials ([`super::Memoized`]: the trials share one path until each finds
+/// its person), with its failures counted once per distinct step.
 ///
 /// # Errors
 /// Evaluation errors.
@@ -642,7 +648,127 @@ pub fn exact_time_to_find<C: Compressor>(
     name: &str,
     params: &belief_mdp::Checked<belief_mdp::EvaluationParams>,
 ) -> Result<super::TimeToFind, ScenarioError> {
-    let controller = ExactLookahead::new(mdp, support, values)?;
+    let controller = super::Memoized::new(ExactLookahead::new(mdp, support, values)?);
+    let mut row = super::time_to_find(
+        mdp.model(),
+        name,
+        mdp.compressor().n_bases(),
+        || controller.clone(),
+        params,
+    )?;
+    row.failures = controller.failures();
+    Ok(row)
+}
+
+/// Table 2's policy with the pose as the visible part
+/// ([`belief_mdp::VisibleController`]'s rule): the exact belief is
+/// compressed (warm-started from the previous step), and each action is
+/// valued on the low-dimensional model at `(pose, b̃)`, whose belief is
+/// recovered from b̃ (eq. 28). Kept beside [`ExactLookahead`] as the
+/// paper's variant; failures are counted per step ([`super::StepFailures`]).
+pub struct PaperController<'p, 's, 'm, C> {
+    vmdp: &'p VisibleBeliefMdp<'s, 'm, PeopleFinding, C, KnnAverager>,
+    values: &'p [f64],
+    coordinates: Option<Vec<f64>>,
+    step_failures: usize,
+}
+
+impl<C> Clone for PaperController<'_, '_, '_, C> {
+    fn clone(&self) -> Self {
+        Self {
+            vmdp: self.vmdp,
+            values: self.values,
+            coordinates: self.coordinates.clone(),
+            step_failures: self.step_failures,
+        }
+    }
+}
+
+impl<'p, 's, 'm, C: Compressor> PaperController<'p, 's, 'm, C> {
+    /// A controller greedy on `values` (one per support point).
+    ///
+    /// # Errors
+    /// [`ScenarioError::Config`] when `values` is not one per support point.
+    pub fn new(
+        vmdp: &'p VisibleBeliefMdp<'s, 'm, PeopleFinding, C, KnnAverager>,
+        values: &'p [f64],
+    ) -> Result<Self, ScenarioError> {
+        if values.len() != vmdp.support().n_points() {
+            return Err(ScenarioError::Config(format!(
+                "{} values for {} support points",
+                values.len(),
+                vmdp.support().n_points()
+            )));
+        }
+        Ok(Self {
+            vmdp,
+            values,
+            coordinates: None,
+            step_failures: 0,
+        })
+    }
+}
+
+impl<C: Compressor> Controller<usize> for PaperController<'_, '_, '_, C> {
+    fn act(&mut self, pose: &usize, belief: &[f64], _: &mut dyn RngCore) -> usize {
+        let mdp = self.vmdp.belief_mdp();
+        self.step_failures = 0;
+        match mdp.compress(belief, self.coordinates.as_deref()) {
+            Ok(x) => self.coordinates = Some(x),
+            Err(_) => self.step_failures += 1,
+        }
+        let x = self
+            .coordinates
+            .clone()
+            .unwrap_or_else(|| mdp.initial_coordinates().to_vec());
+        let controller = match VisibleController::new(self.vmdp, self.values) {
+            Ok(c) => c,
+            Err(_) => {
+                self.step_failures += 1;
+                return 0;
+            }
+        };
+        let mut best: Option<(usize, f64)> = None;
+        for (a, q) in controller.action_values(pose, &x).into_iter().enumerate() {
+            match q {
+                Ok(q) if best.is_none_or(|(_, b)| q > b) => best = Some((a, q)),
+                Ok(_) => {}
+                Err(_) => self.step_failures += 1,
+            }
+        }
+        best.map_or_else(
+            || {
+                self.step_failures += 1;
+                0
+            },
+            |(a, _)| a,
+        )
+    }
+
+    fn reset(&mut self) {
+        self.coordinates = None;
+    }
+}
+
+impl<C> super::memo::StepFailures for PaperController<'_, '_, '_, C> {
+    fn step_failures(&self) -> usize {
+        self.step_failures
+    }
+}
+
+/// The time to find of Table 2's policy ([`PaperController`]) over seeded
+/// trials, memoized as [`exact_time_to_find`].
+///
+/// # Errors
+/// Evaluation errors.
+pub fn paper_time_to_find<C: Compressor>(
+    vmdp: &VisibleBeliefMdp<'_, '_, PeopleFinding, C, KnnAverager>,
+    values: &[f64],
+    name: &str,
+    params: &belief_mdp::Checked<belief_mdp::EvaluationParams>,
+) -> Result<super::TimeToFind, ScenarioError> {
+    let controller = super::Memoized::new(PaperController::new(vmdp, values)?);
+    let mdp = vmdp.belief_mdp();
     let mut row = super::time_to_find(
         mdp.model(),
         name,

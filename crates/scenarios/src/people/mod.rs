@@ -13,6 +13,7 @@ mod exact;
 mod experiment;
 mod heuristics;
 mod layout;
+mod memo;
 mod model;
 mod settings;
 
@@ -24,10 +25,11 @@ pub use experiment::{
 };
 pub use exact::{
     ExactLookahead, ExactMdp, ExactRefineSettings, ExactRound, ExactSupport, exact_seen_support,
-    exact_time_to_find, plan_exact, refine_exact,
+    exact_time_to_find, PaperController, paper_time_to_find, plan_exact, refine_exact,
 };
 pub use heuristics::{Closest, Densest, MostLikely, fully_observed_trial};
 pub use layout::{Layout, RobotNode, line_of_sight};
+pub use memo::{Memoized, StepFailures};
 pub use model::{ACTION_NAMES, NOT_SEEN, PeopleFinding, SEEN};
 pub use settings::{
     BeliefSettings, CompressionSettings, FitTimeSettings, PeopleExperiment, PolicySettings,
