@@ -278,7 +278,13 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let search_seed = opts.seed.wrapping_add(4);
     let seen_fp = stages.fingerprint(
         "search",
-        &(map_choice.hash, &settings.problem, &p.search, p.closest_min_ratio, search_seed),
+        &(
+            map_choice.hash,
+            &settings.problem,
+            &p.search,
+            p.closest_min_ratio,
+            search_seed,
+        ),
     )?;
     let seen = search_beliefs(&model, &p.search, p.closest_min_ratio, search_seed)?;
     timings.push(("search beliefs".into(), t.elapsed().as_secs_f64(), false));
@@ -298,7 +304,10 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 &format!("{name}-plan"),
                 &($fp, &seen_fp, per_pose, p.backups),
             )?;
-            let support = exact_seen_support(&mdp, &seen, per_pose)?;
+            let mut support = exact_seen_support(&mdp, &seen, per_pose)?;
+            if p.search.by_reconstruction {
+                support = support.with_reconstructions(&|x| mdp.reconstruct(x))?;
+            }
             let mut resumed = true;
             let mut plan_holder = None;
             let saved: SavedPlan = stages.cached_policy(
@@ -309,9 +318,8 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 || {
                     let n = belief_mdp::Averager::n_points(&support.support) as u64;
                     let bar = progress::bar(&format!("{name} plan"), n);
-                    let plan = plan_exact(&mdp, &support, p.backups, &|d| {
-                        bar.set_position(d as u64)
-                    })?;
+                    let plan =
+                        plan_exact(&mdp, &support, p.backups, &|d| bar.set_position(d as u64))?;
                     bar.finish_and_clear();
                     let saved = SavedPlan {
                         values: plan.solution.values.clone(),
@@ -327,7 +335,12 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 t.elapsed().as_secs_f64(),
                 resumed,
             ));
-            plans.push((name.to_string(), saved.values.len(), saved.build_seconds, saved.stats));
+            plans.push((
+                name.to_string(),
+                saved.values.len(),
+                saved.build_seconds,
+                saved.stats,
+            ));
             anyhow::ensure!(
                 saved.values.len() == belief_mdp::Averager::n_points(&support.support),
                 "{name}: saved plan does not fit its support"
@@ -351,15 +364,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                 let mut k = ExactLookahead::new(&mdp, &support, &saved.values)?;
                 epca_trajectory = record(&model, &mut k, trials_seed, traj_trial, p.horizon)?;
                 if std::env::var("PEOPLE_DIAG").is_ok() {
-                    let k = ExactLookahead::new(&mdp, &support, &saved.values)?;
-                    for f in epca_trajectory.iter().take(12) {
-                        let q: Vec<String> = k
-                            .action_values(f.pose, &f.belief)
-                            .into_iter()
-                            .map(|v| v.map_or("err".into(), |v| format!("{v:.2}")))
-                            .collect();
-                        eprintln!("diag pose {} q {:?}", f.pose, q);
-                    }
+                    diag_path(&model, &mdp, &support, &saved.values, p.horizon)?;
                 }
             }
             (support, plan_holder, plan_fp)
@@ -421,8 +426,10 @@ pub fn reproduce(opts: &Options) -> Result<()> {
                             .support
                             .encode(pose, x)
                             .map(|e| {
-                                let i = belief_mdp::Averager::nearest_point(&epca_support.support, &e);
-                                belief_mdp::Averager::point(&epca_support.support, i) != e.as_slice()
+                                let i =
+                                    belief_mdp::Averager::nearest_point(&epca_support.support, &e);
+                                belief_mdp::Averager::point(&epca_support.support, i)
+                                    != e.as_slice()
                             })
                             .unwrap_or(true)
                     })
@@ -446,16 +453,22 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let mut points = epca_support.points();
     points.extend(refined.added.iter().cloned());
     let b0 = model.initial().1;
-    let support = ExactSupport::new(
+    let mut support = ExactSupport::new(
         model.layout().nodes().len(),
         points,
         (mdp.initial_coordinates(), &b0),
     )?;
+    if p.search.by_reconstruction {
+        support = support.with_reconstructions(&|x| mdp.reconstruct(x))?;
+    }
     anyhow::ensure!(
         refined.values.len() == belief_mdp::Averager::n_points(&support.support)
             && base_points <= refined.values.len(),
         "refined epca: saved plan does not fit its support"
     );
+    if std::env::var("PEOPLE_DIAG").is_ok() {
+        diag_path(&model, &mdp, &support, &refined.values, p.horizon)?;
+    }
     let t = Instant::now();
     let fp = stages.fingerprint("refined", &(&refine_fp, &eval_fp))?;
     let mut resumed = true;
@@ -603,6 +616,44 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     Ok(())
 }
 
+/// Development diagnostic (`PEOPLE_DIAG` set): the controller's path while
+/// the person is not seen, its action values and the exact chance of
+/// finding per step, on stderr.
+fn diag_path<C: Compressor>(
+    model: &PeopleFinding,
+    mdp: &belief_mdp::BeliefMdp<'_, PeopleFinding, C>,
+    support: &ExactSupport,
+    values: &[f64],
+    horizon: usize,
+) -> Result<()> {
+    let mut k = ExactLookahead::new(mdp, support, values)?;
+    let (mut pose, mut belief) = model.initial();
+    let mut survive = 1.0;
+    let mut expected = 0.0;
+    let mut rng = trial_rng(0, 0);
+    for t in 0..horizon {
+        let q: Vec<String> = k
+            .action_values(pose, &belief)
+            .into_iter()
+            .map(|v| v.map_or("err".into(), |v| format!("{v:.1}")))
+            .collect();
+        let a = k.act(&pose, &belief, &mut rng);
+        let tr = mdp.transition(&pose, &belief, None, a)?;
+        expected += survive;
+        survive *= 1.0 - tr.terminal_probability;
+        eprintln!(
+            "diag t {t} pose {pose} a {a} q {q:?} p_find {:.4} survive {survive:.3}",
+            tr.terminal_probability
+        );
+        match filter::step(model, &pose, &belief, a, scenarios::people::NOT_SEEN) {
+            Ok((v, b)) => (pose, belief) = (v, b),
+            Err(_) => break,
+        }
+    }
+    eprintln!("diag expected steps within the horizon {expected:.1}");
+    Ok(())
+}
+
 /// The training coordinates of belief `j`.
 fn training<M: FittedModel>(model: &M, j: usize) -> Vec<f64> {
     let l = model.n_bases();
@@ -618,7 +669,8 @@ fn plan_memory(model: &PeopleFinding, s: &PeopleExperiment) -> Result<()> {
     let n = model.n_cells() as u128 + 1;
     let q = &s.policy.search;
     let poses = model.layout().nodes().len() as u128;
-    let points = poses * (q.per_pose as u128 + 1) + s.policy.refine.max_new_points as u128 * s.policy.refine.rounds as u128;
+    let points = poses * (q.per_pose as u128 + 1)
+        + s.policy.refine.max_new_points as u128 * s.policy.refine.rounds as u128;
     let samples = s.beliefs.samples as u128;
     let tabular =
         belief_mdp::estimated_bytes(n as usize, 4, 1, points as usize, 1, s.beliefs.samples);

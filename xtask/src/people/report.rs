@@ -212,7 +212,13 @@ pub fn render(m: &Measured) -> String {
          next-point distribution differs from T̃* by more than {} (total variation) is split (of the beliefs seen in it, the \
          one nearest their mean joins its pose, with its exact belief); at most {} new points per round, at most {} rounds, \
          each followed by a rebuild.\n",
-        rf.episodes, rf.horizon, rf.explore_probability, rf.min_visits, rf.threshold, rf.max_new_points, rf.rounds
+        rf.episodes,
+        rf.horizon,
+        rf.explore_probability,
+        rf.min_visits,
+        rf.threshold,
+        rf.max_new_points,
+        rf.rounds
     );
     let _ = writeln!(
         r,

@@ -34,6 +34,12 @@ use serde::{Deserialize, Serialize};
 use super::PeopleFinding;
 use crate::ScenarioError;
 
+/// Coordinates and exact belief of a support point within its pose.
+type PosePoint = (Vec<f64>, Option<Vec<f64>>);
+
+/// The compressor's reconstruction (eq. 28).
+pub type Reconstruct<'a> = dyn Fn(&[f64]) -> Result<Vec<f64>, BeliefMdpError> + Sync + 'a;
+
 /// A pose-grouped 1-NN support whose points may keep their exact belief.
 #[derive(Debug, Clone)]
 pub struct ExactSupport {
@@ -42,6 +48,13 @@ pub struct ExactSupport {
     /// Per support point, the belief it was compressed from (`None`: the
     /// reconstruction stands for it).
     pub beliefs: Vec<Option<Vec<f64>>>,
+    /// Per support point, the reconstruction of its coordinates (eq. 28),
+    /// when nearest neighbours are measured between reconstructions
+    /// ([`ExactSupport::with_reconstructions`]); empty: Euclidean distance
+    /// between coordinates.
+    recon: Vec<Vec<f32>>,
+    /// The first support point of each group.
+    offsets: Vec<usize>,
 }
 
 impl ExactSupport {
@@ -57,7 +70,7 @@ impl ExactSupport {
         points: Vec<(usize, Vec<f64>, Option<Vec<f64>>)>,
         initial: (&[f64], &[f64]),
     ) -> Result<Self, ScenarioError> {
-        let mut per: Vec<Vec<(Vec<f64>, Option<Vec<f64>>)>> = vec![Vec::new(); n_poses];
+        let mut per: Vec<Vec<PosePoint>> = vec![Vec::new(); n_poses];
         for (pose, x, b) in points {
             if !per[pose].iter().any(|(y, _)| *y == x) {
                 per[pose].push((x, b));
@@ -74,7 +87,77 @@ impl ExactSupport {
             beliefs.extend(list.into_iter().map(|(_, b)| b));
         }
         let support = VisibleSupport::new(groups)?;
-        Ok(Self { support, beliefs })
+        let mut offsets = vec![0];
+        for g in 0..n_poses {
+            offsets.push(offsets[g] + support.averager(g).n_points());
+        }
+        Ok(Self {
+            support,
+            beliefs,
+            recon: Vec::new(),
+            offsets,
+        })
+    }
+
+    /// Measures nearest neighbours by the L1 distance between
+    /// reconstructions (eq. 28) instead of the Euclidean distance between
+    /// coordinates: `reconstruct` is the compressor's.
+    ///
+    /// # Errors
+    /// The compressor failing on a support point.
+    pub fn with_reconstructions(
+        mut self,
+        reconstruct: &Reconstruct<'_>,
+    ) -> Result<Self, ScenarioError> {
+        self.recon = (0..self.support.n_points())
+            .into_par_iter()
+            .map(|i| {
+                let r = reconstruct(self.support.support_point(i).1)?;
+                Ok(r.into_iter().map(|v| v as f32).collect())
+            })
+            .collect::<Result<_, BeliefMdpError>>()?;
+        Ok(self)
+    }
+
+    /// Whether nearest neighbours are measured between reconstructions.
+    pub fn by_reconstruction(&self) -> bool {
+        !self.recon.is_empty()
+    }
+
+    /// The nearest support point to `x` (encoded) in its group, `rx` the
+    /// reconstruction of `x` (used when measuring between reconstructions),
+    /// never `exclude` if the group has another point (ties: lowest index).
+    fn nearest(&self, x: &[f64], rx: Option<&[f64]>, exclude: Option<usize>) -> usize {
+        let g = x[0] as usize;
+        let (lo, hi) = (self.offsets[g], self.offsets[g + 1]);
+        let d = |k: usize| -> f64 {
+            match rx {
+                Some(r) if !self.recon.is_empty() => self.recon[k]
+                    .iter()
+                    .zip(r)
+                    .map(|(&p, q)| (f64::from(p) - q).abs())
+                    .sum(),
+                _ => self
+                    .support
+                    .point(k)
+                    .iter()
+                    .zip(x)
+                    .skip(1)
+                    .map(|(p, q)| (p - q) * (p - q))
+                    .sum(),
+            }
+        };
+        let mut best: Option<(usize, f64)> = None;
+        for k in lo..hi {
+            if Some(k) == exclude && hi - lo > 1 {
+                continue;
+            }
+            let dk = d(k);
+            if best.is_none_or(|(_, b)| dk < b) {
+                best = Some((k, dk));
+            }
+        }
+        best.map_or(lo, |(k, _)| k)
     }
 
     /// The support point a successor `x` (encoded) stands for, given the
@@ -85,26 +168,18 @@ impl ExactSupport {
     /// plan collect the parent's probability of finding the person at
     /// every step forever, while the real belief has just lost the mass
     /// in view (docs/people.md, "frozen" beliefs).
-    pub fn successor_point(&self, x: &[f64], parent: Option<usize>) -> usize {
-        let nearest = self.support.nearest_point(x);
+    pub fn successor_point(&self, x: &[f64], parent: Option<usize>, rx: Option<&[f64]>) -> usize {
+        let nearest = self.nearest(x, rx, None);
         if Some(nearest) != parent {
             return nearest;
         }
-        let g = x[0] as usize;
-        let averager = self.support.averager(g);
-        let offset = nearest - averager.nearest_point(&x[1..]);
-        let d2 = |k: usize| -> f64 {
-            averager
-                .point(k)
-                .iter()
-                .zip(&x[1..])
-                .map(|(p, q)| (p - q) * (p - q))
-                .sum()
-        };
-        (0..averager.n_points())
-            .filter(|&k| offset + k != nearest)
-            .min_by(|&a, &b| d2(a).total_cmp(&d2(b)).then(a.cmp(&b)))
-            .map_or(nearest, |k| offset + k)
+        self.nearest(x, rx, parent)
+    }
+
+    /// The support point a belief (exact, or `None`: its reconstruction)
+    /// with encoded coordinates `x` stands for.
+    pub fn nearest_of(&self, x: &[f64], rx: Option<&[f64]>) -> usize {
+        self.nearest(x, rx, None)
     }
 
     /// The points as `(pose, coordinates, exact belief)`.
@@ -177,6 +252,16 @@ impl<'s, 'm, C: Compressor> ExactMdp<'s, 'm, C> {
         Self { mdp, support }
     }
 
+    /// The reconstruction of `coordinates` when the support measures
+    /// between reconstructions.
+    fn reconstruction(&self, coordinates: &[f64]) -> Result<Option<Vec<f64>>, BeliefMdpError> {
+        if self.support.by_reconstruction() {
+            Ok(Some(self.mdp.reconstruct(coordinates)?))
+        } else {
+            Ok(None)
+        }
+    }
+
     /// fvi's model of one transition from `(pose, belief)`, warm-started
     /// from `coordinates`.
     fn model_of(
@@ -195,7 +280,8 @@ impl<'s, 'm, C: Compressor> ExactMdp<'s, 'm, C> {
             .into_iter()
             .map(|s| {
                 let x = self.support.support.encode(&s.visible, &s.coordinates)?;
-                let j = self.support.successor_point(&x, parent);
+                let rx = self.reconstruction(&s.coordinates)?;
+                let j = self.support.successor_point(&x, parent, rx.as_deref());
                 Ok((s.probability, self.support.support.point(j).to_vec()))
             })
             .collect::<Result<Vec<_>, BeliefMdpError>>()?;
@@ -262,12 +348,8 @@ pub fn plan_exact<C: Compressor>(
 ) -> Result<VisiblePlan, ScenarioError> {
     let start = std::time::Instant::now();
     let emdp = ExactMdp::new(mdp, support);
-    let tabular = build_tabular_observed(
-        &emdp,
-        &support.support,
-        &BuildParams::default(),
-        progress,
-    )?;
+    let tabular =
+        build_tabular_observed(&emdp, &support.support, &BuildParams::default(), progress)?;
     let build_seconds = start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
     let vi = ViParams::new(mdp.model().discount())
@@ -347,9 +429,17 @@ impl<'p, 'm, C: Compressor> ExactLookahead<'p, 'm, C> {
     /// the pose's group, to the kept coordinates (the compressed posterior
     /// the previous step chose; b̃₀ at the start).
     fn parent(&self, pose: usize) -> Option<usize> {
-        let x = self.warm.as_deref().unwrap_or(self.mdp.initial_coordinates());
+        let x = self
+            .warm
+            .as_deref()
+            .unwrap_or(self.mdp.initial_coordinates());
         let x = self.support.support.encode(&pose, x).ok()?;
-        Some(self.support.support.nearest_point(&x))
+        let rx = if self.support.by_reconstruction() {
+            Some(self.mdp.reconstruct(&x[1..]).ok()?)
+        } else {
+            None
+        };
+        Some(self.support.nearest_of(&x, rx.as_deref()))
     }
 
     /// The value of every action at `(pose, belief)` (the step's lookahead).
@@ -376,7 +466,12 @@ impl<'p, 'm, C: Compressor> ExactLookahead<'p, 'm, C> {
         let mut best: Option<(f64, Vec<f64>)> = None;
         for s in t.successors {
             let x = self.support.support.encode(&s.visible, &s.coordinates)?;
-            let j = self.support.successor_point(&x, parent);
+            let rx = if self.support.by_reconstruction() {
+                Some(self.mdp.reconstruct(&s.coordinates)?)
+            } else {
+                None
+            };
+            let j = self.support.successor_point(&x, parent, rx.as_deref());
             future += s.probability * self.values[j];
             if best.as_ref().is_none_or(|(p, _)| s.probability > *p) {
                 best = Some((s.probability, s.coordinates));
@@ -450,6 +545,11 @@ pub struct ExactRefineSettings {
     pub min_visits: usize,
     /// New points per round at most.
     pub max_new_points: usize,
+    /// Split every judged pair, adding every belief seen in it (not only
+    /// where the disagreement passes `threshold`, nor only the beliefs whose
+    /// next point T̃* mispredicts).
+    #[serde(default)]
+    pub every_visit: bool,
 }
 
 /// One refinement round: points before, judged pairs, largest
@@ -467,9 +567,12 @@ type Step = (usize, usize, Option<usize>, usize, Vec<f32>, Vec<f64>);
 /// `a` and the nearest support point of the next step (or the end)
 /// recorded; a pair (i, a) with at least `min_visits` visits whose seen
 /// next-point distribution (and ending rate) differs from T̃*(i, a, ·) by
-/// more than `threshold` in total variation is split: of the beliefs seen
-/// in it, the one whose coordinates are nearest their mean joins the pose
-/// it was seen at, with its exact belief. Then T̃* is rebuilt and solved.
+/// more than `threshold` in total variation is split: every belief seen in
+/// it whose next point is not the one T̃* predicts joins the pose it was
+/// seen at, with its exact belief (if only the ending rate disagrees: the
+/// belief whose coordinates are nearest the visits' mean); the most
+/// disagreeing pairs first, at most `max_new_points`. Then T̃* is rebuilt
+/// and solved.
 /// Points are only added. Stops early when nothing is split.
 ///
 /// # Errors
@@ -491,7 +594,9 @@ pub fn refine_exact<C: Compressor>(
     let b0 = model.initial().1;
     for round in 0..settings.rounds {
         let round_seed = seed ^ (round as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        let controller = ExactLookahead::new(mdp, &support, &plan.solution.values)?;
+        // Memoized: episodes share their steps until they part.
+        let controller =
+            super::Memoized::new(ExactLookahead::new(mdp, &support, &plan.solution.values)?);
         let steps: Vec<Vec<Step>> = (0..settings.episodes)
             .into_par_iter()
             .map(|e| refine_episode(mdp, &support, controller.clone(), settings, round_seed, e))
@@ -519,6 +624,10 @@ pub fn refine_exact<C: Compressor>(
                 }
             }
             let mut predicted: BTreeMap<usize, f64> = plan.tabular.transitions(i, a).collect();
+            let likeliest = predicted
+                .iter()
+                .max_by(|x, y| x.1.total_cmp(y.1).then(y.0.cmp(x.0)))
+                .map(|(&j, _)| j);
             let mut tv = (ended - plan.tabular.terminal_probability(i, a)).abs();
             for (j, w) in &seen {
                 tv += (w - predicted.remove(j).unwrap_or(0.0)).abs();
@@ -526,8 +635,22 @@ pub fn refine_exact<C: Compressor>(
             tv += predicted.values().sum::<f64>();
             let tv = 0.5 * tv;
             max_tv = max_tv.max(tv);
-            if tv > settings.threshold {
-                // The visit nearest the mean coordinates of the visits.
+            if tv > settings.threshold || settings.every_visit {
+                // Every visit whose next point is not the one T̃* predicts
+                // (1-NN: one successor besides the end) ...
+                let wrong: Vec<usize> = visits
+                    .iter()
+                    .copied()
+                    .filter(|&k| {
+                        settings.every_visit || (steps[k].2.is_some() && steps[k].2 != likeliest)
+                    })
+                    .collect();
+                if !wrong.is_empty() {
+                    split.extend(wrong.into_iter().map(|k| (tv, k)));
+                    continue;
+                }
+                // ... or, if only the ending rate disagrees, the visit
+                // nearest the mean coordinates of the visits.
                 let l = steps[visits[0]].5.len();
                 let mut mean = vec![0.0; l];
                 for &k in visits {
@@ -565,7 +688,11 @@ pub fn refine_exact<C: Compressor>(
             added += 1;
         }
         if added > 0 {
+            let by_reconstruction = support.by_reconstruction();
             support = ExactSupport::new(n_poses, points, (mdp.initial_coordinates(), &b0))?;
+            if by_reconstruction {
+                support = support.with_reconstructions(&|x| mdp.reconstruct(x))?;
+            }
             plan = plan_exact(mdp, &support, backups, progress)?;
         }
         let x0 = support
@@ -589,7 +716,7 @@ pub fn refine_exact<C: Compressor>(
 fn refine_episode<C: Compressor>(
     mdp: &BeliefMdp<'_, PeopleFinding, C>,
     support: &ExactSupport,
-    mut controller: ExactLookahead<'_, '_, C>,
+    mut controller: super::Memoized<ExactLookahead<'_, '_, C>>,
     settings: &ExactRefineSettings,
     seed: u64,
     index: usize,
@@ -604,7 +731,12 @@ fn refine_episode<C: Compressor>(
     let mut steps: Vec<Step> = Vec::new();
     for _ in 0..settings.horizon {
         let x = mdp.compress(&belief, warm.as_deref())?;
-        let i = support.support.nearest_point(&support.support.encode(&pose, &x)?);
+        let rx = if support.by_reconstruction() {
+            Some(mdp.reconstruct(&x)?)
+        } else {
+            None
+        };
+        let i = support.nearest_of(&support.support.encode(&pose, &x)?, rx.as_deref());
         if let Some(last) = steps.last_mut()
             && last.2.is_none()
         {

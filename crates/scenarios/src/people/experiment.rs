@@ -134,6 +134,10 @@ pub struct SearchSettings {
     pub per_pose: usize,
     /// PCA's (the paper's PCA controller has "500 grid points").
     pub pca_per_pose: usize,
+    /// Nearest neighbours by the L1 distance between reconstructions
+    /// (eq. 28) rather than the Euclidean distance between coordinates.
+    #[serde(default)]
+    pub by_reconstruction: bool,
 }
 
 /// The beliefs of search paths, each with the pose it was seen at: from

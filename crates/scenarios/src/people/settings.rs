@@ -168,10 +168,13 @@ impl PeopleExperiment {
             || f.horizon == 0
             || f.min_visits == 0
             || !(0.0..=1.0).contains(&f.explore_probability)
-            || !(f.threshold >= 0.0)
+            || f.threshold.is_nan()
+            || f.threshold < 0.0
         {
-            return bad(format!("policy.refine: {f:?}: episodes, horizon and min_visits must be \
-                 positive, explore_probability in [0, 1], threshold non-negative"));
+            return bad(format!(
+                "policy.refine: {f:?}: episodes, horizon and min_visits must be \
+                 positive, explore_probability in [0, 1], threshold non-negative"
+            ));
         }
         let r = &p.search;
         if r.episodes == 0
