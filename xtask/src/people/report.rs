@@ -194,6 +194,13 @@ pub fn render(m: &Measured) -> String {
             e.ci95.1,
             t2.failures
         );
+        let _ = writeln!(
+            r,
+            "- Choices made after seeing results (quick runs; docs/people.md, \"Planning\"): refinement episodes without \
+             exploration, 50 per round; nearest neighbours by distance between coordinates, not between reconstructions \
+             (`search.by_reconstruction` off); only the beliefs whose next point T̃* mispredicts are added \
+             (`refine.every_visit` off)."
+        );
     }
     let _ = writeln!(
         r,
