@@ -193,8 +193,12 @@ impl ExactSupport {
     }
 }
 
-/// The seen-pose support ([`super::seen_pose_support`]) keeping each
-/// point's exact belief: every belief of `seen` compressed, at most
+/// The seen-pose support of the compressed controllers, keeping each
+/// point's exact belief: each belief of `seen` (the search paths of
+/// [`super::search_beliefs`]) compressed and put at the pose where it was
+/// seen, so successive beliefs of a path are points of different groups
+/// and a transition of the belief MDP moves to a belief that has been
+/// through what the robot saw; 1-nearest-neighbour within the pose; at most
 /// `per_pose` distinct points per pose (evenly thinned over their
 /// lexicographic order), plus b̃₀ at every pose.
 ///

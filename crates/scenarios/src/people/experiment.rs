@@ -3,14 +3,12 @@
 //! time to find of every controller of Figure 22.
 
 use belief_filter::{BeliefSet, CollectParams, Controller, GenerativeModel, collect_episodes};
-use belief_mdp::refine::{VisibleRefinement, refine_visible};
-use belief_mdp::support::deduplicate;
 use belief_mdp::{
-    BeliefMdp, Checked, EvaluationParams, PlanParams, RefineParams, VisibleBeliefMdp,
-    VisibleController, VisiblePlan, VisibleSupport, evaluate, solve_visible,
+    BeliefMdp, Checked, EvaluationParams, PlanParams, VisibleBeliefMdp, VisiblePlan,
+    VisibleSupport, evaluate, solve_visible,
 };
 use epca::Compressor;
-use fvi::{KnnAverager, KnnWeighting};
+use fvi::KnnAverager;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -90,37 +88,7 @@ pub fn people_belief_mdp<'a, C: Compressor>(
     Ok(BeliefMdp::new(model, compressor)?.with_absorbing(absorbing)?)
 }
 
-/// The support of a compressed controller: at every robot pose, the same
-/// `per_pose` compressed training beliefs (evenly spread over the distinct
-/// ones) plus the compressed initial belief, 1-nearest-neighbour within
-/// the pose (the paper's variable-resolution representation).
-///
-/// # Errors
-/// No training coordinates, or fvi refusing the points.
-pub fn pose_support(
-    model: &PeopleFinding,
-    training: &[Vec<f64>],
-    initial: &[f64],
-    per_pose: usize,
-) -> Result<VisibleSupport<usize, KnnAverager>, ScenarioError> {
-    let distinct = deduplicate(training.to_vec());
-    let n = distinct.len();
-    let mut points: Vec<Vec<f64>> = if n <= per_pose {
-        distinct
-    } else {
-        (0..per_pose)
-            .map(|i| distinct[i * n / per_pose].clone())
-            .collect()
-    };
-    points.push(initial.to_vec());
-    let points = deduplicate(points);
-    let groups = (0..model.layout().nodes().len())
-        .map(|pose| Ok((pose, KnnAverager::new(&points, 1, KnnWeighting::Uniform)?)))
-        .collect::<Result<Vec<_>, fvi::FviError>>()?;
-    Ok(VisibleSupport::new(groups)?)
-}
-
-/// How the seen-pose support ([`seen_pose_support`]) is collected.
+/// How the seen-pose support ([`super::exact_seen_support`]) is collected.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SearchSettings {
@@ -184,55 +152,11 @@ pub fn search_beliefs(
     Ok(out)
 }
 
-/// The seen-pose support of a compressed controller: each belief of
-/// `seen` compressed and put at the pose where it was seen (so successive
-/// beliefs of a path are points of different groups, and a transition of
-/// the belief MDP moves to a belief that has been through what the robot
-/// saw), at most `per_pose` distinct points per pose (evenly thinned over
-/// their lexicographic order),
-/// plus b̃₀ at every pose (a pose no path visited holds b̃₀ only),
-/// 1-nearest-neighbour within the pose.
-///
-/// # Errors
-/// Compression failures, or fvi refusing the points.
-pub fn seen_pose_support<C: Compressor>(
-    mdp: &BeliefMdp<'_, PeopleFinding, C>,
-    seen: &[(usize, Vec<f64>)],
-    per_pose: usize,
-) -> Result<VisibleSupport<usize, KnnAverager>, ScenarioError> {
-    use rayon::prelude::*;
-    let n_poses = mdp.model().layout().nodes().len();
-    let coordinates: Vec<Vec<f64>> = seen
-        .par_iter()
-        .map(|(_, b)| mdp.compress(b, None))
-        .collect::<Result<_, _>>()?;
-    let mut per: Vec<Vec<Vec<f64>>> = vec![Vec::new(); n_poses];
-    for ((pose, _), x) in seen.iter().zip(coordinates) {
-        per[*pose].push(x);
-    }
-    let groups = per
-        .into_iter()
-        .enumerate()
-        .map(|(pose, points)| {
-            let distinct = deduplicate(points);
-            let n = distinct.len();
-            let mut points: Vec<Vec<f64>> = if n <= per_pose {
-                distinct
-            } else {
-                (0..per_pose)
-                    .map(|i| distinct[i * n / per_pose].clone())
-                    .collect()
-            };
-            points.push(mdp.initial_coordinates().to_vec());
-            let points = deduplicate(points);
-            Ok((pose, KnnAverager::new(&points, 1, KnnWeighting::Uniform)?))
-        })
-        .collect::<Result<Vec<_>, fvi::FviError>>()?;
-    Ok(VisibleSupport::new(groups)?)
-}
-
 /// Builds (T̃*, R̃*) over `support` and runs at most `backups` backups of
-/// value iteration (see [`plan_people`]).
+/// value iteration from V = 0: with γ = 1 and −1 per step that is the
+/// optimal value over that many steps, a finite-horizon value where some
+/// support points would otherwise need thousands of backups
+/// (reconstructions with almost no mass in view).
 ///
 /// # Errors
 /// Planning failures.
@@ -247,31 +171,8 @@ pub fn plan_on_support<C: Compressor>(
     Ok(solve_visible(&vmdp, &params, progress)?)
 }
 
-/// Plans a compressed controller: the support of [`pose_support`], then
-/// Table 2 steps 2-4 with the pose as the visible part.
-///
-/// # Errors
-/// Compression or planning failures.
-/// Value iteration runs at most `backups` backups from V = 0: with γ = 1 and
-/// −1 per step that is the optimal value over that many steps, a finite-
-/// horizon value where some support points would otherwise need thousands
-/// of backups (reconstructions with almost no mass in view).
-pub fn plan_people<C: Compressor>(
-    mdp: &BeliefMdp<'_, PeopleFinding, C>,
-    training: &[Vec<f64>],
-    per_pose: usize,
-    backups: usize,
-    progress: &(dyn Fn(usize) + Sync),
-) -> Result<(VisibleSupport<usize, KnnAverager>, VisiblePlan), ScenarioError> {
-    let support = pose_support(mdp.model(), training, mdp.initial_coordinates(), per_pose)?;
-    let params = people_plan_params(backups)?;
-    let vmdp = VisibleBeliefMdp::new(mdp, &support)?;
-    let plan = solve_visible(&vmdp, &params, progress)?;
-    Ok((support, plan))
-}
-
 /// The plan parameters of the compressed controllers: at most `backups`
-/// backups from V = 0 (see [`plan_people`]).
+/// backups from V = 0 (see [`plan_on_support`]).
 fn people_plan_params(backups: usize) -> Result<Checked<PlanParams>, ScenarioError> {
     Ok(PlanParams {
         max_iterations: backups,
@@ -279,51 +180,6 @@ fn people_plan_params(backups: usize) -> Result<Checked<PlanParams>, ScenarioErr
         ..PlanParams::new(belief_mdp::support::SupportKind::Training, 1)
     }
     .check()?)
-}
-
-/// The Refined E-PCA controller (section 7): the support and plan of
-/// [`plan_people`] refined by transition disagreement
-/// ([`refine_visible`]), new points joining the pose they were seen at.
-/// Returns the refined support, its plan and one report per round.
-///
-/// # Errors
-/// Refinement or planning failures.
-pub fn refine_people<C: Compressor>(
-    mdp: &BeliefMdp<'_, PeopleFinding, C>,
-    support: VisibleSupport<usize, KnnAverager>,
-    plan: VisiblePlan,
-    backups: usize,
-    refine: &Checked<RefineParams>,
-    progress: &(dyn Fn(usize) + Sync),
-) -> Result<VisibleRefinement<usize>, ScenarioError> {
-    let params = people_plan_params(backups)?;
-    Ok(refine_visible(
-        mdp, support, plan, &params, refine, progress,
-    )?)
-}
-
-/// A 1-nearest-neighbour support from encoded points `[pose group, b̃…]`
-/// (as [`belief_mdp::Averager::point`] gives them), one group per robot
-/// pose in pose order: how a saved refined support is read back.
-///
-/// # Errors
-/// A pose without points, a point of the wrong group or length, or fvi
-/// refusing the points.
-pub fn support_from_points(
-    model: &PeopleFinding,
-    points: &[Vec<f64>],
-) -> Result<VisibleSupport<usize, KnnAverager>, ScenarioError> {
-    let groups = (0..model.layout().nodes().len())
-        .map(|pose| {
-            let mine: Vec<&[f64]> = points
-                .iter()
-                .filter(|p| p.first() == Some(&(pose as f64)))
-                .map(|p| &p[1..])
-                .collect();
-            Ok((pose, KnnAverager::new(&mine, 1, KnnWeighting::Uniform)?))
-        })
-        .collect::<Result<Vec<_>, fvi::FviError>>()?;
-    Ok(VisibleSupport::new(groups)?)
 }
 
 /// One row of `policy.csv`: a controller's time to find.
@@ -410,29 +266,6 @@ pub fn fully_observed_time(
         .map(|i| fully_observed_trial(model, params.seed, i, params.horizon))
         .collect();
     TimeToFind::new("fully observable", 0, &times, params.horizon)
-}
-
-/// A compressed controller's time to find, with its failure count.
-///
-/// # Errors
-/// Evaluation errors.
-pub fn compressed_time_to_find<C: Compressor>(
-    vmdp: &VisibleBeliefMdp<'_, '_, PeopleFinding, C, KnnAverager>,
-    values: &[f64],
-    name: &str,
-    params: &Checked<EvaluationParams>,
-) -> Result<TimeToFind, ScenarioError> {
-    let controller = VisibleController::new(vmdp, values)?;
-    let mut row = time_to_find(
-        vmdp.belief_mdp().model(),
-        name,
-        vmdp.belief_mdp().compressor().n_bases(),
-        || controller.clone(),
-        params,
-    )?;
-    let f = controller.failures();
-    row.failures = f.failures + f.fallbacks;
-    Ok(row)
 }
 
 /// Where the successors of a compressed controller's T̃* land: the

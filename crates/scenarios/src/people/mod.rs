@@ -24,9 +24,8 @@ pub use exact::{
 };
 pub use experiment::{
     SearchSettings, SemiRandom, SuccessorStats, TimeToFind, collect_people_beliefs,
-    compressed_time_to_find, fully_observed_time, people_belief_mdp, plan_on_support, plan_people,
-    pose_support, refine_people, search_beliefs, seen_pose_support, successor_stats,
-    support_from_points, time_to_find,
+    fully_observed_time, people_belief_mdp, plan_on_support, search_beliefs, successor_stats,
+    time_to_find,
 };
 pub use heuristics::{Closest, Densest, MostLikely, fully_observed_trial};
 pub use layout::{Layout, RobotNode, line_of_sight};

@@ -59,9 +59,7 @@ pub struct CompressionSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolicySettings {
-    /// Support points per robot pose (compressed training beliefs), plus b̃₀.
-    pub beliefs_per_pose: usize,
-    /// Value-iteration backups (the finite-horizon value, see `plan_people`).
+    /// Value-iteration backups (the finite-horizon value, see [`super::plan_on_support`]).
     pub backups: usize,
     /// Seeded trials per controller.
     pub trials: usize,
@@ -74,7 +72,7 @@ pub struct PolicySettings {
     /// derived from the run's.
     pub refine: super::ExactRefineSettings,
     /// The search paths whose beliefs, at the pose each was seen at, are
-    /// the support of the compressed controllers ([`super::seen_pose_support`]).
+    /// the support of the compressed controllers ([`super::exact_seen_support`]).
     pub search: super::SearchSettings,
 }
 
@@ -103,8 +101,6 @@ pub struct QuickSettings {
     pub epca_iterations: usize,
     /// PCA bases of `compression.csv` and of the PCA controller.
     pub pca_bases: Vec<usize>,
-    /// Fewer support points per pose.
-    pub beliefs_per_pose: usize,
     /// Fewer trials.
     pub trials: usize,
     /// Shorter trials.
@@ -150,11 +146,10 @@ impl PeopleExperiment {
             return bad("compression: every number of bases must be at least 1".into());
         }
         let p = &self.policy;
-        if p.beliefs_per_pose == 0 || p.backups == 0 || p.trials < 2 || p.horizon == 0 {
+        if p.backups == 0 || p.trials < 2 || p.horizon == 0 {
             return bad(format!(
-                "policy: beliefs_per_pose = {}, backups = {}, trials = {} (at least 2), \
-                 horizon = {} must be positive",
-                p.beliefs_per_pose, p.backups, p.trials, p.horizon
+                "policy: backups = {}, trials = {} (at least 2), horizon = {} must be positive",
+                p.backups, p.trials, p.horizon
             ));
         }
         if !(p.closest_min_ratio > 0.0 && p.closest_min_ratio.is_finite()) {
@@ -203,7 +198,6 @@ impl PeopleExperiment {
         s.compression.epca.max_iterations = q.epca_iterations;
         s.compression.pca_bases.clone_from(&q.pca_bases);
         s.compression.pca_controller_bases = q.pca_bases.iter().copied().max().unwrap_or(1);
-        s.policy.beliefs_per_pose = q.beliefs_per_pose;
         s.policy.trials = q.trials;
         s.policy.horizon = q.horizon;
         s.policy.backups = s.policy.backups.min(q.horizon);
