@@ -39,6 +39,15 @@ pub enum BeliefDistance {
     CrossEntropy,
 }
 
+/// Support-belief entries of magnitude below this are left out of the
+/// inverted index of [`BeliefKnn::nearest`]; what they could add to a dot
+/// product is bounded and checked, so the search stays exact.
+const INDEX_FLOOR: f64 = 1e-7;
+
+/// Below this many support points the inverted index is not built (the
+/// plain scan is as fast).
+const INDEX_MIN_POINTS: usize = 64;
+
 type Reconstruct = dyn Fn(&[f64]) -> Result<Vec<f64>, BeliefMdpError> + Send + Sync;
 
 /// k-nearest-neighbour averager over support points B̃* whose distance is
@@ -68,6 +77,11 @@ pub struct BeliefKnn {
     norms: Vec<f64>,
     /// log max(r_i(s), [`LOG_FLOOR`]), for [`BeliefDistance::CrossEntropy`] only.
     logs: Vec<Vec<f64>>,
+    /// Per state s, the support points i with |r_i(s)| ≥ [`INDEX_FLOOR`]
+    /// and that entry (empty below [`INDEX_MIN_POINTS`] points).
+    index: Arc<Vec<Vec<(u32, f64)>>>,
+    /// Per support point, the largest |r_i(s)| left out of `index`.
+    dropped: Arc<Vec<f64>>,
     distance: BeliefDistance,
     k: usize,
     reconstruct: Arc<Reconstruct>,
@@ -172,12 +186,15 @@ impl BeliefKnn {
             beliefs.push(reconstruct(p)?);
         }
         let norms = beliefs.iter().map(|b| dot(b, b)).collect();
+        let (index, dropped) = inverted_index(&beliefs);
         Ok(Self {
             dim,
             points,
             beliefs,
             norms,
             logs: Vec::new(),
+            index: Arc::new(index),
+            dropped: Arc::new(dropped),
             distance: BeliefDistance::Euclidean,
             k,
             reconstruct,
@@ -225,6 +242,9 @@ impl BeliefKnn {
             .map(|(s, &p)| (s, p))
             .collect();
         let mut scored: Vec<(f64, usize)> = match self.distance {
+            BeliefDistance::Euclidean if !self.index.is_empty() => {
+                self.euclidean_candidates(belief, &support)
+            }
             BeliefDistance::Euclidean => {
                 let own = dot(belief, belief);
                 self.beliefs
@@ -249,6 +269,72 @@ impl BeliefKnn {
         scored.sort_by(order);
         scored.into_iter().map(|(_, i)| i).collect()
     }
+}
+
+impl BeliefKnn {
+    /// The Euclidean scores `‖b‖² + ‖r_i‖² − 2 b·r_i` of the support points
+    /// that can be among the k nearest, each computed exactly as the plain
+    /// scan does: a first pass over the inverted index gives every point's
+    /// dot product without its entries below [`INDEX_FLOOR`], which moves
+    /// it by at most `dropped_i · Σ_s |b(s)|`; a point whose lower bound
+    /// exceeds the k-th smallest upper bound cannot be among the k nearest
+    /// and is left out. The k nearest of what is returned are therefore
+    /// the plain scan's, ties and all.
+    fn euclidean_candidates(&self, belief: &[f64], support: &[(usize, f64)]) -> Vec<(f64, usize)> {
+        let n = self.beliefs.len();
+        let own = dot(belief, belief);
+        let mut partial = vec![0.0; n];
+        for &(s, p) in support {
+            for &(i, r) in &self.index[s] {
+                partial[i as usize] += p * r;
+            }
+        }
+        let mass: f64 = support.iter().map(|&(_, p)| p.abs()).sum();
+        // Rounding: the two sums add the same terms in another order.
+        let slack = 1e-9 * (own + self.norms.iter().copied().fold(0.0, f64::max) + 1.0);
+        let bounds: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let mid = own + self.norms[i] - 2.0 * partial[i];
+                let spread = 2.0 * self.dropped[i] * mass + slack;
+                (mid - spread, mid + spread)
+            })
+            .collect();
+        let mut uppers: Vec<f64> = bounds.iter().map(|b| b.1).collect();
+        let kth = if self.k < n {
+            *uppers.select_nth_unstable_by(self.k - 1, f64::total_cmp).1
+        } else {
+            f64::INFINITY
+        };
+        bounds
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.0 <= kth)
+            .map(|(i, _)| {
+                let b = &self.beliefs[i];
+                (own + self.norms[i] - 2.0 * sparse_dot(support, b), i)
+            })
+            .collect()
+    }
+}
+
+/// The inverted index of support beliefs and each one's largest left-out
+/// entry (see [`BeliefKnn::euclidean_candidates`]).
+fn inverted_index(beliefs: &[Vec<f64>]) -> (Vec<Vec<(u32, f64)>>, Vec<f64>) {
+    if beliefs.len() < INDEX_MIN_POINTS || beliefs.len() > u32::MAX as usize {
+        return (Vec::new(), Vec::new());
+    }
+    let mut index = vec![Vec::new(); beliefs[0].len()];
+    let mut dropped = vec![0.0f64; beliefs.len()];
+    for (i, b) in beliefs.iter().enumerate() {
+        for (s, &r) in b.iter().enumerate() {
+            if r.abs() >= INDEX_FLOOR {
+                index[s].push((i as u32, r));
+            } else {
+                dropped[i] = dropped[i].max(r.abs());
+            }
+        }
+    }
+    (index, dropped)
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -490,5 +576,73 @@ impl<M: GenerativeModel<Visible = ()>, C: Compressor> Controller<()>
             },
             |(a, _)| a,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A peaked, everywhere-positive belief over `n` states (as an E-PCA
+    /// reconstruction is), centred at `c` with width `w`.
+    fn peaked(n: usize, c: f64, w: f64) -> Vec<f64> {
+        let b: Vec<f64> = (0..n)
+            .map(|s| (-((s as f64 - c) / w).powi(2)).exp() + 1e-12)
+            .collect();
+        let t: f64 = b.iter().sum();
+        b.iter().map(|v| v / t).collect()
+    }
+
+    /// The plain scan: every support point scored, the k nearest by (score, index).
+    fn brute(knn: &BeliefKnn, belief: &[f64]) -> Vec<usize> {
+        let own = dot(belief, belief);
+        let support: Vec<(usize, f64)> = belief
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| **p != 0.0)
+            .map(|(s, &p)| (s, p))
+            .collect();
+        let mut scored: Vec<(f64, usize)> = knn
+            .beliefs
+            .iter()
+            .zip(&knn.norms)
+            .enumerate()
+            .map(|(i, (b, &n))| (own + n - 2.0 * sparse_dot(&support, b), i))
+            .collect();
+        scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        scored.into_iter().take(knn.k).map(|(_, i)| i).collect()
+    }
+
+    #[test]
+    fn the_indexed_search_finds_the_plain_scans_neighbours_ties_included() {
+        let n = 300;
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut points: Vec<Vec<f64>> = (0..150)
+            .map(|_| peaked(n, rng.random_range(0.0..n as f64), rng.random_range(0.5..40.0)))
+            .collect();
+        // Exact duplicates: ties must go to the lower index, as the scan's.
+        points.push(points[3].clone());
+        points.push(points[77].clone());
+        for k in [1, 3] {
+            let identity: Arc<Reconstruct> = Arc::new(|x: &[f64]| Ok(x.to_vec()));
+            let knn = BeliefKnn::over(n, points.clone(), k, identity).unwrap();
+            assert!(!knn.index.is_empty(), "the index is built for 152 points");
+            let mut queries: Vec<Vec<f64>> = (0..200)
+                .map(|_| {
+                    let mut b =
+                        peaked(n, rng.random_range(0.0..n as f64), rng.random_range(0.3..60.0));
+                    // Sparse like an exact posterior: most entries exactly zero.
+                    b.iter_mut().filter(|p| **p < 1e-4).for_each(|p| *p = 0.0);
+                    b
+                })
+                .collect();
+            queries.push(points[3].clone());
+            queries.push(points[77].clone());
+            for q in &queries {
+                assert_eq!(knn.nearest(q), brute(&knn, q));
+            }
+        }
     }
 }

@@ -89,6 +89,7 @@ pub struct BeliefMdp<'a, M: GenerativeModel, C> {
     initial_coordinates: Vec<f64>,
     absorbing: Vec<bool>,
     observation_floor: f64,
+    terminal_resets: bool,
 }
 
 impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
@@ -114,6 +115,7 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
             initial_coordinates: Vec::new(),
             absorbing: Vec::new(),
             observation_floor: 0.0,
+            terminal_resets: false,
         };
         mdp.initial_coordinates = mdp.compress(&b0, None)?;
         Ok(mdp)
@@ -162,6 +164,17 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
         }
         self.observation_floor = floor;
         Ok(self)
+    }
+
+    /// Makes a reset end the episode whatever the discount (its mass goes
+    /// to [`BeliefTransition::terminal_probability`], worth 0 after the
+    /// action's reward), as it does with γ = 1. For a problem whose trials
+    /// end at the reset (a navigation goal declared) planned with γ < 1:
+    /// otherwise the plan values a declaration by what follows it from b₀.
+    #[must_use]
+    pub fn with_terminal_resets(mut self) -> Self {
+        self.terminal_resets = true;
+        self
     }
 
     /// The absorbing flags (empty: none).
@@ -301,7 +314,7 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
         if reset > RESET_EPS || nothing_left {
             // All mass resets when nothing else is left (including rounding).
             let mass = if nothing_left { 1.0 } else { reset };
-            if model.discount() >= 1.0 {
+            if model.discount() >= 1.0 || self.terminal_resets {
                 terminal_probability += mass;
             } else {
                 successors.push(Successor {

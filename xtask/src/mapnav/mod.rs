@@ -327,6 +327,7 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
             p.explore_probability,
             p.declare_threshold,
             p.collect_horizon,
+            p.collector_motion,
             seeds.policy_beliefs,
         ),
     )?;
@@ -348,6 +349,8 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
         &pbeliefs_fp,
         p.grid_points,
         p.observation_floor,
+        p.cap,
+        p.declare_ends_episode,
         p.trials,
         p.table2_trials,
         p.horizon,

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use belief_filter::{BeliefSet, CollectParams, Controller, collect_episodes};
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
 use super::settings::NavPolicy;
 use crate::ScenarioError;
@@ -31,10 +32,29 @@ pub fn collect_training_beliefs<P: NavProblem + ?Sized>(
         nav_mdp(nav)?,
         settings.explore_probability,
         settings.declare_threshold,
-    )?;
+    )?
+    .with_motion(settings.collector_motion);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let params = CollectParams::new(settings.beliefs).horizon(settings.collect_horizon);
     Ok(collect_episodes(nav.pomdp(), &mut controller, &params, &mut rng)?.0)
+}
+
+/// How [`GoalSeekingCollector`] picks its motion when it neither explores
+/// nor declares (`[policy] collector_motion`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CollectorMotion {
+    /// The motion of highest `Σ_s b(s) Q*(s, a)` (QMDP over the motions).
+    #[default]
+    Qmdp,
+    /// The MDP's action in the most likely state (ties to the lower
+    /// state), a motion drawn uniformly when that action is `at_goal` (the
+    /// most likely state is a goal state but the belief is not yet
+    /// confident enough to declare). Why for Longwood: with a bimodal b₀
+    /// whose modes need different routes, QMDP's averaged values dither
+    /// between them; on the 2 m headed problem its 300 beliefs stayed
+    /// 28 m (median) from the goal, the closest 6.5 m (docs/longwood.md).
+    Ml,
 }
 
 /// The belief-collection controller, after section 3's "exploration
@@ -59,6 +79,7 @@ pub struct GoalSeekingCollector {
     at_goal: usize,
     explore_probability: f64,
     declare_threshold: f64,
+    motion: CollectorMotion,
 }
 
 impl GoalSeekingCollector {
@@ -84,7 +105,15 @@ impl GoalSeekingCollector {
             at_goal: nav.at_goal(),
             explore_probability,
             declare_threshold,
+            motion: CollectorMotion::Qmdp,
         })
+    }
+
+    /// The same collector choosing its motions by `motion`.
+    #[must_use]
+    pub fn with_motion(mut self, motion: CollectorMotion) -> Self {
+        self.motion = motion;
+        self
     }
 }
 
@@ -101,6 +130,17 @@ impl Controller<()> for GoalSeekingCollector {
             .sum();
         if at_goal >= self.declare_threshold {
             return self.at_goal;
+        }
+        if self.motion == CollectorMotion::Ml {
+            let likely = (0..belief.len())
+                .max_by(|&a, &b| belief[a].total_cmp(&belief[b]).then(b.cmp(&a)))
+                .unwrap_or(0);
+            let a = self.mdp.action(likely);
+            return if a == self.at_goal {
+                self.motions[rng.random_range(0..self.motions.len())]
+            } else {
+                a
+            };
         }
         let q = self.mdp.belief_q(belief);
         self.motions

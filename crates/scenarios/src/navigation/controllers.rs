@@ -7,9 +7,11 @@ use std::time::Instant;
 
 use belief_filter::BeliefSet;
 use belief_mdp::support::{SupportKind, compress_beliefs};
+use belief_filter::mdp::{Resets, mdp_q};
 use belief_mdp::{
-    BeliefKnn, BeliefLookahead, BeliefMdp, CompressedController, CompressedModelController,
-    PlanParams, SupportAverager, solve, support_averager,
+    BeliefKnn, BeliefLookahead, BeliefMdp, CapRule, CompressedController,
+    CompressedModelController, PlanParams, SupportAverager, solve, solve_capped_with,
+    support_averager,
 };
 use epca::Compressor;
 use fvi::Averager;
@@ -126,6 +128,30 @@ pub enum SupportMetric {
     Beliefs,
 }
 
+/// Whether the belief-metric plan and its lookahead cap a posterior's
+/// value by an upper bound on V* (`[policy] cap`; `belief_mdp::CapRule`).
+/// The bound is the fully observed MDP's Q* (QMDP's value, the reset
+/// `at_goal` continuing from b₀ as the belief MDP's does), cheap at
+/// |S|·|A| per posterior. `at_goal` continues from b₀ as in the belief
+/// MDP, or ends the episode with `[policy] declare_ends_episode`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ValueCap {
+    /// No cap: a posterior takes its nearest support point's value (Wean).
+    #[default]
+    None,
+    /// `min(V_nn, U(b'))`.
+    Min,
+    /// `min(U(b') + V_nn − U(r_nn), U(b'))`: the bound at the posterior
+    /// less the nearest support belief's residual below the bound. Why for
+    /// Longwood: with 1-NN alone, one step in open space leaves every
+    /// posterior nearest the same support belief, every motion is worth the
+    /// same and the robot turns on the spot at its start for the whole
+    /// trial (measured, docs/longwood.md); the bound varies with where the
+    /// posterior's mass is, so moving toward the goal is worth more.
+    Residual,
+}
+
 /// Plans on the belief MDP seen through `compressor` (observations below
 /// `settings.observation_floor` not followed) with the compressed training
 /// beliefs as support points (1-nearest-neighbour under `metric`, the
@@ -149,15 +175,47 @@ where
     C: Compressor + Clone + 'static,
 {
     let start = Instant::now();
-    let mdp = BeliefMdp::new(nav.pomdp(), compressor)?
+    let mut mdp = BeliefMdp::new(nav.pomdp(), compressor)?
         .with_observation_floor(settings.observation_floor)?;
+    if settings.declare_ends_episode {
+        mdp = mdp.with_terminal_resets();
+    }
+    let resets = if settings.declare_ends_episode {
+        Resets::EndEpisode
+    } else {
+        Resets::Continue
+    };
     let coordinates = compress_beliefs(compressor, training)?;
     let plan_params = PlanParams::new(SupportKind::Training, settings.grid_points).check()?;
     let mut averager = support_averager(&coordinates, mdp.initial_coordinates(), &plan_params)?;
     if metric == SupportMetric::Beliefs {
         averager = SupportAverager::Belief(BeliefKnn::new(compressor, averager.points(), 1)?);
     }
-    let plan = solve(&mdp, averager, &plan_params)?;
+    let cap = match settings.cap {
+        ValueCap::None => None,
+        ValueCap::Min => Some(CapRule::Min),
+        ValueCap::Residual => Some(CapRule::Residual),
+    }
+    .filter(|_| metric == SupportMetric::Beliefs);
+    let upper = match cap {
+        Some(_) => Some(
+            mdp_q(
+                nav.pomdp(),
+                nav.pomdp().discount(),
+                resets,
+                &ValueIteration::default(),
+            )
+?
+            .0,
+        ),
+        None => None,
+    };
+    let plan = match (&upper, cap, averager) {
+        (Some(q), Some(rule), SupportAverager::Belief(knn)) => {
+            solve_capped_with(&mdp, knn, q, rule, &plan_params, &|| {})?
+        }
+        (_, _, averager) => solve(&mdp, averager, &plan_params)?,
+    };
     if plan.is_unbounded() {
         return Err(ScenarioError::Config(format!(
             "value iteration on the {method} belief MDP with {} bases diverged",
@@ -172,7 +230,13 @@ where
         let trials_start = Instant::now();
         let (name, trials, failures) = match (kind, &plan.averager) {
             (OnlineController::Lookahead, SupportAverager::Belief(knn)) => {
-                let proto = BeliefLookahead::new(&mdp, knn, plan.values())?;
+                let mut proto = BeliefLookahead::new(&mdp, knn, plan.values())?;
+                if let Some(q) = &upper {
+                    proto = proto.with_upper_bound(q.clone())?;
+                    if cap == Some(CapRule::Residual) {
+                        proto = proto.with_residual()?;
+                    }
+                }
                 let trials = run_trials(nav, || proto.clone(), params)?;
                 (method.to_string(), trials, proto.failures().failures)
             }

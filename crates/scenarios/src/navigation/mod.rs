@@ -10,9 +10,9 @@ mod evaluation;
 mod settings;
 mod trials;
 
-pub use collect::{GoalSeekingCollector, collect_training_beliefs, nav_mdp};
+pub use collect::{CollectorMotion, GoalSeekingCollector, collect_training_beliefs, nav_mdp};
 pub use controllers::{
-    NavHeuristic, OnlineController, SupportMetric, evaluate_compressed, evaluate_heuristic,
+    NavHeuristic, OnlineController, SupportMetric, ValueCap, evaluate_compressed, evaluate_heuristic,
 };
 pub use evaluation::NavEvaluation;
 pub use settings::{

@@ -7,7 +7,8 @@ use std::fmt::Debug;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use super::controllers::NavHeuristic;
+use super::collect::CollectorMotion;
+use super::controllers::{NavHeuristic, ValueCap};
 use super::trials::TrialParams;
 use crate::ScenarioError;
 use crate::maps::OccupancyMap;
@@ -64,6 +65,10 @@ pub struct NavPolicy {
     pub declare_threshold: f64,
     /// Collection episodes restart from b₀ after this many steps.
     pub collect_horizon: usize,
+    /// How the collector moves when it neither explores nor declares
+    /// (default `qmdp`, the Wean corridor's).
+    #[serde(default)]
+    pub collector_motion: CollectorMotion,
     /// The compressed controllers, in `policy.csv` order.
     pub methods: Vec<Method>,
     /// Bases of the compressed controllers.
@@ -73,6 +78,15 @@ pub struct NavPolicy {
     /// Observations less likely than this share of the total are not
     /// followed ([`belief_mdp::BeliefMdp::with_observation_floor`]).
     pub observation_floor: f64,
+    /// Whether the E-PCA plan and lookahead cap posterior values by the
+    /// MDP's upper bound (default `none`, the Wean corridor's).
+    #[serde(default)]
+    pub cap: ValueCap,
+    /// Whether the compressed plan treats `at_goal` as ending the episode
+    /// (as a trial ends there) rather than continuing from b₀; only matters
+    /// with γ < 1 (default false; with γ = 1 it always ends it).
+    #[serde(default)]
+    pub declare_ends_episode: bool,
     /// The heuristic controllers, in `policy.csv` order.
     pub heuristics: Vec<NavHeuristic>,
     /// Trials per controller.
