@@ -620,7 +620,13 @@ mod tests {
         let n = 300;
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let mut points: Vec<Vec<f64>> = (0..150)
-            .map(|_| peaked(n, rng.random_range(0.0..n as f64), rng.random_range(0.5..40.0)))
+            .map(|_| {
+                peaked(
+                    n,
+                    rng.random_range(0.0..n as f64),
+                    rng.random_range(0.5..40.0),
+                )
+            })
             .collect();
         // Exact duplicates: ties must go to the lower index, as the scan's.
         points.push(points[3].clone());
@@ -631,8 +637,11 @@ mod tests {
             assert!(!knn.index.is_empty(), "the index is built for 152 points");
             let mut queries: Vec<Vec<f64>> = (0..200)
                 .map(|_| {
-                    let mut b =
-                        peaked(n, rng.random_range(0.0..n as f64), rng.random_range(0.3..60.0));
+                    let mut b = peaked(
+                        n,
+                        rng.random_range(0.0..n as f64),
+                        rng.random_range(0.3..60.0),
+                    );
                     // Sparse like an exact posterior: most entries exactly zero.
                     b.iter_mut().filter(|p| **p < 1e-4).for_each(|p| *p = 0.0);
                     b

@@ -89,7 +89,8 @@ pub struct BeliefMdp<'a, M: GenerativeModel, C> {
     initial_coordinates: Vec<f64>,
     absorbing: Vec<bool>,
     observation_floor: f64,
-    terminal_resets: bool,
+    /// Per action, whether it ends the episode from every state (empty: none).
+    ending_actions: Vec<bool>,
 }
 
 impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
@@ -115,7 +116,7 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
             initial_coordinates: Vec::new(),
             absorbing: Vec::new(),
             observation_floor: 0.0,
-            terminal_resets: false,
+            ending_actions: Vec::new(),
         };
         mdp.initial_coordinates = mdp.compress(&b0, None)?;
         Ok(mdp)
@@ -166,15 +167,34 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
         Ok(self)
     }
 
-    /// Makes a reset end the episode whatever the discount (its mass goes
-    /// to [`BeliefTransition::terminal_probability`], worth 0 after the
-    /// action's reward), as it does with γ = 1. For a problem whose trials
-    /// end at the reset (a navigation goal declared) planned with γ < 1:
-    /// otherwise the plan values a declaration by what follows it from b₀.
-    #[must_use]
-    pub fn with_terminal_resets(mut self) -> Self {
-        self.terminal_resets = true;
-        self
+    /// Makes each of `actions` end the episode from any belief: its
+    /// transition is its reward (eq. 32) and terminal probability 1, no
+    /// successor. For a problem whose trials stop at an action (a
+    /// navigation goal declared), planned with γ < 1: a tabular model then
+    /// reports no reset (the file's reset row goes on from b₀), and the
+    /// plan would value a declaration by what follows it from b₀ rather
+    /// than as the trial's end. Default: no such action.
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::ActionOutOfRange`] for an action the model lacks.
+    pub fn with_ending_actions(mut self, actions: &[usize]) -> Result<Self, BeliefMdpError> {
+        let n_actions = self.model.n_actions();
+        let mut ending = vec![false; n_actions];
+        for &a in actions {
+            if a >= n_actions {
+                return Err(BeliefMdpError::ActionOutOfRange {
+                    action: a,
+                    n_actions,
+                });
+            }
+            ending[a] = true;
+        }
+        self.ending_actions = if actions.is_empty() {
+            Vec::new()
+        } else {
+            ending
+        };
+        Ok(self)
     }
 
     /// The absorbing flags (empty: none).
@@ -289,6 +309,13 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
             });
         }
         let reward = model.expected_reward(visible, belief, action);
+        if self.ending_actions.get(action).copied().unwrap_or(false) {
+            return Ok(BeliefTransition {
+                reward,
+                terminal_probability: 1.0,
+                successors: Vec::new(),
+            });
+        }
         let reset = model
             .reset_probability(visible, belief, action)
             .clamp(0.0, 1.0);
@@ -314,7 +341,7 @@ impl<'a, M: GenerativeModel, C: Compressor> BeliefMdp<'a, M, C> {
         if reset > RESET_EPS || nothing_left {
             // All mass resets when nothing else is left (including rounding).
             let mass = if nothing_left { 1.0 } else { reset };
-            if model.discount() >= 1.0 || self.terminal_resets {
+            if model.discount() >= 1.0 {
                 terminal_probability += mass;
             } else {
                 successors.push(Successor {

@@ -8,8 +8,8 @@ use scenarios::longwood::LongwoodExperiment;
 use scenarios::maps::read_map;
 use scenarios::nav::{HeadedNavigation, NavProblem};
 use scenarios::navigation::{
-    Ending, NavEvaluation, NavHeuristic, OnlineController, SupportMetric,
-    collect_training_beliefs, evaluate_compressed, evaluate_heuristic,
+    Ending, NavEvaluation, NavHeuristic, OnlineController, SupportMetric, collect_training_beliefs,
+    evaluate_compressed, evaluate_heuristic,
 };
 use scenarios::toy::fit_epca;
 
@@ -57,11 +57,18 @@ impl belief_filter::Controller<()> for MlSeeker {
         if rng.random::<f64>() < self.explore {
             return self.motions[rng.random_range(0..self.motions.len())];
         }
-        let g: f64 = belief.iter().zip(&self.goal).filter(|(_, g)| **g).map(|(p, _)| p).sum();
+        let g: f64 = belief
+            .iter()
+            .zip(&self.goal)
+            .filter(|(_, g)| **g)
+            .map(|(p, _)| p)
+            .sum();
         if g >= self.threshold {
             return self.at_goal;
         }
-        let s = (0..belief.len()).max_by(|&a, &b| belief[a].total_cmp(&belief[b]).then(b.cmp(&a))).unwrap();
+        let s = (0..belief.len())
+            .max_by(|&a, &b| belief[a].total_cmp(&belief[b]).then(b.cmp(&a)))
+            .unwrap();
         let a = self.mdp.action(s);
         if a == self.at_goal {
             self.motions[rng.random_range(0..self.motions.len())]
@@ -103,6 +110,7 @@ fn main() {
         p.cap = scenarios::navigation::ValueCap::Min;
     }
     p.declare_ends_episode = std::env::var("ENDS").is_ok();
+    p.neighbours = env_or("K", p.neighbours);
     if std::env::var("COLLECTOR").as_deref() == Ok("ml") {
         p.collector_motion = scenarios::navigation::CollectorMotion::Ml;
     }
@@ -170,18 +178,29 @@ fn main() {
     eprintln!("epca fit {:.1}s", t.elapsed().as_secs_f64());
     let ml = evaluate_heuristic(&nav, NavHeuristic::Ml, &training, &s.policy, 2009).unwrap();
     eprintln!("{}", summary(&ml));
-    let seek: Vec<f64> = if std::env::var("SKIP_SEEK").is_ok() { vec![] } else { vec![0.5, 0.7, 0.8, 0.9] };
+    let seek: Vec<f64> = if std::env::var("SKIP_SEEK").is_ok() {
+        vec![]
+    } else {
+        vec![0.5, 0.7, 0.8, 0.9]
+    };
     for th in seek {
         let proto = MlSeeker {
             mdp: scenarios::navigation::nav_mdp(&nav).unwrap(),
-            goal: (0..nav.pomdp().n_states()).map(|x| nav.is_goal_state(x)).collect(),
+            goal: (0..nav.pomdp().n_states())
+                .map(|x| nav.is_goal_state(x))
+                .collect(),
             motions: nav.motions(),
             at_goal: nav.at_goal(),
             explore: 0.0,
             threshold: th,
         };
-        let trials = scenarios::navigation::run_trials(&nav, || proto.clone(), s.policy.trial_params(2009)).unwrap();
-        eprintln!("{}", summary(&NavEvaluation::new(&format!("mlseek{th}"), None, trials)));
+        let trials =
+            scenarios::navigation::run_trials(&nav, || proto.clone(), s.policy.trial_params(2009))
+                .unwrap();
+        eprintln!(
+            "{}",
+            summary(&NavEvaluation::new(&format!("mlseek{th}"), None, trials))
+        );
     }
     if std::env::var("TRACE").is_ok() {
         trace(&nav, &epca, &training, &s.policy);
@@ -224,33 +243,64 @@ fn trace<C: epca::Compressor + Clone + 'static>(
     let mdp = BeliefMdp::new(nav.pomdp(), compressor)
         .unwrap()
         .with_observation_floor(settings.observation_floor)
+        .unwrap()
+        .with_ending_actions(&[nav.at_goal()])
         .unwrap();
     let coordinates = compress_beliefs(compressor, training).unwrap();
     let plan_params = PlanParams::new(SupportKind::Training, settings.grid_points)
         .check()
         .unwrap();
-    let averager =
-        support_averager(&coordinates, mdp.initial_coordinates(), &plan_params).unwrap();
-    let knn = BeliefKnn::new(compressor, averager.points(), 1).unwrap();
-    let plan = solve(&mdp, SupportAverager::Belief(knn), &plan_params).unwrap();
+    let averager = support_averager(&coordinates, mdp.initial_coordinates(), &plan_params).unwrap();
+    let knn = BeliefKnn::new(compressor, averager.points(), settings.neighbours).unwrap();
+    let q = belief_filter::mdp::mdp_q(
+        nav.pomdp(),
+        nav.pomdp().discount(),
+        belief_filter::mdp::Resets::EndEpisode,
+        &Default::default(),
+    )
+    .unwrap()
+    .0;
+    let plan = solve_capped_with(&mdp, knn, &q, CapRule::Residual, &plan_params, &|| {}).unwrap();
     let SupportAverager::Belief(knn) = &plan.averager else {
         unreachable!()
     };
     let v = plan.values();
-    let goal: Vec<bool> = (0..nav.pomdp().n_states()).map(|x| nav.is_goal_state(x)).collect();
-    let gm = |b: &[f64]| -> f64 { b.iter().zip(&goal).filter(|(_, g)| **g).map(|(p, _)| p).sum() };
+    let resid: Vec<f64> = (0..v.len())
+        .map(|j| v[j] - q.value(knn.belief(j)))
+        .collect();
+    let pv = |b: &[f64]| -> f64 {
+        let u = q.value(b);
+        (u + knn.value_of_belief(b, &resid)).min(u)
+    };
+    let goal: Vec<bool> = (0..nav.pomdp().n_states())
+        .map(|x| nav.is_goal_state(x))
+        .collect();
+    let gm = |b: &[f64]| -> f64 {
+        b.iter()
+            .zip(&goal)
+            .filter(|(_, g)| **g)
+            .map(|(p, _)| p)
+            .sum()
+    };
     let mut vs: Vec<f64> = v.to_vec();
     vs.sort_by(f64::total_cmp);
     eprintln!(
         "plan {:.1}s, {} points, V quantiles {:?}",
         t.elapsed().as_secs_f64(),
         v.len(),
-        (0..=10).map(|k| vs[k * (vs.len() - 1) / 10].round()).collect::<Vec<_>>()
+        (0..=10)
+            .map(|k| vs[k * (vs.len() - 1) / 10].round())
+            .collect::<Vec<_>>()
     );
-    for j in 0..knn.n_points() {
+    for (j, &vj) in v.iter().enumerate() {
         let b = knn.belief(j);
         if gm(b) > 0.5 {
-            eprintln!("  support {j}: P(goal) {:.3} V {:.1}", gm(b), v[j]);
+            eprintln!(
+                "  support {j}: P(goal) {:.3} V {:.1} U {:.1}",
+                gm(b),
+                vj,
+                q.value(b)
+            );
         }
     }
     let pomdp = nav.pomdp();
@@ -266,13 +316,12 @@ fn trace<C: epca::Compressor + Clone + 'static>(
             let future: f64 = tr
                 .successors
                 .iter()
-                .map(|s| s.probability * knn.value_of_belief(&s.coordinates, v))
+                .map(|s| s.probability * pv(&s.coordinates))
                 .sum();
             qs.push((tr.reward + gamma * future, tr.successors.len()));
         }
-        let a = (0..qs.len())
-            .fold(0, |best, a| if qs[a].0 > qs[best].0 { a } else { best });
-        let here = knn.value_of_belief(&belief, v);
+        let a = (0..qs.len()).fold(0, |best, a| if qs[a].0 > qs[best].0 { a } else { best });
+        let here = pv(&belief);
         eprintln!(
             "step {step:3} true ({:?} h{}) goal-dist {:.1} P(goal) {:.3} V(nn) {:.1} Q {:?} -> {a}",
             nav.cell_of(state),
@@ -280,7 +329,9 @@ fn trace<C: epca::Compressor + Clone + 'static>(
             dist.goal[nav.place_of(state)],
             gm(&belief),
             here,
-            qs.iter().map(|q| ((q.0 * 10.0).round() / 10.0, q.1)).collect::<Vec<_>>()
+            qs.iter()
+                .map(|q| ((q.0 * 10.0).round() / 10.0, q.1))
+                .collect::<Vec<_>>()
         );
         let outcome = pomdp.step(&(), state, a, &mut rng);
         if a == nav.at_goal() {

@@ -6,8 +6,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use belief_filter::BeliefSet;
-use belief_mdp::support::{SupportKind, compress_beliefs};
 use belief_filter::mdp::{Resets, mdp_q};
+use belief_mdp::support::{SupportKind, compress_beliefs};
 use belief_mdp::{
     BeliefKnn, BeliefLookahead, BeliefMdp, CapRule, CompressedController,
     CompressedModelController, PlanParams, SupportAverager, solve, solve_capped_with,
@@ -178,7 +178,7 @@ where
     let mut mdp = BeliefMdp::new(nav.pomdp(), compressor)?
         .with_observation_floor(settings.observation_floor)?;
     if settings.declare_ends_episode {
-        mdp = mdp.with_terminal_resets();
+        mdp = mdp.with_ending_actions(&[nav.at_goal()])?;
     }
     let resets = if settings.declare_ends_episode {
         Resets::EndEpisode
@@ -189,7 +189,11 @@ where
     let plan_params = PlanParams::new(SupportKind::Training, settings.grid_points).check()?;
     let mut averager = support_averager(&coordinates, mdp.initial_coordinates(), &plan_params)?;
     if metric == SupportMetric::Beliefs {
-        averager = SupportAverager::Belief(BeliefKnn::new(compressor, averager.points(), 1)?);
+        averager = SupportAverager::Belief(BeliefKnn::new(
+            compressor,
+            averager.points(),
+            settings.neighbours,
+        )?);
     }
     let cap = match settings.cap {
         ValueCap::None => None,
@@ -204,8 +208,7 @@ where
                 nav.pomdp().discount(),
                 resets,
                 &ValueIteration::default(),
-            )
-?
+            )?
             .0,
         ),
         None => None,

@@ -12,7 +12,8 @@ mod trials;
 
 pub use collect::{CollectorMotion, GoalSeekingCollector, collect_training_beliefs, nav_mdp};
 pub use controllers::{
-    NavHeuristic, OnlineController, SupportMetric, ValueCap, evaluate_compressed, evaluate_heuristic,
+    NavHeuristic, OnlineController, SupportMetric, ValueCap, evaluate_compressed,
+    evaluate_heuristic,
 };
 pub use evaluation::NavEvaluation;
 pub use settings::{

@@ -82,11 +82,17 @@ pub struct NavPolicy {
     /// MDP's upper bound (default `none`, the Wean corridor's).
     #[serde(default)]
     pub cap: ValueCap,
-    /// Whether the compressed plan treats `at_goal` as ending the episode
-    /// (as a trial ends there) rather than continuing from b₀; only matters
-    /// with γ < 1 (default false; with γ = 1 it always ends it).
+    /// Whether the compressed plan and its lookahead treat `at_goal` as
+    /// ending the episode, as a trial ends there
+    /// ([`belief_mdp::BeliefMdp::with_ending_actions`]), rather than going
+    /// on from b₀ as the γ < 1 model file says (default false, Wean's).
     #[serde(default)]
     pub declare_ends_episode: bool,
+    /// Nearest support beliefs a posterior's value is averaged over (the
+    /// k of the paper's k-NN averager, section 6 after eq. 35; default 1,
+    /// Wean's). Only the belief-metric (E-PCA) plan uses it.
+    #[serde(default = "one")]
+    pub neighbours: usize,
     /// The heuristic controllers, in `policy.csv` order.
     pub heuristics: Vec<NavHeuristic>,
     /// Trials per controller.
@@ -103,6 +109,10 @@ pub struct NavPolicy {
     pub landmark: Option<[f64; 2]>,
     /// E-PCA fitting.
     pub epca: EpcaSettings,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl NavPolicy {
