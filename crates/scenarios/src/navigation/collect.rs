@@ -52,8 +52,8 @@ pub enum CollectorMotion {
     /// most likely state is a goal state but the belief is not yet
     /// confident enough to declare). Why for Longwood: with a bimodal b₀
     /// whose modes need different routes, QMDP's averaged values dither
-    /// between them; on the 2 m headed problem its 300 beliefs stayed
-    /// 28 m (median) from the goal, the closest 6.5 m (docs/longwood.md).
+    /// between them and its beliefs stay far from the goal
+    /// (docs/longwood.md).
     Ml,
 }
 
