@@ -5,7 +5,8 @@
 //! ```text
 //! sweep_profile fit K        # K sweeps at 500 × 20,230, l = 6 (the fit bench)
 //! sweep_profile floor        # the floor bench's blocked GEMMs + one exp pass
-//! sweep_profile project N    # N cold and N warm projections (the project bench)
+//! sweep_profile project N    # N cold and N warm projections (the project bench),
+//!                            # with this thread's CPU time per projection
 //! ```
 //!
 //! The per-sweep cost is (fit K₂ − fit K₁) / (K₂ − K₁): the data, the start
@@ -67,11 +68,22 @@ fn main() -> Result<(), Box<dyn Error>> {
             let model = Epca::params(BASES).max_iterations(30).seed(3).fit(dist)?;
             let fresh = blobs(1, 99)?;
             let warm = model.project(&fresh, None)?;
+            let t0 = cpu_ns();
             for _ in 0..times {
                 black_box(project_cold(&model, &fresh)?);
             }
+            let t1 = cpu_ns();
             for _ in 0..times {
                 black_box(model.project(black_box(&fresh), Some(&warm))?);
+            }
+            let t2 = cpu_ns();
+            if let (Some(t0), Some(t1), Some(t2)) = (t0, t1, t2) {
+                let per = |a: u64, b: u64| (b - a) as f64 / times as f64 / 1e6;
+                println!(
+                    "CPU time of this thread per projection: cold {:.4} ms, warm {:.4} ms ({times} each)",
+                    per(t0, t1),
+                    per(t1, t2)
+                );
             }
         }
         _ => return Err("usage: sweep_profile fit K | floor | project N".into()),
@@ -85,6 +97,18 @@ fn project_cold(
     b: &[f64],
 ) -> Result<Vec<f64>, Box<dyn Error>> {
     Ok(model.project(black_box(b), None)?)
+}
+
+/// CPU time this thread has run, in ns (the first field of
+/// /proc/thread-self/schedstat): on a shared machine it leaves out the time
+/// the thread waited for a core, which wall time does not.
+fn cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
 }
 
 /// The floor bench's blocked GEMMs (32-column and 128-row blocks).

@@ -54,7 +54,6 @@ mod error;
 mod family;
 mod fit;
 mod fitted;
-mod gram;
 mod io;
 mod linalg;
 mod model;
