@@ -5,8 +5,9 @@
 //! ```text
 //! sweep_profile fit K        # K sweeps at 500 × 20,230, l = 6 (the fit bench)
 //! sweep_profile floor        # the floor bench's blocked GEMMs + one exp pass
-//! sweep_profile project N    # N cold and N warm projections (the project bench),
-//!                            # with this thread's CPU time per projection
+//! sweep_profile project N [MODEL]  # N cold and N warm projections (the project
+//!                            # bench), with this thread's CPU time per projection;
+//!                            # MODEL caches the fitted model (read if it exists)
 //! ```
 //!
 //! The per-sweep cost is (fit K₂ − fit K₁) / (K₂ − K₁): the data, the start
@@ -63,9 +64,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
         Some("project") => {
             let times = count(1)?;
-            let data = blobs(500, 1)?;
-            let dist = Distributions::new(&data, d)?;
-            let model = Epca::params(BASES).max_iterations(30).seed(3).fit(dist)?;
+            let model = project_model(d, args.get(2))?;
             let fresh = blobs(1, 99)?;
             let warm = model.project(&fresh, None)?;
             let t0 = cpu_ns();
@@ -86,9 +85,30 @@ fn main() -> Result<(), Box<dyn Error>> {
                 );
             }
         }
-        _ => return Err("usage: sweep_profile fit K | floor | project N".into()),
+        _ => return Err("usage: sweep_profile fit K | floor | project N [MODEL]".into()),
     }
     Ok(())
+}
+
+/// The project bench's model; with `cache`, read from that file if it
+/// exists, else fitted and written there (so a profile of the projections
+/// need not run the fit under valgrind).
+fn project_model(
+    d: usize,
+    cache: Option<&String>,
+) -> Result<epca::EpcaModel<epca::Exponential>, Box<dyn Error>> {
+    if let Some(path) = cache
+        && std::path::Path::new(path).exists()
+    {
+        return Ok(epca::EpcaModel::load_file(path)?);
+    }
+    let data = blobs(500, 1)?;
+    let dist = Distributions::new(&data, d)?;
+    let model = Epca::params(BASES).max_iterations(30).seed(3).fit(dist)?;
+    if let Some(path) = cache {
+        model.save_file(path)?;
+    }
+    Ok(model)
 }
 
 #[inline(never)]

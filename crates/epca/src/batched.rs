@@ -23,7 +23,7 @@ use rayon::prelude::*;
 
 use crate::comm::Collective;
 use crate::family::Family;
-use crate::linalg::{newton_direction, packed_kron_columns, packed_len, unpack_into};
+use crate::linalg::{newton_direction_into, packed_kron_columns, packed_len, unpack_into};
 use crate::problem::{Problem, State, backtrack, dot, half_ridge};
 use crate::vexp::Affine;
 
@@ -240,12 +240,14 @@ fn block_products<F: Family>(
     } else {
         vec![0.0; ROW_CHUNK.min(d) * cc]
     };
+    let mut x = vec![0.0; l + 1];
     for (r0, rows) in row_chunks(d) {
         let m = match &cols.means {
             Some(m) => MatRef::from_column_major_slice_with_stride(&m[r0..], rows, cc, d),
             None => {
                 for jj in 0..cc {
-                    let x = augmented(cols.bt, cols.offsets, l, jj);
+                    x[..l].copy_from_slice(&cols.bt[jj * l..(jj + 1) * l]);
+                    x[l] = cols.offsets[jj];
                     let dst = &mut scratch[jj * rows..(jj + 1) * rows];
                     F::affine_means(Affine::new(&u[r0..], d, &x), dst, None);
                 }
@@ -310,6 +312,8 @@ fn b_block<F: Family>(
     let mut deltas = vec![0.0; (l + 1) * cc];
     let mut baselines = vec![0.0; cc];
     let mut h = vec![0.0; k * k];
+    let mut g = vec![0.0; k];
+    let (mut work, mut step) = (vec![0.0; k * k], vec![0.0; k]);
     for jj in 0..cc {
         let j = j0 + jj;
         let ghj = &gh[jj * q..(jj + 1) * q];
@@ -326,7 +330,6 @@ fn b_block<F: Family>(
             + half_ridge(&x_old[..l], s.ridge);
         // Newton system of eq. 26 (plus the offset row for footnote 5).
         unpack_into(&ghj[..ps], l, &mut h, k);
-        let mut g = vec![0.0; k];
         for a in 0..l {
             h[a * k + a] += s.ridge;
             g[a] = gmj[a] - utb_j[a] + s.ridge * x_old[a];
@@ -339,7 +342,7 @@ fn b_block<F: Family>(
             h[l * k + l] = ghj[ps + l];
             g[l] = gmj[l] - mass;
         }
-        if let Some(step) = newton_direction(&h, k, &g) {
+        if newton_direction_into(&h, k, &g, &mut work, &mut step) {
             deltas[jj * (l + 1)..jj * (l + 1) + k].copy_from_slice(&step);
         }
     }
@@ -580,6 +583,7 @@ fn u_block<F: Family>(
     let mut h = vec![0.0; l * l];
     let mut packed = vec![0.0; ps];
     let mut grad = vec![0.0; l];
+    let (mut work, mut step) = (vec![0.0; l * l], vec![0.0; l]);
     for ii in 0..rc {
         let i = i0 + ii;
         let x_old = &mut olds[ii * l..(ii + 1) * l];
@@ -596,7 +600,7 @@ fn u_block<F: Family>(
             h[a * l + a] += s.ridge;
             grad[a] = g[(ps + a) * rc + ii] - bb[a] + s.ridge * x_old[a];
         }
-        if let Some(step) = newton_direction(&h, l, &grad) {
+        if newton_direction_into(&h, l, &grad, &mut work, &mut step) {
             deltas[ii * l..(ii + 1) * l].copy_from_slice(&step);
         }
     }

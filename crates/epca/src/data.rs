@@ -85,7 +85,9 @@ pub(crate) fn validate_column(col: &[f64], column: usize) -> Result<f64, EpcaErr
     Ok(sum)
 }
 
-/// Checks a single distribution given to `project`: right length and valid.
+/// Checks a single distribution given to `project`: right length and valid;
+/// returns its sum (added lane-wise, so it may differ from
+/// [`validate_column`]'s in the last bits).
 pub(crate) fn validate_distribution(b: &[f64], dim: usize) -> Result<f64, EpcaError> {
     if b.len() != dim {
         return Err(EpcaError::SizeMismatch {
@@ -94,7 +96,51 @@ pub(crate) fn validate_distribution(b: &[f64], dim: usize) -> Result<f64, EpcaEr
             found: b.len(),
         });
     }
+    // One vectorised pass: a NaN or infinite entry makes the sum non-finite,
+    // a negative one the minimum negative; only then is the column walked
+    // entry by entry, for the error that names the entry.
+    let (sum, min) = pulp::Arch::new().dispatch(SumMin { values: b });
+    if sum.is_finite() && sum > 0.0 && min >= 0.0 {
+        return Ok(sum);
+    }
     validate_column(b, 0)
+}
+
+/// Lane-wise sum and minimum of a slice (the sum in a fixed lane order).
+struct SumMin<'a> {
+    values: &'a [f64],
+}
+
+impl pulp::WithSimd for SumMin<'_> {
+    type Output = (f64, f64);
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> (f64, f64) {
+        let (head, tail) = S::as_simd_f64s(self.values);
+        let zero = simd.splat_f64s(0.0);
+        let (mut s0, mut s1) = (zero, zero);
+        let (mut m0, mut m1) = (zero, zero);
+        let pairs = head.len() / 2;
+        for k in 0..pairs {
+            let (a, b) = (head[2 * k], head[2 * k + 1]);
+            s0 = simd.add_f64s(s0, a);
+            s1 = simd.add_f64s(s1, b);
+            m0 = simd.min_f64s(m0, a);
+            m1 = simd.min_f64s(m1, b);
+        }
+        if head.len() % 2 == 1 {
+            let a = head[head.len() - 1];
+            s0 = simd.add_f64s(s0, a);
+            m0 = simd.min_f64s(m0, a);
+        }
+        let mut sum = simd.reduce_sum_f64s(simd.add_f64s(s0, s1));
+        let mut min = simd.reduce_min_f64s(simd.min_f64s(m0, m1));
+        for &v in tail {
+            sum += v;
+            min = min.min(v);
+        }
+        (sum, min)
+    }
 }
 
 /// Checks the length and finiteness of a coordinate vector.

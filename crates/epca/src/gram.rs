@@ -62,7 +62,6 @@ fn gram_fixed<S: Simd, const L: usize>(
     let rows = w.len();
     let (wh, wt) = S::as_simd_f64s(w);
     let n = wh.len();
-    let zero = simd.splat_f64s(0.0);
     let empty: &[S::f64s] = &[];
     let mut cols = [empty; L];
     let mut tails: [&[f64]; L] = [&[]; L];
@@ -72,33 +71,31 @@ fn gram_fixed<S: Simd, const L: usize>(
         tails[a] = t;
     }
     let ps = L * (L + 1) / 2;
-    let mut total = zero;
+    if hessian {
+        // Row a of the packed Hessian (columns a..L) is paired with row
+        // L − 1 − a (columns L − 1 − a..L): L + 1 accumulators a pass, enough
+        // independent FMA chains to hide the FMA latency.
+        macro_rules! passes {
+            ($(($n1:literal, $n2:literal, $a1:literal, $a2:literal)),*) => {{
+                $(pair_pass::<S, $n1, $n2>(simd, wh, &cols, $a1, $a2, L, acc);)*
+            }};
+        }
+        match L {
+            1 => passes!((1, 0, 0, 0)),
+            2 => passes!((2, 1, 0, 1)),
+            3 => passes!((3, 1, 0, 2), (2, 0, 1, 1)),
+            4 => passes!((4, 1, 0, 3), (3, 2, 1, 2)),
+            5 => passes!((5, 1, 0, 4), (4, 2, 1, 3), (3, 0, 2, 2)),
+            6 => passes!((6, 1, 0, 5), (5, 2, 1, 4), (4, 3, 2, 3)),
+            7 => passes!((7, 1, 0, 6), (6, 2, 1, 5), (5, 3, 2, 4), (4, 0, 3, 3)),
+            _ => passes!((8, 1, 0, 7), (7, 2, 1, 6), (6, 3, 2, 5), (5, 4, 3, 4)),
+        }
+    } else {
+        linear_pass::<S, L>(simd, wh, &cols, acc);
+    }
+    let mut total = simd.splat_f64s(0.0);
     for &v in wh {
         total = simd.add_f64s(total, v);
-    }
-    let mut idx = 0;
-    for a in 0..L {
-        let ua = cols[a];
-        let mut lin = zero;
-        if hessian {
-            let mut h = [zero; L];
-            for k in 0..n {
-                let wu = simd.mul_f64s(wh[k], ua[k]);
-                lin = simd.add_f64s(lin, wu);
-                for b in a..L {
-                    h[b] = simd.mul_add_f64s(wu, cols[b][k], h[b]);
-                }
-            }
-            for hb in &h[a..] {
-                acc[idx] += simd.reduce_sum_f64s(*hb);
-                idx += 1;
-            }
-        } else {
-            for k in 0..n {
-                lin = simd.mul_add_f64s(wh[k], ua[k], lin);
-            }
-        }
-        acc[lin_index(ps, hessian) + a] += simd.reduce_sum_f64s(lin);
     }
     acc[lin_index(ps, hessian) + L] += simd.reduce_sum_f64s(total);
     // The rows after the last whole vector, one by one.
@@ -115,6 +112,85 @@ fn gram_fixed<S: Simd, const L: usize>(
             acc[lin_index(ps, hessian) + a] += wu;
         }
         acc[lin_index(ps, hessian) + L] += wi;
+    }
+}
+
+/// Where row a of the packed (a ≤ b) l × l Hessian starts.
+#[inline(always)]
+fn row_start(a: usize, l: usize) -> usize {
+    a * l - a * a.saturating_sub(1) / 2
+}
+
+/// One pass over the tile for rows `a1` (N1 = l − a1 columns) and `a2`
+/// (N2 = l − a2 columns; none when N2 = 0) of the packed Hessian and their
+/// linear sums: with wu = w ∘ u_a, Σ wu ∘ u_b for b ≥ a and Σ wu.
+#[inline(always)]
+fn pair_pass<S: Simd, const N1: usize, const N2: usize>(
+    simd: S,
+    w: &[S::f64s],
+    cols: &[&[S::f64s]],
+    a1: usize,
+    a2: usize,
+    l: usize,
+    acc: &mut [f64],
+) {
+    let n = w.len();
+    let zero = simd.splat_f64s(0.0);
+    let c1: [&[S::f64s]; N1] = std::array::from_fn(|b| &cols[a1 + b][..n]);
+    let c2: [&[S::f64s]; N2] = std::array::from_fn(|b| &cols[a2 + b][..n]);
+    let mut h1 = [zero; N1];
+    let mut h2 = [zero; N2];
+    let (mut lin1, mut lin2) = (zero, zero);
+    for k in 0..n {
+        let wk = w[k];
+        let wu1 = simd.mul_f64s(wk, c1[0][k]);
+        lin1 = simd.add_f64s(lin1, wu1);
+        for b in 0..N1 {
+            h1[b] = simd.mul_add_f64s(wu1, c1[b][k], h1[b]);
+        }
+        if N2 > 0 {
+            let wu2 = simd.mul_f64s(wk, c2[0][k]);
+            lin2 = simd.add_f64s(lin2, wu2);
+            for b in 0..N2 {
+                h2[b] = simd.mul_add_f64s(wu2, c2[b][k], h2[b]);
+            }
+        }
+    }
+    let ps = l * (l + 1) / 2;
+    let r1 = row_start(a1, l);
+    for b in 0..N1 {
+        acc[r1 + b] += simd.reduce_sum_f64s(h1[b]);
+    }
+    acc[ps + a1] += simd.reduce_sum_f64s(lin1);
+    if N2 > 0 {
+        let r2 = row_start(a2, l);
+        for b in 0..N2 {
+            acc[r2 + b] += simd.reduce_sum_f64s(h2[b]);
+        }
+        acc[ps + a2] += simd.reduce_sum_f64s(lin2);
+    }
+}
+
+/// Σ w ∘ u_a for every a, in one pass.
+#[inline(always)]
+fn linear_pass<S: Simd, const L: usize>(
+    simd: S,
+    w: &[S::f64s],
+    cols: &[&[S::f64s]; L],
+    acc: &mut [f64],
+) {
+    let n = w.len();
+    let zero = simd.splat_f64s(0.0);
+    let c: [&[S::f64s]; L] = std::array::from_fn(|a| &cols[a][..n]);
+    let mut lin = [zero; L];
+    for k in 0..n {
+        let wk = w[k];
+        for a in 0..L {
+            lin[a] = simd.mul_add_f64s(wk, c[a][k], lin[a]);
+        }
+    }
+    for a in 0..L {
+        acc[a] += simd.reduce_sum_f64s(lin[a]);
     }
 }
 
@@ -169,55 +245,6 @@ pub(crate) fn weighted_gram(
         hessian,
         acc,
     });
-}
-
-struct AffineMax<'a> {
-    basis: &'a [f64],
-    rows: usize,
-    x: &'a [f64],
-}
-
-impl WithSimd for AffineMax<'_> {
-    type Output = f64;
-
-    #[inline(always)]
-    fn with_simd<S: Simd>(self, simd: S) -> f64 {
-        let AffineMax { basis, rows, x } = self;
-        let l = x.len() - 1;
-        let mut best = f64::NEG_INFINITY;
-        let mut buf = [0.0; TILE];
-        for r0 in (0..rows).step_by(TILE) {
-            let n = TILE.min(rows - r0);
-            let t = &mut buf[..n];
-            t.fill(x[l]);
-            for (a, &c) in x[..l].iter().enumerate() {
-                let (th, tt) = S::as_mut_simd_f64s(t);
-                let (uh, ut) = S::as_simd_f64s(&basis[a * rows + r0..a * rows + r0 + n]);
-                let cv = simd.splat_f64s(c);
-                for (o, &u) in th.iter_mut().zip(uh) {
-                    *o = simd.mul_add_f64s(u, cv, *o);
-                }
-                for (o, &u) in tt.iter_mut().zip(ut) {
-                    *o = u.mul_add(c, *o);
-                }
-            }
-            let (th, tt) = S::as_simd_f64s(t);
-            let mut m = simd.splat_f64s(f64::NEG_INFINITY);
-            for &v in th {
-                m = simd.max_f64s(m, v);
-            }
-            best = best.max(simd.reduce_max_f64s(m));
-            for &v in tt {
-                best = best.max(v);
-            }
-        }
-        best
-    }
-}
-
-/// max_i (U x[..l])_i + x[l] over the `rows` rows of the column-major U.
-pub(crate) fn affine_max(basis: &[f64], rows: usize, x: &[f64]) -> f64 {
-    Arch::new().dispatch(AffineMax { basis, rows, x })
 }
 
 #[cfg(test)]
@@ -283,7 +310,10 @@ mod tests {
             let want = (0..rows)
                 .map(|i| x[3] + (0..l).map(|a| basis[a * rows + i] * x[a]).sum::<f64>())
                 .fold(f64::NEG_INFINITY, f64::max);
-            assert_eq!(affine_max(&basis, rows, &x), want);
+            assert_eq!(
+                crate::vexp::affine_max(crate::vexp::Affine::new(&basis, rows, &x), rows),
+                want
+            );
         }
     }
 }

@@ -89,21 +89,6 @@ pub(crate) fn read_model<T: DeserializeOwned>(
     })
 }
 
-/// Refuses a table of `rows` x `cols` numbers derived from a loaded model
-/// (`what` names it) that would take more than [`MAX_MODEL_BYTES`].
-pub(crate) fn check_derived(rows: usize, cols: usize, what: &str) -> Result<(), EpcaError> {
-    let bytes = (rows as u128) * (cols as u128) * 8;
-    if bytes > MAX_MODEL_BYTES as u128 {
-        return Err(EpcaError::Format(format!(
-            "the model would need {:.1} GiB for {what} ({rows} x {cols} numbers), above the \
-             {} GiB limit for a model file",
-            bytes as f64 / (1u64 << 30) as f64,
-            MAX_MODEL_BYTES >> 30
-        )));
-    }
-    Ok(())
-}
-
 /// Writes through a temporary file and renames, so a crash never leaves a
 /// half-written model.
 pub(crate) fn save_file(

@@ -54,6 +54,7 @@ mod error;
 mod family;
 mod fit;
 mod fitted;
+mod gram;
 mod io;
 mod linalg;
 mod model;

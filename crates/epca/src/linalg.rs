@@ -2,26 +2,9 @@
 //! product of the issue, keeping only a ≤ b) and a guarded l × l Cholesky
 //! solve.
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
-
 /// Number of packed entries of a symmetric k × k matrix.
 pub(crate) fn packed_len(k: usize) -> usize {
     k * (k + 1) / 2
-}
-
-/// `out = aᵀ v` on the calling thread (`a` is rows × cols, `v` has `rows`
-/// entries, `out` has `cols`): with `a` = K of [`packed_kron_columns`] it
-/// packs Σ_i v_i x_i x_iᵀ, with `a` = [U | 1] it is the gradient's Σ_i v_i x_i.
-pub(crate) fn transpose_times(a: MatRef<'_, f64>, v: &[f64], out: &mut [f64]) {
-    matmul(
-        MatMut::from_column_major_slice_mut(out, a.ncols(), 1),
-        Accum::Replace,
-        a.transpose(),
-        MatRef::from_column_major_slice(v, a.nrows(), 1),
-        1.0,
-        Par::Seq,
-    );
 }
 
 /// Writes the packed row-wise Kronecker product of the `k` columns `cols`
@@ -106,42 +89,49 @@ fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
 /// gives a descent direction, and the caller's line search does the rest.
 /// Returns None when no finite direction is found.
 pub(crate) fn newton_direction(h: &[f64], n: usize, g: &[f64]) -> Option<Vec<f64>> {
+    let mut work = vec![0.0; n * n];
+    let mut x = vec![0.0; n];
+    newton_direction_into(h, n, g, &mut work, &mut x).then_some(x)
+}
+
+/// [`newton_direction`] into `x` (n entries) with `work` (n × n entries)
+/// as scratch, allocating nothing; returns whether a direction was found
+/// (`x` is then −H⁻¹ g, the same bits as [`newton_direction`]'s).
+pub(crate) fn newton_direction_into(
+    h: &[f64],
+    n: usize,
+    g: &[f64],
+    work: &mut [f64],
+    x: &mut [f64],
+) -> bool {
     let max_diag = (0..n).map(|i| h[i * n + i].abs()).fold(0.0, f64::max);
     if !max_diag.is_finite() || g.iter().any(|v| !v.is_finite()) {
-        return None;
+        return false;
     }
-    let mut work = vec![0.0; n * n];
+    let work = &mut work[..n * n];
+    let x = &mut x[..n];
     for jitter in [0.0, 1e-14, 1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2, 1.0] {
-        work.copy_from_slice(h);
+        work.copy_from_slice(&h[..n * n]);
         let shift = jitter * max_diag.max(f64::MIN_POSITIVE);
         for i in 0..n {
             work[i * n + i] += shift;
         }
-        if cholesky(&mut work, n) {
-            let mut x: Vec<f64> = g.iter().map(|v| -v).collect();
-            cholesky_solve(&work, n, &mut x);
+        if cholesky(work, n) {
+            for (xi, &gi) in x.iter_mut().zip(g) {
+                *xi = -gi;
+            }
+            cholesky_solve(work, n, x);
             if x.iter().all(|v| v.is_finite()) {
-                return Some(x);
+                return true;
             }
         }
     }
-    None
+    false
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn transpose_times_is_the_transposed_product() {
-        // a = [[1, 2], [3, 4], [5, 6]] (3 × 2), column-major.
-        let a = [1.0, 3.0, 5.0, 2.0, 4.0, 6.0];
-        let v = [1.0, -1.0, 2.0];
-        let mut out = [f64::NAN; 2];
-        transpose_times(MatRef::from_column_major_slice(&a, 3, 2), &v, &mut out);
-        // aᵀ v = [1 − 3 + 10, 2 − 4 + 12].
-        assert_eq!(out, [8.0, 10.0]);
-    }
 
     #[test]
     fn solves_spd_and_regularises_singular_systems() {

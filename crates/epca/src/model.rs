@@ -11,12 +11,11 @@ use serde::{Deserialize, Serialize};
 use crate::data::{validate_coordinates, validate_distribution};
 use crate::family::{Family, Kernels};
 use crate::fitted::FittedModel;
-use crate::linalg::{
-    newton_direction, packed_kron_columns, packed_len, transpose_times, unpack_into,
-};
+use crate::gram::{TILE, weighted_gram};
+use crate::linalg::{newton_direction, newton_direction_into, packed_len, unpack_into};
 use crate::params::FitInfo;
 use crate::problem::{backtrack, dot, half_ridge};
-use crate::vexp::Affine;
+use crate::vexp::{Affine, affine_max};
 use crate::{Compressor, EpcaError, io, recon};
 
 /// Newton iterations allowed when projecting one distribution.
@@ -48,8 +47,6 @@ pub(crate) struct EpcaData {
 #[derive(Debug, Clone)]
 pub struct EpcaModel<F: Family> {
     data: EpcaData,
-    /// [kron(U) | U | 1], |S| × (l(l+1)/2 + l + 1), for projection.
-    kmat: Vec<f64>,
     family: PhantomData<F>,
 }
 
@@ -62,15 +59,8 @@ impl<F: Family> EpcaModel<F> {
     }
 
     fn from_data(data: EpcaData) -> Self {
-        let (d, l) = (data.dim, data.n_bases);
-        let ps = packed_len(l);
-        let mut kmat = vec![0.0; d * (ps + l + 1)];
-        packed_kron_columns(&data.basis, d, l, &mut kmat[..d * ps]);
-        kmat[d * ps..d * (ps + l)].copy_from_slice(&data.basis);
-        kmat[d * (ps + l)..].fill(1.0);
         Self {
             data,
-            kmat,
             family: PhantomData,
         }
     }
@@ -123,10 +113,51 @@ impl<F: Family> EpcaModel<F> {
         theta
     }
 
-    /// θ = U x[..l] + x[l] into `means`, then f(θ); returns Σ F(θ).
-    fn means_at(&self, x: &[f64], means: &mut [f64]) -> f64 {
-        let theta = Affine::new(&self.data.basis, self.data.dim, &x[..=self.data.n_bases]);
-        F::affine_means(theta, means, None)
+    /// Σ F(θ) and Σ f(θ) at θ = U x[..l] + x[l], tile by tile without
+    /// storing the means; with `products`, also g = Σ_i f'(θ_i) [u_i ⊗ u_i
+    /// (packed) | u_i | 1] (the Newton weights' side of eq. 26, Kᵀ D) and
+    /// gm = Σ_i f(θ_i) [u_i | 1] (the gradient's), computed from each tile's
+    /// means while its rows of U are in L1.
+    fn evaluate_at(&self, x: &[f64], products: Option<(&mut [f64], &mut [f64])>) -> (f64, f64) {
+        let (d, l) = (self.data.dim, self.data.n_bases);
+        let basis = &self.data.basis;
+        let mut means = [0.0; TILE];
+        let (mut pot, mut mean_sum) = (0.0, 0.0);
+        let mut products = products;
+        if let Some((g, gm)) = products.as_mut() {
+            g.fill(0.0);
+            gm.fill(0.0);
+        }
+        for r0 in (0..d).step_by(TILE) {
+            let rows = TILE.min(d - r0);
+            let m = &mut means[..rows];
+            let tile_pot = F::affine_means(Affine::new(&basis[r0..], d, &x[..=l]), m, None);
+            pot += tile_pot;
+            mean_sum += if F::POTENTIAL_IS_MEAN {
+                tile_pot
+            } else {
+                m.iter().sum()
+            };
+            if let Some((g, gm)) = products.as_mut() {
+                if F::VARIANCE_IS_MEAN {
+                    weighted_gram(&basis[r0..], d, l, m, true, g);
+                } else {
+                    let mut weights = [0.0; TILE];
+                    let w = &mut weights[..rows];
+                    for (wi, &mi) in w.iter_mut().zip(m.iter()) {
+                        *wi = F::variance(mi);
+                    }
+                    weighted_gram(&basis[r0..], d, l, w, true, g);
+                    weighted_gram(&basis[r0..], d, l, m, false, gm);
+                }
+            }
+        }
+        if let Some((g, gm)) = products
+            && F::VARIANCE_IS_MEAN
+        {
+            gm.copy_from_slice(&g[packed_len(l)..]);
+        }
+        (pot, mean_sum)
     }
 
     /// A starting point for projecting `b` without a warm start: the
@@ -143,17 +174,34 @@ impl<F: Family> EpcaModel<F> {
         let q = ps + l + 1;
         let max = b.iter().copied().fold(0.0, f64::max);
         let (weight_floor, target_floor) = (START_WEIGHT_FLOOR * max, START_TARGET_FLOOR * max);
-        let mut w = vec![0.0; d];
-        let mut wt = vec![0.0; d];
-        for ((wi, wti), &bi) in w.iter_mut().zip(wt.iter_mut()).zip(b) {
-            *wi = F::variance(bi.max(weight_floor));
-            *wti = *wi * F::natural_of_mean(bi.max(target_floor));
-        }
-        let kref = MatRef::from_column_major_slice(&self.kmat, d, q);
+        // Most entries of a belief sit below both floors: their weight and
+        // target are these two numbers (f⁻¹ is not recomputed for each).
+        let (floor_weight, floor_target) =
+            (F::variance(weight_floor), F::natural_of_mean(target_floor));
+        let basis = &self.data.basis;
         let mut g = vec![0.0; q];
-        transpose_times(kref, &w, &mut g);
         let mut rhs = vec![0.0; l + 1];
-        transpose_times(kref.subcols(ps, l + 1), &wt, &mut rhs);
+        let mut w = [0.0; TILE];
+        let mut wt = [0.0; TILE];
+        for r0 in (0..d).step_by(TILE) {
+            let rows = TILE.min(d - r0);
+            for ((wi, wti), &bi) in w[..rows]
+                .iter_mut()
+                .zip(wt[..rows].iter_mut())
+                .zip(&b[r0..r0 + rows])
+            {
+                // target_floor < weight_floor, so such an entry is below both.
+                if bi <= target_floor {
+                    *wi = floor_weight;
+                    *wti = floor_weight * floor_target;
+                } else {
+                    *wi = F::variance(bi.max(weight_floor));
+                    *wti = *wi * F::natural_of_mean(bi.max(target_floor));
+                }
+            }
+            weighted_gram(&basis[r0..], d, l, &w[..rows], true, &mut g);
+            weighted_gram(&basis[r0..], d, l, &wt[..rows], false, &mut rhs);
+        }
         let mut h = vec![0.0; k * k];
         unpack_into(&g[..ps], l, &mut h, k);
         for a in 0..l {
@@ -280,8 +328,6 @@ impl<F: Family> EpcaModel<F> {
                 "the stored sizes or values are inconsistent".into(),
             ));
         }
-        // The projection table from_data builds: d x (l(l+1)/2 + l + 1).
-        io::check_derived(d, packed_len(l) + l + 1, "its projection table")?;
         Ok(Self::from_data(data))
     }
 
@@ -365,18 +411,13 @@ impl<F: Family> Compressor for EpcaModel<F> {
         let k = l + usize::from(normalized);
         let ps = packed_len(l);
         let q = ps + l + 1;
-        let mut utb = vec![0.0; l];
-        for (i, &b) in distribution.iter().enumerate() {
-            if b != 0.0 {
-                for (a, t) in utb.iter_mut().enumerate() {
-                    *t += b * self.data.basis[a * d + i];
-                }
-            }
-        }
+        // Uᵀ b (and Σ b, unused: `mass` is the validated sum).
+        let mut utb = vec![0.0; l + 1];
+        weighted_gram(&self.data.basis, d, l, distribution, false, &mut utb);
+        utb.truncate(l);
         let objective = |x: &[f64], pot: f64| {
             pot - dot(&utb, &x[..l]) - mass * x[l] + half_ridge(&x[..l], ridge)
         };
-        let mut means = vec![0.0; d];
         let mut x = match warm_start {
             Some(w) => {
                 let mut x = w.to_vec();
@@ -385,35 +426,28 @@ impl<F: Family> Compressor for EpcaModel<F> {
             }
             None => self.cold_start(distribution),
         };
-        let mut pot = self.means_at(&x, &mut means);
+        // g and gm at the current x (see `evaluate_at`); every evaluation
+        // computes them, and the line search's last evaluation is at the x
+        // it returns, so they are always those of x.
+        let mut g = vec![0.0; q];
+        let mut gm = vec![0.0; l + 1];
+        let (mut pot, mean_sum) = self.evaluate_at(&x, Some((&mut g, &mut gm)));
         if normalized {
-            let shift = F::offset_shift(mass, means.iter().sum(), d);
+            let shift = F::offset_shift(mass, mean_sum, d);
             if shift.is_finite() {
                 x[l] = shift;
-                pot = self.means_at(&x, &mut means);
+                pot = self.evaluate_at(&x, Some((&mut g, &mut gm))).0;
             }
         }
         let mut current = objective(&x, pot);
-        let kref = MatRef::from_column_major_slice(&self.kmat, d, q);
-        let mut g = vec![0.0; q];
-        let mut gm = vec![0.0; l + 1];
         let mut h = vec![0.0; k * k];
+        let mut grad = vec![0.0; k];
+        let mut x_old = vec![0.0; l + 1];
+        // δ: k Newton entries, then 0 for the offset when it is not a variable.
+        let mut delta = vec![0.0; l + 1];
+        let mut work = vec![0.0; k * k];
         for _ in 0..PROJECT_MAX_ITERATIONS {
-            let weights: Vec<f64>;
-            let w: &[f64] = if F::VARIANCE_IS_MEAN {
-                &means
-            } else {
-                weights = means.iter().map(|&m| F::variance(m)).collect();
-                &weights
-            };
-            transpose_times(kref, w, &mut g);
-            if F::VARIANCE_IS_MEAN {
-                gm.copy_from_slice(&g[ps..]);
-            } else {
-                transpose_times(kref.subcols(ps, l + 1), &means, &mut gm);
-            }
             unpack_into(&g[..ps], l, &mut h, k);
-            let mut grad = vec![0.0; k];
             for a in 0..l {
                 h[a * k + a] += ridge;
                 grad[a] = gm[a] - utb[a] + ridge * x[a];
@@ -426,30 +460,27 @@ impl<F: Family> Compressor for EpcaModel<F> {
                 h[l * k + l] = g[ps + l];
                 grad[l] = gm[l] - mass;
             }
-            let Some(step) = newton_direction(&h, k, &grad) else {
+            if !newton_direction_into(&h, k, &grad, &mut work, &mut delta[..k]) {
                 break;
-            };
+            }
             // Newton decrement: the predicted decrease is −gᵀδ/2.
-            let predicted = -0.5 * dot(&grad, &step);
+            let predicted = -0.5 * dot(&grad, &delta[..k]);
             if predicted <= 1e-13 * current.abs().max(1.0) {
                 break;
             }
-            let mut delta = step;
-            delta.resize(l + 1, 0.0);
             // Start the line search where no natural parameter grows by more
             // than MAX_THETA_STEP: from a poor start a full Newton step can
             // raise U b̃ by hundreds (e^θ far out of range). Decreases are
             // harmless (e^θ only shrinks) and are not limited.
-            let theta_step = self.natural(&delta[..l]);
-            let largest = theta_step.iter().fold(0.0f64, |m, v| m.max(v + delta[l]));
+            let largest = affine_max(Affine::new(&self.data.basis, d, &delta), d).max(0.0);
             let first = if largest > MAX_THETA_STEP {
                 (largest / MAX_THETA_STEP).log2().ceil() as i32
             } else {
                 0
             };
-            let x_old = x.clone();
+            x_old.copy_from_slice(&x);
             let (value, halvings) = backtrack(&mut x, &x_old, &delta, first, current, |x| {
-                objective(x, self.means_at(x, &mut means))
+                objective(x, self.evaluate_at(x, Some((&mut g, &mut gm))).0)
             });
             let Some(halvings) = halvings else {
                 break;

@@ -148,22 +148,128 @@ type Column<'a, S> = (&'a [<S as Simd>::f64s], &'a [f64]);
 const INLINE_BASES: usize = 12;
 
 struct AffineExp<'a> {
-    basis: &'a [f64],
-    stride: usize,
-    coeffs: &'a [f64],
-    offset: f64,
     out: &'a mut [f64],
     acc: Option<&'a mut [f64]>,
 }
 
-impl WithSimd for AffineExp<'_> {
-    type Output = f64;
+/// θ = offset + Σ_a coeffs[a] · column a, one SIMD vector at a time
+/// (`at`) and for the scalar tail (`tail`), in the order a = 0, 1, …, so
+/// every implementation gives the same bits.
+trait Thetas<S: Simd> {
+    fn at(&self, simd: S, k: usize) -> S::f64s;
+    fn tail(&self, simd: S) -> S::f64s;
+}
+
+/// Any number of bases, the columns in a slice.
+struct SliceThetas<'c, 'a, S: Simd> {
+    cols: &'c [Column<'a, S>],
+    coeffs: &'c [S::f64s],
+    offset: S::f64s,
+}
+
+impl<S: Simd> Thetas<S> for SliceThetas<'_, '_, S> {
+    #[inline(always)]
+    fn at(&self, simd: S, k: usize) -> S::f64s {
+        affine_lanes(simd, self.cols, self.coeffs, self.offset, k)
+    }
 
     #[inline(always)]
-    fn with_simd<S: Simd>(self, simd: S) -> f64 {
-        let rows = self.out.len();
-        let l = self.coeffs.len();
-        let stride = self.stride;
+    fn tail(&self, simd: S) -> S::f64s {
+        let mut t = self.offset;
+        for ((_, tail), &c) in self.cols.iter().zip(self.coeffs) {
+            t = simd.mul_add_f64s(simd.partial_load_f64s(tail), c, t);
+        }
+        t
+    }
+}
+
+/// L bases known at compile time: the loop over them unrolls and the
+/// coefficients stay in registers.
+struct FixedThetas<'a, S: Simd, const L: usize> {
+    cols: [&'a [S::f64s]; L],
+    tails: [&'a [f64]; L],
+    coeffs: [S::f64s; L],
+    offset: S::f64s,
+}
+
+impl<S: Simd, const L: usize> Thetas<S> for FixedThetas<'_, S, L> {
+    #[inline(always)]
+    fn at(&self, simd: S, k: usize) -> S::f64s {
+        let mut t = self.offset;
+        for a in 0..L {
+            t = simd.mul_add_f64s(self.cols[a][k], self.coeffs[a], t);
+        }
+        t
+    }
+
+    #[inline(always)]
+    fn tail(&self, simd: S) -> S::f64s {
+        let mut t = self.offset;
+        for a in 0..L {
+            t = simd.mul_add_f64s(simd.partial_load_f64s(self.tails[a]), self.coeffs[a], t);
+        }
+        t
+    }
+}
+
+/// What runs over the θ of one block of rows (built by [`ByThetas`]).
+trait ThetaUser {
+    type Output;
+    fn run<S: Simd, T: Thetas<S>>(self, simd: S, thetas: &T) -> Self::Output;
+}
+
+/// Builds the [`Thetas`] of `rows` rows of `basis` (column a at
+/// `a * stride`) with `coeffs` and `offset` — fixed-size for up to 8 bases —
+/// and hands them to `user`.
+struct ByThetas<'a, U> {
+    basis: &'a [f64],
+    stride: usize,
+    rows: usize,
+    coeffs: &'a [f64],
+    offset: f64,
+    user: U,
+}
+
+impl<U: ThetaUser> WithSimd for ByThetas<'_, U> {
+    type Output = U::Output;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> U::Output {
+        let ByThetas {
+            basis,
+            stride,
+            rows,
+            coeffs,
+            offset,
+            user,
+        } = self;
+        let l = coeffs.len();
+        let offset = simd.splat_f64s(offset);
+        let n = rows / S::F64_LANES;
+        macro_rules! fixed {
+            ($($n:literal)*) => {
+                match l {
+                    $($n => {
+                        let empty: &[S::f64s] = &[];
+                        let mut thetas = FixedThetas::<S, $n> {
+                            cols: [empty; $n],
+                            tails: [&[]; $n],
+                            coeffs: [offset; $n],
+                            offset,
+                        };
+                        for a in 0..$n {
+                            let (h, t) = S::as_simd_f64s(&basis[a * stride..a * stride + rows]);
+                            thetas.cols[a] = &h[..n];
+                            thetas.tails[a] = t;
+                            thetas.coeffs[a] = simd.splat_f64s(coeffs[a]);
+                        }
+                        return user.run(simd, &thetas);
+                    })*
+                    _ => {}
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8);
         // Up to INLINE_BASES columns live on the stack (this runs once per
         // column segment, tens of thousands of times per sweep).
         let empty: Column<'_, S> = (&[], &[]);
@@ -173,70 +279,121 @@ impl WithSimd for AffineExp<'_> {
         let coeffs_heap: Vec<S::f64s>;
         let (cols, coeffs): (&[Column<'_, S>], &[S::f64s]) = if l <= INLINE_BASES {
             for a in 0..l {
-                cols_inline[a] = S::as_simd_f64s(&self.basis[a * stride..a * stride + rows]);
-                coeffs_inline[a] = simd.splat_f64s(self.coeffs[a]);
+                cols_inline[a] = S::as_simd_f64s(&basis[a * stride..a * stride + rows]);
+                coeffs_inline[a] = simd.splat_f64s(coeffs[a]);
             }
             (&cols_inline[..l], &coeffs_inline[..l])
         } else {
             cols_heap = (0..l)
-                .map(|a| S::as_simd_f64s(&self.basis[a * stride..a * stride + rows]))
+                .map(|a| S::as_simd_f64s(&basis[a * stride..a * stride + rows]))
                 .collect();
-            coeffs_heap = self.coeffs.iter().map(|&c| simd.splat_f64s(c)).collect();
+            coeffs_heap = coeffs.iter().map(|&c| simd.splat_f64s(c)).collect();
             (&cols_heap, &coeffs_heap)
         };
-        let offset = simd.splat_f64s(self.offset);
-        let (out_head, out_tail) = S::as_mut_simd_f64s(self.out);
-        let (mut acc_head, acc_tail) = match self.acc {
-            Some(acc) => {
-                let (h, t) = S::as_mut_simd_f64s(acc);
-                (Some(h), Some(t))
-            }
-            None => (None, None),
+        let thetas = SliceThetas {
+            cols,
+            coeffs,
+            offset,
         };
-        let mut sum = simd.splat_f64s(0.0);
-        // Four independent vectors per step, for instruction-level parallelism.
-        let whole = out_head.len() / 4 * 4;
-        let mut k = 0;
-        while k < whole {
-            let t = [
-                affine_lanes(simd, cols, coeffs, offset, k),
-                affine_lanes(simd, cols, coeffs, offset, k + 1),
-                affine_lanes(simd, cols, coeffs, offset, k + 2),
-                affine_lanes(simd, cols, coeffs, offset, k + 3),
-            ];
-            let e = exp_lanes4(simd, t);
-            for i in 0..4 {
-                out_head[k + i] = e[i];
-                sum = simd.add_f64s(sum, e[i]);
-            }
-            if let Some(a) = acc_head.as_deref_mut() {
-                for i in 0..4 {
-                    a[k + i] = simd.add_f64s(a[k + i], e[i]);
-                }
-            }
-            k += 4;
-        }
-        while k < out_head.len() {
-            let e = exp_lanes(simd, affine_lanes(simd, cols, coeffs, offset, k));
-            out_head[k] = e;
-            sum = simd.add_f64s(sum, e);
-            if let Some(a) = acc_head.as_deref_mut() {
-                a[k] = simd.add_f64s(a[k], e);
-            }
-            k += 1;
-        }
-        let mut total = simd.reduce_sum_f64s(sum);
-        if !out_tail.is_empty() {
-            let e = tail_exp(simd, cols, coeffs, offset);
-            simd.partial_store_f64s(out_tail, e);
-            if let Some(a) = acc_tail {
-                let prev = simd.partial_load_f64s(a);
-                simd.partial_store_f64s(a, simd.add_f64s(prev, e));
-            }
-            total += out_tail.iter().sum::<f64>();
-        }
-        total
+        user.run(simd, &thetas)
     }
+}
+
+impl ThetaUser for AffineExp<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn run<S: Simd, T: Thetas<S>>(self, simd: S, thetas: &T) -> f64 {
+        affine_exp_with(simd, thetas, self.out, self.acc)
+    }
+}
+
+/// max_i θ_i over `rows` rows.
+struct AffineMax {
+    rows: usize,
+}
+
+impl ThetaUser for AffineMax {
+    type Output = f64;
+
+    #[inline(always)]
+    fn run<S: Simd, T: Thetas<S>>(self, simd: S, thetas: &T) -> f64 {
+        let n = self.rows / S::F64_LANES;
+        let mut m = simd.splat_f64s(f64::NEG_INFINITY);
+        for k in 0..n {
+            m = simd.max_f64s(m, thetas.at(simd, k));
+        }
+        let mut best = simd.reduce_max_f64s(m);
+        let tail = self.rows - n * S::F64_LANES;
+        if tail > 0 {
+            let mut t = [0.0; 16];
+            simd.partial_store_f64s(&mut t[..tail], thetas.tail(simd));
+            best = t[..tail].iter().fold(best, |b, &v| b.max(v));
+        }
+        best
+    }
+}
+
+/// `out ← exp(θ)` (and `acc += exp(θ)`) for the θ of `thetas`; returns the
+/// sum of the results.
+#[inline(always)]
+fn affine_exp_with<S: Simd, T: Thetas<S>>(
+    simd: S,
+    thetas: &T,
+    out: &mut [f64],
+    acc: Option<&mut [f64]>,
+) -> f64 {
+    let (out_head, out_tail) = S::as_mut_simd_f64s(out);
+    let (mut acc_head, acc_tail) = match acc {
+        Some(acc) => {
+            let (h, t) = S::as_mut_simd_f64s(acc);
+            (Some(h), Some(t))
+        }
+        None => (None, None),
+    };
+    let mut sum = simd.splat_f64s(0.0);
+    // Four independent vectors per step, for instruction-level parallelism.
+    let whole = out_head.len() / 4 * 4;
+    let mut k = 0;
+    while k < whole {
+        let t = [
+            thetas.at(simd, k),
+            thetas.at(simd, k + 1),
+            thetas.at(simd, k + 2),
+            thetas.at(simd, k + 3),
+        ];
+        let e = exp_lanes4(simd, t);
+        for i in 0..4 {
+            out_head[k + i] = e[i];
+            sum = simd.add_f64s(sum, e[i]);
+        }
+        if let Some(a) = acc_head.as_deref_mut() {
+            for i in 0..4 {
+                a[k + i] = simd.add_f64s(a[k + i], e[i]);
+            }
+        }
+        k += 4;
+    }
+    while k < out_head.len() {
+        let e = exp_lanes(simd, thetas.at(simd, k));
+        out_head[k] = e;
+        sum = simd.add_f64s(sum, e);
+        if let Some(a) = acc_head.as_deref_mut() {
+            a[k] = simd.add_f64s(a[k], e);
+        }
+        k += 1;
+    }
+    let mut total = simd.reduce_sum_f64s(sum);
+    if !out_tail.is_empty() {
+        let e = exp_lanes(simd, thetas.tail(simd));
+        simd.partial_store_f64s(out_tail, e);
+        if let Some(a) = acc_tail {
+            let prev = simd.partial_load_f64s(a);
+            simd.partial_store_f64s(a, simd.add_f64s(prev, e));
+        }
+        total += out_tail.iter().sum::<f64>();
+    }
+    total
 }
 
 /// offset + Σ_a coeffs[a] · cols[a][k], one SIMD vector.
@@ -253,20 +410,6 @@ fn affine_lanes<S: Simd>(
         t = simd.mul_add_f64s(cols[a].0[k], coeffs[a], t);
     }
     t
-}
-
-#[inline(always)]
-fn tail_exp<S: Simd>(
-    simd: S,
-    cols: &[Column<'_, S>],
-    coeffs: &[S::f64s],
-    offset: S::f64s,
-) -> S::f64s {
-    let mut t = offset;
-    for ((_, tail), &c) in cols.iter().zip(coeffs) {
-        t = simd.mul_add_f64s(simd.partial_load_f64s(tail), c, t);
-    }
-    exp_lanes(simd, t)
 }
 
 /// The natural parameters θ = basis · x[..l] + x[l] of one column, for
@@ -302,13 +445,29 @@ pub(crate) fn affine_exp(theta: Affine<'_>, out: &mut [f64], acc: Option<&mut [f
     let (coeffs, offset) = theta.split();
     let Affine { basis, stride, .. } = theta;
     debug_assert!(coeffs.is_empty() || basis.len() >= (coeffs.len() - 1) * stride + out.len());
-    Arch::new().dispatch(AffineExp {
+    Arch::new().dispatch(ByThetas {
         basis,
         stride,
+        rows: out.len(),
         coeffs,
         offset,
-        out,
-        acc,
+        user: AffineExp { out, acc },
+    })
+}
+
+/// max_i θ_i over the first `rows` rows of the affine θ (the same bits as
+/// the θ that [`affine_exp`] exponentiates).
+pub(crate) fn affine_max(theta: Affine<'_>, rows: usize) -> f64 {
+    let (coeffs, offset) = theta.split();
+    let Affine { basis, stride, .. } = theta;
+    debug_assert!(coeffs.is_empty() || basis.len() >= (coeffs.len() - 1) * stride + rows);
+    Arch::new().dispatch(ByThetas {
+        basis,
+        stride,
+        rows,
+        coeffs,
+        offset,
+        user: AffineMax { rows },
     })
 }
 
