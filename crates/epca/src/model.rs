@@ -27,6 +27,8 @@ const START_TARGET_FLOOR: f64 = 1e-9;
 /// Largest increase of any natural parameter tried first by the
 /// projection's line search.
 const MAX_THETA_STEP: f64 = 4.0;
+/// Halvings of the Newton step tried for [`MAX_THETA_STEP`] at most.
+const MAX_CAP_HALVINGS: i32 = 30;
 
 /// The part of a model that is saved.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -440,6 +442,9 @@ impl<F: Family> Compressor for EpcaModel<F> {
             }
         }
         let mut current = objective(&x, pot);
+        // The largest natural parameter at x (for the line search's start),
+        // computed when first needed.
+        let mut theta_max: Option<f64> = None;
         let mut h = vec![0.0; k * k];
         let mut grad = vec![0.0; k];
         let mut x_old = vec![0.0; l + 1];
@@ -468,20 +473,37 @@ impl<F: Family> Compressor for EpcaModel<F> {
             if predicted <= 1e-13 * current.abs().max(1.0) {
                 break;
             }
-            // Start the line search where no natural parameter grows by more
-            // than MAX_THETA_STEP: from a poor start a full Newton step can
-            // raise U b̃ by hundreds (e^θ far out of range). Decreases are
-            // harmless (e^θ only shrinks) and are not limited.
-            let largest = affine_max(Affine::new(&self.data.basis, d, &delta), d).max(0.0);
-            let first = if largest > MAX_THETA_STEP {
-                (largest / MAX_THETA_STEP).log2().ceil() as i32
-            } else {
-                0
-            };
+            // Start the line search at the longest step 2⁻ʰ δ after which
+            // no natural parameter exceeds the largest one now by more than
+            // MAX_THETA_STEP: from a poor start a full Newton step can raise
+            // U b̃ by hundreds (e^θ far out of range). Entries far below the
+            // largest may rise further (their e^θ stays small), which is
+            // what a posterior that empties a region of a peaked belief
+            // needs; decreases are not limited.
+            let cap = *theta_max
+                .get_or_insert_with(|| affine_max(Affine::new(&self.data.basis, d, &x), d))
+                + MAX_THETA_STEP;
             x_old.copy_from_slice(&x);
+            let mut first = 0;
+            let mut first_max = f64::INFINITY;
+            while first <= MAX_CAP_HALVINGS {
+                let t = 0.5f64.powi(first);
+                for ((xi, &o), &di) in x.iter_mut().zip(&x_old).zip(&delta) {
+                    *xi = o + t * di;
+                }
+                first_max = affine_max(Affine::new(&self.data.basis, d, &x), d);
+                if first_max <= cap {
+                    break;
+                }
+                first += 1;
+            }
             let (value, halvings) = backtrack(&mut x, &x_old, &delta, first, current, |x| {
                 objective(x, self.evaluate_at(x, Some((&mut g, &mut gm))).0)
             });
+            theta_max = match halvings {
+                Some(h) if h == first => Some(first_max),
+                _ => None,
+            };
             let Some(halvings) = halvings else {
                 break;
             };
