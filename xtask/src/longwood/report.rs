@@ -189,6 +189,7 @@ fn figure18(w: &mut String, m: &Measured) {
 
 /// The settings chosen after seeing results, said as the issue asks.
 fn after_seeing(w: &mut String, m: &Measured) {
+    let p = &m.settings.policy;
     let bins: Vec<String> = m
         .settings
         .policy
@@ -207,6 +208,11 @@ fn after_seeing(w: &mut String, m: &Measured) {
          - the AMDP's entropy bins: {}; 12 bins did not finish in 10 minutes at the quick size.\n\
          - `--quick` runs the headed problem at {} m cells ({} states here), after a 1 m quick \
          run took 12 minutes.\n\
+         - the training beliefs and the E-PCA controller (the paper's 500 beliefs and 1-NN gave \
+         a plan that never declared or turned on the spot): {} training beliefs (random motion \
+         {}, else the collector's `{}` motion), posterior values capped by the MDP bound \
+         (`{}`), `at_goal` ending the plan's episode: {}, the mean over the {} nearest support \
+         beliefs.\n\
          docs/longwood.md gives each reason in full.",
         m.model.pomdp().discount(),
         if bins.is_empty() {
@@ -222,6 +228,20 @@ fn after_seeing(w: &mut String, m: &Measured) {
             m.model.pomdp().n_states().to_string()
         } else {
             "not this run".to_string()
-        }
+        },
+        p.beliefs,
+        p.explore_probability,
+        serde_name(&p.collector_motion),
+        serde_name(&p.cap),
+        p.declare_ends_episode,
+        p.neighbours
     );
+}
+
+/// A setting's name as the config file spells it (`ml`, `residual`, …).
+fn serde_name<T: serde::Serialize>(value: &T) -> String {
+    serde_json::to_value(value)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_else(|| "?".to_string())
 }
