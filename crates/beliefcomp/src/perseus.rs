@@ -34,6 +34,12 @@ pub struct PerseusArgs {
     /// Perseus: iteration cap (the deterministic stop).
     #[arg(long, default_value_t = 100)]
     pub iterations: usize,
+    /// Perseus: an upper-bound trial also ends where its weighted gap is
+    /// below this fraction of gap(b0) (default 0: HSVI's depth rule alone).
+    /// For discount 1, where that rule never tightens and every trial runs
+    /// to its maximum depth, e.g. 0.001 (crates/pbvi/README.md).
+    #[arg(long, default_value_t = 0.0)]
+    pub trial_cutoff: f64,
 }
 
 /// Runs Perseus on the model of `args` and evaluates its policy.
@@ -62,8 +68,16 @@ pub fn run(args: &SolveArgs) -> anyhow::Result<()> {
         max_iterations: p.iterations,
         target_gap: p.gap,
         time_limit,
+        trial_cutoff: p.trial_cutoff,
+        // --max-memory-gb caps the alpha vectors too: refused before they
+        // are allocated, or the run stops before a stage would pass it.
+        max_memory: Some(usize::try_from(crate::memory::max_bytes(
+            args.max_memory_gb,
+        )?)?),
         ..Default::default()
-    };
+    }
+    // Refused before anything is printed or computed.
+    .check()?;
     if !args.json {
         crate::trials::print_model(&args.file, &model);
         println!(

@@ -67,6 +67,37 @@ fn a_bad_time_limit_is_a_clear_error() {
 }
 
 #[test]
+fn a_bad_trial_cutoff_is_a_clear_error_naming_it() {
+    let out = beliefcomp(&["solve", TIGER, "--solver", "perseus", "--trial-cutoff=-0.5"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("trial_cutoff"));
+}
+
+#[test]
+fn a_trial_cutoff_still_brackets_tiger() {
+    let out = beliefcomp(&[
+        "solve",
+        TIGER,
+        "--solver",
+        "perseus",
+        "--trial-cutoff",
+        "0.001",
+        "--iterations",
+        "300",
+        "--trials",
+        "10",
+        "--json",
+    ]);
+    let json = common::json(&out);
+    let (lb, ub) = (
+        json["lower_bound"].as_f64().unwrap(),
+        json["upper_bound"].as_f64().unwrap(),
+    );
+    // Both stay bounds on Tiger's 19.37 (γ = 0.95), whatever the trials do.
+    assert!(lb <= 19.375 && ub >= 19.365 && lb <= ub, "{json}");
+}
+
+#[test]
 fn the_absorbing_form_adds_an_episode_end_state() {
     let path =
         std::env::temp_dir().join(format!("beliefcomp-absorbing-{}.pomdp", std::process::id()));
