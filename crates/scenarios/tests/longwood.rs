@@ -189,6 +189,13 @@ fn bad_headed_settings_are_errors_naming_the_value() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("[policy] bases"), "{e}");
+    let text = std::fs::read_to_string(root().join("fixtures/longwood.toml"))
+        .unwrap()
+        .replace("neighbours = 3", "neighbours = 0");
+    let e = LongwoodExperiment::from_toml(&text)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("neighbours must be at least 1"), "{e}");
 }
 
 #[test]

@@ -208,8 +208,8 @@ fn after_seeing(w: &mut String, m: &Measured) {
          - the AMDP's entropy bins: {}; 12 bins did not finish in 10 minutes at the quick size.\n\
          - `--quick` runs the headed problem at {} m cells ({} states here), after a 1 m quick \
          run took 12 minutes.\n\
-         - the training beliefs and the E-PCA controller (the paper's 500 beliefs and 1-NN gave \
-         a plan that never declared or turned on the spot): {} training beliefs (random motion \
+         - the training beliefs and the E-PCA controller, chosen after earlier runs \
+         (docs/longwood.md gives those runs): {} training beliefs (random motion \
          {}, else the collector's `{}` motion), posterior values capped by the MDP bound \
          (`{}`), `at_goal` ending the plan's episode: {}, the mean over the {} nearest support \
          beliefs.\n\

@@ -315,11 +315,13 @@ impl<M: ModelConfig> MapExperiment<M> {
             p.grid_points,
             q.grid_points,
             p.collect_horizon,
+            p.neighbours,
         ]
         .contains(&0)
         {
             return bad(
-                "[policy] horizon, collect_horizon and grid_points must be at least 1".into(),
+                "[policy] horizon, collect_horizon, grid_points and neighbours must be at least 1"
+                    .into(),
             );
         }
         if !(0.0..1.0).contains(&p.observation_floor) {

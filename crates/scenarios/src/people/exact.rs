@@ -784,7 +784,22 @@ pub fn exact_time_to_find<C: Compressor>(
     name: &str,
     params: &belief_mdp::Checked<belief_mdp::EvaluationParams>,
 ) -> Result<super::TimeToFind, ScenarioError> {
-    let controller = super::Memoized::new(ExactLookahead::new(mdp, support, values)?);
+    let controller = ExactLookahead::new(mdp, support, values)?;
+    memoized_time_to_find(mdp, controller, name, params)
+}
+
+/// The time to find of `controller` behind one [`super::Memoized`] shared
+/// by every trial, with the memo's failure count.
+fn memoized_time_to_find<C: Compressor, K>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    controller: K,
+    name: &str,
+    params: &belief_mdp::Checked<belief_mdp::EvaluationParams>,
+) -> Result<super::TimeToFind, ScenarioError>
+where
+    K: Controller<usize> + Clone + super::StepFailures + Sync + Send,
+{
+    let controller = super::Memoized::new(controller);
     let mut row = super::time_to_find(
         mdp.model(),
         name,
@@ -903,15 +918,6 @@ pub fn paper_time_to_find<C: Compressor>(
     name: &str,
     params: &belief_mdp::Checked<belief_mdp::EvaluationParams>,
 ) -> Result<super::TimeToFind, ScenarioError> {
-    let controller = super::Memoized::new(PaperController::new(vmdp, values)?);
-    let mdp = vmdp.belief_mdp();
-    let mut row = super::time_to_find(
-        mdp.model(),
-        name,
-        mdp.compressor().n_bases(),
-        || controller.clone(),
-        params,
-    )?;
-    row.failures = controller.failures();
-    Ok(row)
+    let controller = PaperController::new(vmdp, values)?;
+    memoized_time_to_find(vmdp.belief_mdp(), controller, name, params)
 }
