@@ -160,9 +160,9 @@ fn fig22(m: &Measured, out: &Path) -> Result<()> {
         .map(|(i, r)| format!("{} {}", i + 1, r.controller))
         .collect();
     let mut panel = Panel::new(
-        format!("mean time to find, 95% CI ({})", names.join(", ")),
+        names.join(", "),
         "controller",
-        "steps to find",
+        "steps to find (mean, 95% CI)",
     )
     .series(
         Series::new(

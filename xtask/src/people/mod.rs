@@ -308,6 +308,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             if p.search.by_reconstruction {
                 support = support.with_reconstructions(&|x| mdp.reconstruct(x))?;
             }
+            support = support.with_view_features(&mdp, p.search.view_neighbours)?;
             let mut resumed = true;
             let mut plan_holder = None;
             let saved: SavedPlan = stages.cached_policy(
@@ -350,7 +351,8 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             let mut resumed = true;
             let row = stages.cached_policy(out, name, &fp, &mut resumed, || {
                 let bar = progress::bar(name, 1);
-                let row = exact_time_to_find(&mdp, &support, &saved.values, name, &eval)?;
+                let row =
+                    exact_time_to_find(&mdp, &support, &saved.values, p.lookahead, name, &eval)?;
                 bar.finish_and_clear();
                 Ok(row)
             })?;
@@ -361,7 +363,8 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             ));
             policy.push(row);
             if name == "epca" {
-                let mut k = ExactLookahead::new(&mdp, &support, &saved.values)?;
+                let mut k =
+                    ExactLookahead::new(&mdp, &support, &saved.values)?.with_depth(p.lookahead);
                 epca_trajectory = record(&model, &mut k, trials_seed, traj_trial, p.horizon)?;
                 if std::env::var("PEOPLE_DIAG").is_ok() {
                     diag_path(&model, &mdp, &support, &saved.values, p.horizon)?;
@@ -461,6 +464,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     if p.search.by_reconstruction {
         support = support.with_reconstructions(&|x| mdp.reconstruct(x))?;
     }
+    support = support.with_view_features(&mdp, p.search.view_neighbours)?;
     anyhow::ensure!(
         refined.values.len() == belief_mdp::Averager::n_points(&support.support)
             && base_points <= refined.values.len(),
@@ -474,7 +478,14 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     let mut resumed = true;
     let row = stages.cached_policy(out, "refined", &fp, &mut resumed, || {
         let bar = progress::bar("refined epca", 1);
-        let row = exact_time_to_find(&mdp, &support, &refined.values, "refined epca", &eval)?;
+        let row = exact_time_to_find(
+            &mdp,
+            &support,
+            &refined.values,
+            p.lookahead,
+            "refined epca",
+            &eval,
+        )?;
         bar.finish_and_clear();
         Ok(row)
     })?;

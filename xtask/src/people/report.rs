@@ -199,7 +199,16 @@ pub fn render(m: &Measured) -> String {
             "- Choices made after seeing results (quick runs; docs/people.md, \"Planning\"): refinement episodes without \
              exploration, 50 per round; nearest neighbours by distance between coordinates, not between reconstructions \
              (`search.by_reconstruction` off); only the beliefs whose next point T̃* mispredicts are added \
-             (`refine.every_visit` off)."
+             (`refine.every_visit` off); the beliefs of the policy's own `not seen` path added every round \
+             (`refine.path_points` {}); successor disagreement (`refine.successor_points` {}); a lookahead of {} steps \
+             (`policy.lookahead`).",
+            if s.policy.refine.path_points {
+                "on"
+            } else {
+                "off"
+            },
+            s.policy.refine.successor_points,
+            s.policy.lookahead
         );
     }
     let _ = writeln!(
@@ -218,14 +227,19 @@ pub fn render(m: &Measured) -> String {
          policy and random moves with probability {}; a (support point, action) pair with at least {} visits whose simulated \
          next-point distribution differs from T̃* by more than {} (total variation) is split (of the beliefs seen in it, the \
          one nearest their mean joins its pose, with its exact belief); at most {} new points per round, at most {} rounds, \
-         each followed by a rebuild.\n",
+         each followed by a rebuild; {}.\n",
         rf.episodes,
         rf.horizon,
         rf.explore_probability,
         rf.min_visits,
         rf.threshold,
         rf.max_new_points,
-        rf.rounds
+        rf.rounds,
+        if rf.path_points {
+            "every round also adds every belief of the current policy's `not seen` path at its pose"
+        } else {
+            "the policy's own path is not added"
+        }
     );
     let _ = writeln!(
         r,
@@ -247,10 +261,17 @@ pub fn render(m: &Measured) -> String {
          at the pose where it was seen: at most {} per pose for E-PCA, {} for PCA (the paper's PCA controller had \"500 grid \
          points\"), plus b̃₀ at every pose; 1-nearest-neighbour within the pose. A support point keeps the belief it was \
          compressed from: its row of T̃* filters that exact belief (Table 2 filters the reconstruction instead, which refills the \
-         area just seen: see docs/people.md), and the controllers act by one-step lookahead on the exact belief, each successor \
-         compressed and valued at its nearest support point. Value iteration runs at most {} backups (the finite-horizon value). \
-         The paper does not say how the robot pose entered its support sets, so these are ours.\n",
-        q.episodes, q.explore_probability, q.horizon, q.per_pose, q.pca_per_pose, s.policy.backups
+         area just seen: see docs/people.md), and the controllers act by a {}-step lookahead on the exact belief (the exact filter \
+         along every sequence of moves), each belief at the leaves compressed and valued at its nearest support point. Value \
+         iteration runs at most {} backups (the finite-horizon value). The paper does not say how the robot pose entered its \
+         support sets, so these are ours.\n",
+        q.episodes,
+        q.explore_probability,
+        q.horizon,
+        q.per_pose,
+        q.pca_per_pose,
+        s.policy.lookahead,
+        s.policy.backups
     );
     let _ = writeln!(
         r,

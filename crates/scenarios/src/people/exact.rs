@@ -53,6 +53,11 @@ pub struct ExactSupport {
     /// ([`ExactSupport::with_reconstructions`]); empty: Euclidean distance
     /// between coordinates.
     recon: Vec<Vec<f32>>,
+    /// Per support point, what each move would see ([`view_features`]),
+    /// when the nearest neighbour is chosen by it among the
+    /// `feature_k` nearest ([`ExactSupport::with_view_features`]).
+    features: Vec<Vec<f64>>,
+    feature_k: usize,
     /// The first support point of each group.
     offsets: Vec<usize>,
 }
@@ -95,6 +100,8 @@ impl ExactSupport {
             support,
             beliefs,
             recon: Vec::new(),
+            features: Vec::new(),
+            feature_k: 0,
             offsets,
         })
     }
@@ -119,6 +126,41 @@ impl ExactSupport {
         Ok(self)
     }
 
+    /// Chooses the nearest neighbour of a belief, among the `k` nearest in
+    /// the pose's group (by the distance in use), as the one whose
+    /// probabilities of finding the person after each move
+    /// ([`view_features`]) are nearest in L1 (ties: the nearer point).
+    /// `k` = 0 or 1 leaves the 1-NN as it is.
+    ///
+    /// # Errors
+    /// The model or compressor failing at a support point.
+    pub fn with_view_features<C: Compressor>(
+        mut self,
+        mdp: &BeliefMdp<'_, PeopleFinding, C>,
+        k: usize,
+    ) -> Result<Self, ScenarioError> {
+        if k <= 1 {
+            return Ok(self);
+        }
+        self.features = (0..self.support.n_points())
+            .into_par_iter()
+            .map(|i| {
+                let (pose, x) = self.support.support_point(i);
+                match &self.beliefs[i] {
+                    Some(b) => view_features(mdp, *pose, b),
+                    None => view_features(mdp, *pose, &mdp.reconstruct(x)?),
+                }
+            })
+            .collect::<Result<_, BeliefMdpError>>()?;
+        self.feature_k = k;
+        Ok(self)
+    }
+
+    /// The `k` of [`ExactSupport::with_view_features`] (0: off).
+    pub fn view_neighbours(&self) -> usize {
+        self.feature_k
+    }
+
     /// Whether nearest neighbours are measured between reconstructions.
     pub fn by_reconstruction(&self) -> bool {
         !self.recon.is_empty()
@@ -127,7 +169,13 @@ impl ExactSupport {
     /// The nearest support point to `x` (encoded) in its group, `rx` the
     /// reconstruction of `x` (used when measuring between reconstructions),
     /// never `exclude` if the group has another point (ties: lowest index).
-    fn nearest(&self, x: &[f64], rx: Option<&[f64]>, exclude: Option<usize>) -> usize {
+    fn nearest(
+        &self,
+        x: &[f64],
+        rx: Option<&[f64]>,
+        fx: Option<&[f64]>,
+        exclude: Option<usize>,
+    ) -> usize {
         let g = x[0] as usize;
         let (lo, hi) = (self.offsets[g], self.offsets[g + 1]);
         let d = |k: usize| -> f64 {
@@ -147,6 +195,29 @@ impl ExactSupport {
                     .sum(),
             }
         };
+        if let Some(fx) = fx
+            && self.feature_k > 1
+            && !self.features.is_empty()
+        {
+            let mut near: Vec<(f64, usize)> = (lo..hi)
+                .filter(|&k| Some(k) != exclude || hi - lo == 1)
+                .map(|k| (d(k), k))
+                .collect();
+            near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            near.truncate(self.feature_k);
+            let f = |k: usize| -> f64 {
+                self.features[k]
+                    .iter()
+                    .zip(fx)
+                    .map(|(p, q)| (p - q).abs())
+                    .sum()
+            };
+            return near
+                .iter()
+                .map(|&(dk, k)| (f(k), dk, k))
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)))
+                .map_or(lo, |(_, _, k)| k);
+        }
         let mut best: Option<(usize, f64)> = None;
         for k in lo..hi {
             if Some(k) == exclude && hi - lo > 1 {
@@ -168,18 +239,25 @@ impl ExactSupport {
     /// plan collect the parent's probability of finding the person at
     /// every step forever, while the real belief has just lost the mass
     /// in view (docs/people.md, "frozen" beliefs).
-    pub fn successor_point(&self, x: &[f64], parent: Option<usize>, rx: Option<&[f64]>) -> usize {
-        let nearest = self.nearest(x, rx, None);
+    /// `fx`: the belief's [`view_features`], when the support uses them.
+    pub fn successor_point(
+        &self,
+        x: &[f64],
+        parent: Option<usize>,
+        rx: Option<&[f64]>,
+        fx: Option<&[f64]>,
+    ) -> usize {
+        let nearest = self.nearest(x, rx, fx, None);
         if Some(nearest) != parent {
             return nearest;
         }
-        self.nearest(x, rx, parent)
+        self.nearest(x, rx, fx, parent)
     }
 
     /// The support point a belief (exact, or `None`: its reconstruction)
     /// with encoded coordinates `x` stands for.
-    pub fn nearest_of(&self, x: &[f64], rx: Option<&[f64]>) -> usize {
-        self.nearest(x, rx, None)
+    pub fn nearest_of(&self, x: &[f64], rx: Option<&[f64]>, fx: Option<&[f64]>) -> usize {
+        self.nearest(x, rx, fx, None)
     }
 
     /// The points as `(pose, coordinates, exact belief)`.
@@ -244,6 +322,56 @@ pub fn exact_seen_support<C: Compressor>(
     ExactSupport::new(n_poses, points, (mdp.initial_coordinates(), &b0))
 }
 
+/// What each move would see: per action, the probability of finding the
+/// person in the step (0 for a move that leaves the pose unchanged), from
+/// `(pose, belief)`, exact.
+///
+/// # Errors
+/// The model failing.
+pub fn view_features<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    pose: usize,
+    belief: &[f64],
+) -> Result<Vec<f64>, BeliefMdpError> {
+    let model = mdp.model();
+    (0..model.n_actions())
+        .map(|a| {
+            if model.next_visible(&pose, a) == pose {
+                Ok(0.0)
+            } else {
+                Ok(mdp.exact_transition(&pose, belief, a)?.terminal_probability)
+            }
+        })
+        .collect()
+}
+
+/// Per successor, its [`view_features`] (`None`: not used).
+type Features = Vec<Option<Vec<f64>>>;
+
+/// A transition with compressed successors (warm-started from `warm`) and,
+/// when `support` uses them, each successor's [`view_features`].
+fn compressed_transition<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    support: &ExactSupport,
+    pose: usize,
+    belief: &[f64],
+    warm: Option<&[f64]>,
+    action: usize,
+) -> Result<(belief_mdp::BeliefTransition<usize>, Features), BeliefMdpError> {
+    if support.view_neighbours() <= 1 {
+        let t = mdp.transition(&pose, belief, warm, action)?;
+        let n = t.successors.len();
+        return Ok((t, vec![None; n]));
+    }
+    let mut t = mdp.exact_transition(&pose, belief, action)?;
+    let mut features = Vec::with_capacity(t.successors.len());
+    for s in &mut t.successors {
+        features.push(Some(view_features(mdp, s.visible, &s.coordinates)?));
+        s.coordinates = mdp.compress(&s.coordinates, warm)?;
+    }
+    Ok((t, features))
+}
+
 /// The belief MDP over an [`ExactSupport`] (a [`ContinuousMdp`] for fvi).
 pub struct ExactMdp<'s, 'm, C> {
     mdp: &'s BeliefMdp<'m, PeopleFinding, C>,
@@ -276,16 +404,24 @@ impl<'s, 'm, C: Compressor> ExactMdp<'s, 'm, C> {
         parent: Option<usize>,
         action: usize,
     ) -> Result<ActionModel, BeliefMdpError> {
-        let t = self
-            .mdp
-            .transition(&pose, belief, Some(coordinates), action)?;
+        let (t, features) = compressed_transition(
+            self.mdp,
+            self.support,
+            pose,
+            belief,
+            Some(coordinates),
+            action,
+        )?;
         let successors = t
             .successors
             .into_iter()
-            .map(|s| {
+            .zip(features)
+            .map(|(s, fx)| {
                 let x = self.support.support.encode(&s.visible, &s.coordinates)?;
                 let rx = self.reconstruction(&s.coordinates)?;
-                let j = self.support.successor_point(&x, parent, rx.as_deref());
+                let j = self
+                    .support
+                    .successor_point(&x, parent, rx.as_deref(), fx.as_deref());
                 Ok((s.probability, self.support.support.point(j).to_vec()))
             })
             .collect::<Result<Vec<_>, BeliefMdpError>>()?;
@@ -387,6 +523,8 @@ pub struct ExactLookahead<'p, 'm, C> {
     support: &'p ExactSupport,
     values: &'p [f64],
     warm: Option<Vec<f64>>,
+    /// Steps of exact lookahead (1: the one-step rule).
+    depth: usize,
     /// Failed action values in the last step.
     step_failures: usize,
 }
@@ -398,6 +536,7 @@ impl<C> Clone for ExactLookahead<'_, '_, C> {
             support: self.support,
             values: self.values,
             warm: self.warm.clone(),
+            depth: self.depth,
             step_failures: self.step_failures,
         }
     }
@@ -425,8 +564,73 @@ impl<'p, 'm, C: Compressor> ExactLookahead<'p, 'm, C> {
             support,
             values,
             warm: None,
+            depth: 1,
             step_failures: 0,
         })
+    }
+
+    /// A `depth`-step lookahead (at least 1; 1 is [`ExactLookahead::new`]'s
+    /// rule): the exact filter runs `depth` steps along every sequence of
+    /// moves that change the pose, the probability of finding the person in
+    /// each step is exact, and only the beliefs `depth` steps ahead are
+    /// compressed and valued by their nearest support point:
+    /// `Q_d(b, a) = R(b, a) + Σ p(not seen) max_a' Q_{d−1}(b', a')`,
+    /// `Q_0(b) = V(NN(pose, b̃))`.
+    pub fn with_depth(mut self, depth: usize) -> Self {
+        self.depth = depth.max(1);
+        self
+    }
+
+    /// The value of a belief `remaining` steps before the leaves (0: the
+    /// leaf, its nearest support point's value).
+    fn deep_value(
+        &self,
+        pose: usize,
+        belief: &[f64],
+        remaining: usize,
+    ) -> Result<f64, BeliefMdpError> {
+        if remaining == 0 {
+            let x = self.mdp.compress(belief, self.warm.as_deref())?;
+            let x = self.support.support.encode(&pose, &x)?;
+            let rx = if self.support.by_reconstruction() {
+                Some(self.mdp.reconstruct(&x[1..])?)
+            } else {
+                None
+            };
+            let fx = if self.support.view_neighbours() > 1 {
+                Some(view_features(self.mdp, pose, belief)?)
+            } else {
+                None
+            };
+            return Ok(self.values[self.support.nearest_of(&x, rx.as_deref(), fx.as_deref())]);
+        }
+        let mut best: Option<f64> = None;
+        for a in 0..self.mdp.model().n_actions() {
+            if self.mdp.model().next_visible(&pose, a) == pose {
+                continue;
+            }
+            let q = self.deep_q(pose, belief, a, remaining)?;
+            best = Some(best.map_or(q, |b| b.max(q)));
+        }
+        Ok(best.unwrap_or(f64::NEG_INFINITY))
+    }
+
+    /// `Q_d(b, a)` of [`ExactLookahead::with_depth`].
+    fn deep_q(
+        &self,
+        pose: usize,
+        belief: &[f64],
+        action: usize,
+        depth: usize,
+    ) -> Result<f64, BeliefMdpError> {
+        let t = self.mdp.exact_transition(&pose, belief, action)?;
+        let mut future = 0.0;
+        for s in t.successors {
+            if s.probability > 0.0 {
+                future += s.probability * self.deep_value(s.visible, &s.coordinates, depth - 1)?;
+            }
+        }
+        Ok(t.reward + self.mdp.model().discount() * future)
     }
 
     /// The support point the current belief stands for: the nearest, in
@@ -443,7 +647,7 @@ impl<'p, 'm, C: Compressor> ExactLookahead<'p, 'm, C> {
         } else {
             None
         };
-        Some(self.support.nearest_of(&x, rx.as_deref()))
+        Some(self.support.nearest_of(&x, rx.as_deref(), None))
     }
 
     /// The value of every action at `(pose, belief)` (the step's lookahead).
@@ -463,19 +667,26 @@ impl<'p, 'm, C: Compressor> ExactLookahead<'p, 'm, C> {
         parent: Option<usize>,
         action: usize,
     ) -> Result<(f64, Option<Vec<f64>>), BeliefMdpError> {
-        let t = self
-            .mdp
-            .transition(&pose, belief, self.warm.as_deref(), action)?;
+        let (t, features) = compressed_transition(
+            self.mdp,
+            self.support,
+            pose,
+            belief,
+            self.warm.as_deref(),
+            action,
+        )?;
         let mut future = 0.0;
         let mut best: Option<(f64, Vec<f64>)> = None;
-        for s in t.successors {
+        for (s, fx) in t.successors.into_iter().zip(features) {
             let x = self.support.support.encode(&s.visible, &s.coordinates)?;
             let rx = if self.support.by_reconstruction() {
                 Some(self.mdp.reconstruct(&s.coordinates)?)
             } else {
                 None
             };
-            let j = self.support.successor_point(&x, parent, rx.as_deref());
+            let j = self
+                .support
+                .successor_point(&x, parent, rx.as_deref(), fx.as_deref());
             future += s.probability * self.values[j];
             if best.as_ref().is_none_or(|(p, _)| s.probability > *p) {
                 best = Some((s.probability, s.coordinates));
@@ -497,11 +708,25 @@ impl<C: Compressor> Controller<usize> for ExactLookahead<'_, '_, C> {
             if self.mdp.model().next_visible(pose, a) == *pose {
                 continue;
             }
-            match self.value(*pose, belief, parent, a) {
+            let v = if self.depth > 1 {
+                self.deep_q(*pose, belief, a, self.depth).map(|q| (q, None))
+            } else {
+                self.value(*pose, belief, parent, a)
+            };
+            match v {
                 Ok((q, x)) if best.as_ref().is_none_or(|(_, b, _)| q > *b) => {
                     best = Some((a, q, x));
                 }
                 Ok(_) => {}
+                Err(_) => self.step_failures += 1,
+            }
+        }
+        if self.depth > 1
+            && let Some((a, _, x)) = best.as_mut()
+        {
+            // The warm start of the next step: the chosen move's posterior.
+            match self.value(*pose, belief, parent, *a) {
+                Ok((_, next)) => *x = next,
                 Err(_) => self.step_failures += 1,
             }
         }
@@ -554,6 +779,24 @@ pub struct ExactRefineSettings {
     /// next point T̃* mispredicts).
     #[serde(default)]
     pub every_visit: bool,
+    /// Also add, each round, every belief of the current policy's `not
+    /// seen` path (the beliefs the controller acts on until the person is
+    /// found, [`not_seen_path`]) at its pose, with its exact belief: the
+    /// paper's "additional belief samples" taken from the controller itself.
+    #[serde(default)]
+    pub path_points: bool,
+    /// Also split by successor disagreement, at most this many new points
+    /// per round (0: off): for every support point with an exact belief
+    /// and every move, the exact successor belief is compared with the
+    /// support point T̃* sends it to by the probability of finding the
+    /// person at the next step, summed over the moves from there
+    /// ([`successor_disagreements`]); successors that disagree by more than
+    /// `successor_threshold` join their pose, the worst first.
+    #[serde(default)]
+    pub successor_points: usize,
+    /// The successor disagreement above which a successor is added.
+    #[serde(default)]
+    pub successor_threshold: f64,
 }
 
 /// One refinement round: points before, judged pairs, largest
@@ -691,12 +934,41 @@ pub fn refine_exact<C: Compressor>(
             points.push((s.3, s.5.clone(), Some(belief)));
             added += 1;
         }
+        if settings.successor_points > 0 {
+            let mut found =
+                successor_disagreements(mdp, &support, &plan, settings.successor_threshold)?;
+            found.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let mut taken = 0;
+            for (_, pose, x, belief) in found {
+                if taken == settings.successor_points {
+                    break;
+                }
+                if points.iter().any(|(p, y, _)| *p == pose && *y == x) {
+                    continue;
+                }
+                points.push((pose, x, Some(belief)));
+                added += 1;
+                taken += 1;
+            }
+        }
+        if settings.path_points {
+            let controller = ExactLookahead::new(mdp, &support, &plan.solution.values)?;
+            for (pose, x, belief) in not_seen_path(mdp, controller, settings.horizon)? {
+                if points.iter().any(|(p, y, _)| *p == pose && *y == x) {
+                    continue;
+                }
+                points.push((pose, x, Some(belief)));
+                added += 1;
+            }
+        }
         if added > 0 {
             let by_reconstruction = support.by_reconstruction();
+            let k = support.view_neighbours();
             support = ExactSupport::new(n_poses, points, (mdp.initial_coordinates(), &b0))?;
             if by_reconstruction {
                 support = support.with_reconstructions(&|x| mdp.reconstruct(x))?;
             }
+            support = support.with_view_features(mdp, k)?;
             plan = plan_exact(mdp, &support, backups, progress)?;
         }
         let x0 = support
@@ -714,6 +986,111 @@ pub fn refine_exact<C: Compressor>(
         }
     }
     Ok((support, plan, rounds))
+}
+
+/// A successor the belief MDP misrepresents: disagreement, pose reached,
+/// compressed and exact belief.
+pub type Disagreement = (f64, usize, Vec<f64>, Vec<f64>);
+
+/// Successor disagreement (see [`ExactRefineSettings::successor_points`]):
+/// for every support point `i` with an exact belief and every move `a` that
+/// changes the pose, the exact `not seen` successor b′ and the support
+/// point `j` T̃* sends it to; the disagreement is
+/// `Σ_a′ |P(find | b′, a′) − P(find | j, a′)|` over the moves `a′` from the
+/// pose reached (the reward-relevant statistic of the step after). Returns
+/// the successors above `threshold`.
+///
+/// # Errors
+/// Model or compressor failures.
+pub fn successor_disagreements<C: Compressor>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    support: &ExactSupport,
+    plan: &VisiblePlan,
+    threshold: f64,
+) -> Result<Vec<Disagreement>, ScenarioError> {
+    let model = mdp.model();
+    let per: Vec<Vec<Disagreement>> = (0..support.support.n_points())
+        .into_par_iter()
+        .map(|i| -> Result<Vec<Disagreement>, BeliefMdpError> {
+            let mut out = Vec::new();
+            let Some(b) = &support.beliefs[i] else {
+                return Ok(out);
+            };
+            let (pose, xi) = support.support.support_point(i);
+            let pose = *pose;
+            for a in 0..model.n_actions() {
+                if model.next_visible(&pose, a) == pose {
+                    continue;
+                }
+                let t = mdp.exact_transition(&pose, b, a)?;
+                for s in t.successors {
+                    if s.probability <= 0.0 {
+                        continue;
+                    }
+                    let x = mdp.compress(&s.coordinates, Some(xi))?;
+                    let e = support.support.encode(&s.visible, &x)?;
+                    let fx = if support.view_neighbours() > 1 {
+                        Some(view_features(mdp, s.visible, &s.coordinates)?)
+                    } else {
+                        None
+                    };
+                    let j = support.successor_point(&e, Some(i), None, fx.as_deref());
+                    let mut d = 0.0;
+                    for a2 in 0..model.n_actions() {
+                        if model.next_visible(&s.visible, a2) == s.visible {
+                            continue;
+                        }
+                        let p = mdp
+                            .exact_transition(&s.visible, &s.coordinates, a2)?
+                            .terminal_probability;
+                        d += (p - plan.tabular.terminal_probability(j, a2)).abs();
+                    }
+                    if d > threshold {
+                        out.push((d, s.visible, x, s.coordinates));
+                    }
+                }
+            }
+            Ok(out)
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(per.into_iter().flatten().collect())
+}
+
+/// A step of a `not seen` path: pose, compressed and exact belief.
+pub type PathStep = (usize, Vec<f64>, Vec<f64>);
+
+/// The `not seen` path of `controller` from the initial belief: until the
+/// person is found every observation is `not seen`, so a controller that
+/// decides from the belief alone drives this one path in every trial.
+/// Returns, per step (at most `horizon`, fewer if `not seen` becomes
+/// impossible), the pose, the compressed belief (warm-started from the
+/// previous step's) and the exact belief.
+///
+/// # Errors
+/// Compression or filter failures other than an impossible `not seen`.
+pub fn not_seen_path<C: Compressor, K: Controller<usize>>(
+    mdp: &BeliefMdp<'_, PeopleFinding, C>,
+    mut controller: K,
+    horizon: usize,
+) -> Result<Vec<PathStep>, ScenarioError> {
+    let model = mdp.model();
+    let (mut pose, mut belief) = model.initial();
+    let mut rng = trial_rng(0, 0);
+    controller.reset();
+    let mut warm: Option<Vec<f64>> = None;
+    let mut out = Vec::new();
+    for _ in 0..horizon {
+        let x = mdp.compress(&belief, warm.as_deref())?;
+        let action = controller.act(&pose, &belief, &mut rng);
+        out.push((pose, x.clone(), belief.clone()));
+        match filter::step(model, &pose, &belief, action, super::NOT_SEEN) {
+            Ok((p, b)) => (pose, belief) = (p, b),
+            Err(belief_filter::FilterError::ImpossibleObservation { .. }) => break,
+            Err(e) => return Err(e.into()),
+        }
+        warm = Some(x);
+    }
+    Ok(out)
 }
 
 /// One refinement episode (see [`refine_exact`]).
@@ -740,7 +1117,16 @@ fn refine_episode<C: Compressor>(
         } else {
             None
         };
-        let i = support.nearest_of(&support.support.encode(&pose, &x)?, rx.as_deref());
+        let fx = if support.view_neighbours() > 1 {
+            Some(view_features(mdp, pose, &belief)?)
+        } else {
+            None
+        };
+        let i = support.nearest_of(
+            &support.support.encode(&pose, &x)?,
+            rx.as_deref(),
+            fx.as_deref(),
+        );
         if let Some(last) = steps.last_mut()
             && last.2.is_none()
         {
@@ -771,9 +1157,10 @@ fn refine_episode<C: Compressor>(
     Ok(steps)
 }
 
-/// The time to find of an [`ExactLookahead`] controller over seeded
-/// trials ([`super::Memoized`]: the trials share one path until each finds
-/// its person), with its failures counted once per distinct step.
+/// The time to find of an [`ExactLookahead`] controller of `depth` steps
+/// ([`ExactLookahead::with_depth`]) over seeded trials
+/// ([`super::Memoized`]: the trials share one path until each finds its
+/// person), with its failures counted once per distinct step.
 ///
 /// # Errors
 /// Evaluation errors.
@@ -781,10 +1168,11 @@ pub fn exact_time_to_find<C: Compressor>(
     mdp: &BeliefMdp<'_, PeopleFinding, C>,
     support: &ExactSupport,
     values: &[f64],
+    depth: usize,
     name: &str,
     params: &belief_mdp::Checked<belief_mdp::EvaluationParams>,
 ) -> Result<super::TimeToFind, ScenarioError> {
-    let controller = ExactLookahead::new(mdp, support, values)?;
+    let controller = ExactLookahead::new(mdp, support, values)?.with_depth(depth);
     memoized_time_to_find(mdp, controller, name, params)
 }
 

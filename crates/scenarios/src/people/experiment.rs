@@ -106,6 +106,10 @@ pub struct SearchSettings {
     /// (eq. 28) rather than the Euclidean distance between coordinates.
     #[serde(default)]
     pub by_reconstruction: bool,
+    /// Nearest neighbours chosen among this many nearest by what each move
+    /// would see ([`super::ExactSupport::with_view_features`]; 0: off).
+    #[serde(default)]
+    pub view_neighbours: usize,
 }
 
 /// The beliefs of search paths, each with the pose it was seen at: from

@@ -19,8 +19,9 @@ mod settings;
 
 pub use config::PeopleConfig;
 pub use exact::{
-    ExactLookahead, ExactMdp, ExactRefineSettings, ExactRound, ExactSupport, PaperController,
-    exact_seen_support, exact_time_to_find, paper_time_to_find, plan_exact, refine_exact,
+    Disagreement, ExactLookahead, ExactMdp, ExactRefineSettings, ExactRound, ExactSupport,
+    PaperController, PathStep, exact_seen_support, exact_time_to_find, not_seen_path,
+    paper_time_to_find, plan_exact, refine_exact, successor_disagreements, view_features,
 };
 pub use experiment::{
     SearchSettings, SemiRandom, SuccessorStats, TimeToFind, collect_people_beliefs,

@@ -74,6 +74,15 @@ pub struct PolicySettings {
     /// The search paths whose beliefs, at the pose each was seen at, are
     /// the support of the compressed controllers ([`super::exact_seen_support`]).
     pub search: super::SearchSettings,
+    /// Steps of exact lookahead of the compressed controllers that keep
+    /// exact beliefs (`pca`, `epca`, `refined epca`;
+    /// [`super::ExactLookahead::with_depth`]); 1: the one-step rule.
+    #[serde(default = "one")]
+    pub lookahead: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 /// Figure 23: fit times on coarser discretisations of the same beliefs.
@@ -150,6 +159,12 @@ impl PeopleExperiment {
             return bad(format!(
                 "policy: backups = {}, trials = {} (at least 2), horizon = {} must be positive",
                 p.backups, p.trials, p.horizon
+            ));
+        }
+        if !(1..=6).contains(&p.lookahead) {
+            return bad(format!(
+                "policy.lookahead = {} must lie in 1..=6 (the cost grows as 3^lookahead per step)",
+                p.lookahead
             ));
         }
         if !(p.closest_min_ratio > 0.0 && p.closest_min_ratio.is_finite()) {
