@@ -89,20 +89,43 @@ pub(crate) fn read_model<T: DeserializeOwned>(
     })
 }
 
-/// Writes through a temporary file and renames, so a crash never leaves a
-/// half-written model.
+/// Writes through a temporary file in the same directory (`tempfile`),
+/// syncs it and renames it over `path` (`NamedTempFile::persist`), so a
+/// crash never leaves a half-written model; on failure the temporary file
+/// is removed. I/O errors name the file.
 pub(crate) fn save_file(
     path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), EpcaError>,
+    write: impl FnOnce(&mut std::io::BufWriter<tempfile::NamedTempFile>) -> Result<(), EpcaError>,
 ) -> Result<(), EpcaError> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
+    let named = |e: std::io::Error| {
+        EpcaError::Io(std::io::Error::new(
+            e.kind(),
+            format!("{}: {e}", path.display()),
+        ))
+    };
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut builder = tempfile::Builder::new();
+    let prefix = format!(".{name}.");
+    builder.prefix(&prefix).suffix(".tmp");
+    // tempfile creates 0600 files; a model is an ordinary file (0666 less
+    // the umask, as `File::create` gives).
+    #[cfg(unix)]
     {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        write(&mut w)?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    std::fs::rename(&tmp, path)?;
+    let tmp = builder.tempfile_in(parent).map_err(named)?;
+    let mut w = std::io::BufWriter::new(tmp);
+    write(&mut w)?;
+    let tmp = w.into_inner().map_err(|e| named(e.into_error()))?;
+    tmp.as_file().sync_all().map_err(named)?;
+    tmp.persist(path).map_err(|e| named(e.error))?;
     Ok(())
 }

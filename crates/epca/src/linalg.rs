@@ -104,6 +104,29 @@ pub(crate) fn newton_direction_into(
     work: &mut [f64],
     x: &mut [f64],
 ) -> bool {
+    // The sizes of a projection (l + 1 ≤ 9) as constants, so the loops
+    // unroll and lose their bounds checks: the same operations in the same
+    // order, so the same bits.
+    macro_rules! fixed {
+        ($($n:literal)*) => {
+            match n {
+                $($n => return newton_direction_fixed::<$n>(h, g, work, x),)*
+                _ => {}
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8 9);
+    newton_direction_general(h, n, g, work, x)
+}
+
+/// [`newton_direction_into`] for any n.
+fn newton_direction_general(
+    h: &[f64],
+    n: usize,
+    g: &[f64],
+    work: &mut [f64],
+    x: &mut [f64],
+) -> bool {
     let max_diag = (0..n).map(|i| h[i * n + i].abs()).fold(0.0, f64::max);
     if !max_diag.is_finite() || g.iter().any(|v| !v.is_finite()) {
         return false;
@@ -129,6 +152,83 @@ pub(crate) fn newton_direction_into(
     false
 }
 
+/// [`newton_direction_into`] for n = `N`: the same steps as the general
+/// path ([`cholesky`], [`cholesky_solve`], the same jitters), so the same
+/// bits.
+fn newton_direction_fixed<const N: usize>(
+    h: &[f64],
+    g: &[f64],
+    work: &mut [f64],
+    x: &mut [f64],
+) -> bool {
+    let (h, g) = (&h[..N * N], &g[..N]);
+    let (work, x) = (&mut work[..N * N], &mut x[..N]);
+    let max_diag = (0..N).map(|i| h[i * N + i].abs()).fold(0.0, f64::max);
+    if !max_diag.is_finite() || g.iter().any(|v| !v.is_finite()) {
+        return false;
+    }
+    for jitter in [0.0, 1e-14, 1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2, 1.0] {
+        work.copy_from_slice(h);
+        let shift = jitter * max_diag.max(f64::MIN_POSITIVE);
+        for i in 0..N {
+            work[i * N + i] += shift;
+        }
+        if cholesky_fixed::<N>(work) {
+            for (xi, &gi) in x.iter_mut().zip(g) {
+                *xi = -gi;
+            }
+            cholesky_solve_fixed::<N>(work, x);
+            if x.iter().all(|v| v.is_finite()) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// [`cholesky`] for n = `N`.
+fn cholesky_fixed<const N: usize>(h: &mut [f64]) -> bool {
+    let h = &mut h[..N * N];
+    for j in 0..N {
+        let mut d = h[j * N + j];
+        for k in 0..j {
+            d -= h[j * N + k] * h[j * N + k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        h[j * N + j] = d;
+        for i in j + 1..N {
+            let mut s = h[i * N + j];
+            for k in 0..j {
+                s -= h[i * N + k] * h[j * N + k];
+            }
+            h[i * N + j] = s / d;
+        }
+    }
+    true
+}
+
+/// [`cholesky_solve`] for n = `N`.
+fn cholesky_solve_fixed<const N: usize>(l: &[f64], x: &mut [f64]) {
+    let (l, x) = (&l[..N * N], &mut x[..N]);
+    for i in 0..N {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[i * N + k] * x[k];
+        }
+        x[i] = s / l[i * N + i];
+    }
+    for i in (0..N).rev() {
+        let mut s = x[i];
+        for k in i + 1..N {
+            s -= l[k * N + i] * x[k];
+        }
+        x[i] = s / l[i * N + i];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,6 +246,36 @@ mod tests {
         let y = newton_direction(&s, 2, &g).unwrap();
         assert!(y[0] * g[0] + y[1] * g[1] < 0.0);
         assert!(newton_direction(&[f64::NAN, 0.0, 0.0, 1.0], 2, &g).is_none());
+    }
+
+    #[test]
+    fn fixed_sizes_give_the_general_paths_bits() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for n in 1..=9usize {
+            for trial in 0..50 {
+                // A random Gram matrix (positive semi-definite; rank-deficient
+                // every fifth trial, so the jitters are exercised too).
+                let rank = if trial % 5 == 0 { n.div_ceil(2) } else { n + 2 };
+                let a: Vec<f64> = (0..rank * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let h: Vec<f64> = (0..n * n)
+                    .map(|ij| {
+                        (0..rank)
+                            .map(|r| a[r * n + ij / n] * a[r * n + ij % n])
+                            .sum()
+                    })
+                    .collect();
+                let g: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let (mut w1, mut w2) = (vec![0.0; n * n], vec![0.0; n * n]);
+                let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
+                let fixed = newton_direction_into(&h, n, &g, &mut w1, &mut x1);
+                let general = newton_direction_general(&h, n, &g, &mut w2, &mut x2);
+                assert_eq!(fixed, general, "n = {n}");
+                assert!(fixed, "n = {n}: a PSD system has a direction");
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&x1), bits(&x2), "n = {n}, trial {trial}");
+            }
+        }
     }
 
     #[test]

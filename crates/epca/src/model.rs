@@ -120,10 +120,18 @@ impl<F: Family> EpcaModel<F> {
     /// (packed) | u_i | 1] (the Newton weights' side of eq. 26, Kᵀ D) and
     /// gm = Σ_i f(θ_i) [u_i | 1] (the gradient's), computed from each tile's
     /// means while its rows of U are in L1.
-    fn evaluate_at(&self, x: &[f64], products: Option<(&mut [f64], &mut [f64])>) -> (f64, f64) {
+    ///
+    /// `means` is scratch of at least min(|S|, [`TILE`]) entries (passed in
+    /// so that a projection at a few dozen states does not clear a whole
+    /// tile's stack array at every evaluation).
+    fn evaluate_at(
+        &self,
+        x: &[f64],
+        products: Option<(&mut [f64], &mut [f64])>,
+        means: &mut [f64],
+    ) -> (f64, f64) {
         let (d, l) = (self.data.dim, self.data.n_bases);
         let basis = &self.data.basis;
-        let mut means = [0.0; TILE];
         let (mut pot, mut mean_sum) = (0.0, 0.0);
         let mut products = products;
         if let Some((g, gm)) = products.as_mut() {
@@ -413,12 +421,24 @@ impl<F: Family> Compressor for EpcaModel<F> {
         let k = l + usize::from(normalized);
         let ps = packed_len(l);
         let q = ps + l + 1;
+        // Every work vector of one projection in one allocation (they are
+        // small and a projection at a few dozen states is dominated by
+        // fixed costs): Uᵀ b (+ Σ b), g, gm, H, ∇, the previous x, δ and
+        // the Cholesky scratch.
+        let mut scratch = vec![0.0; 4 * (l + 1) + q + 2 * k * k + k + TILE.min(d)];
+        let (utb_all, rest) = scratch.split_at_mut(l + 1);
+        let (g, rest) = rest.split_at_mut(q);
+        let (gm, rest) = rest.split_at_mut(l + 1);
+        let (h, rest) = rest.split_at_mut(k * k);
+        let (grad, rest) = rest.split_at_mut(k);
+        let (x_old, rest) = rest.split_at_mut(l + 1);
+        let (delta, rest) = rest.split_at_mut(l + 1);
+        let (work, means) = rest.split_at_mut(k * k);
         // Uᵀ b (and Σ b, unused: `mass` is the validated sum).
-        let mut utb = vec![0.0; l + 1];
-        weighted_gram(&self.data.basis, d, l, distribution, false, &mut utb);
-        utb.truncate(l);
+        weighted_gram(&self.data.basis, d, l, distribution, false, utb_all);
+        let utb = &utb_all[..l];
         let objective = |x: &[f64], pot: f64| {
-            pot - dot(&utb, &x[..l]) - mass * x[l] + half_ridge(&x[..l], ridge)
+            pot - dot(utb, &x[..l]) - mass * x[l] + half_ridge(&x[..l], ridge)
         };
         let mut x = match warm_start {
             Some(w) => {
@@ -431,28 +451,21 @@ impl<F: Family> Compressor for EpcaModel<F> {
         // g and gm at the current x (see `evaluate_at`); every evaluation
         // computes them, and the line search's last evaluation is at the x
         // it returns, so they are always those of x.
-        let mut g = vec![0.0; q];
-        let mut gm = vec![0.0; l + 1];
-        let (mut pot, mean_sum) = self.evaluate_at(&x, Some((&mut g, &mut gm)));
+        let (mut pot, mean_sum) = self.evaluate_at(&x, Some((&mut *g, &mut *gm)), means);
         if normalized {
             let shift = F::offset_shift(mass, mean_sum, d);
             if shift.is_finite() {
                 x[l] = shift;
-                pot = self.evaluate_at(&x, Some((&mut g, &mut gm))).0;
+                pot = self.evaluate_at(&x, Some((&mut *g, &mut *gm)), means).0;
             }
         }
         let mut current = objective(&x, pot);
         // The largest natural parameter at x (for the line search's start),
         // computed when first needed.
         let mut theta_max: Option<f64> = None;
-        let mut h = vec![0.0; k * k];
-        let mut grad = vec![0.0; k];
-        let mut x_old = vec![0.0; l + 1];
         // δ: k Newton entries, then 0 for the offset when it is not a variable.
-        let mut delta = vec![0.0; l + 1];
-        let mut work = vec![0.0; k * k];
         for _ in 0..PROJECT_MAX_ITERATIONS {
-            unpack_into(&g[..ps], l, &mut h, k);
+            unpack_into(&g[..ps], l, h, k);
             for a in 0..l {
                 h[a * k + a] += ridge;
                 grad[a] = gm[a] - utb[a] + ridge * x[a];
@@ -465,11 +478,11 @@ impl<F: Family> Compressor for EpcaModel<F> {
                 h[l * k + l] = g[ps + l];
                 grad[l] = gm[l] - mass;
             }
-            if !newton_direction_into(&h, k, &grad, &mut work, &mut delta[..k]) {
+            if !newton_direction_into(h, k, grad, work, &mut delta[..k]) {
                 break;
             }
             // Newton decrement: the predicted decrease is −gᵀδ/2.
-            let predicted = -0.5 * dot(&grad, &delta[..k]);
+            let predicted = -0.5 * dot(grad, &delta[..k]);
             if predicted <= 1e-13 * current.abs().max(1.0) {
                 break;
             }
@@ -488,7 +501,7 @@ impl<F: Family> Compressor for EpcaModel<F> {
             let mut first_max = f64::INFINITY;
             while first <= MAX_CAP_HALVINGS {
                 let t = 0.5f64.powi(first);
-                for ((xi, &o), &di) in x.iter_mut().zip(&x_old).zip(&delta) {
+                for ((xi, &o), &di) in x.iter_mut().zip(&*x_old).zip(&*delta) {
                     *xi = o + t * di;
                 }
                 first_max = affine_max(Affine::new(&self.data.basis, d, &x), d);
@@ -497,8 +510,8 @@ impl<F: Family> Compressor for EpcaModel<F> {
                 }
                 first += 1;
             }
-            let (value, halvings) = backtrack(&mut x, &x_old, &delta, first, current, |x| {
-                objective(x, self.evaluate_at(x, Some((&mut g, &mut gm))).0)
+            let (value, halvings) = backtrack(&mut x, x_old, delta, first, current, |x| {
+                objective(x, self.evaluate_at(x, Some((&mut *g, &mut *gm)), means).0)
             });
             theta_max = match halvings {
                 Some(h) if h == first => Some(first_max),

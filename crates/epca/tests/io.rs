@@ -40,6 +40,25 @@ fn epca_and_pca_models_round_trip() {
     assert_eq!(q.basis(), p.basis());
     assert_eq!(q.mean(), p.mean());
     assert!(q.is_centered());
+    // Saved through a temporary sibling and renamed: overwriting leaves
+    // only the model in the folder.
+    p.save_file(&path).unwrap();
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, [std::ffi::OsString::from("pca.model")]);
+    // A folder that does not exist: the error names the file.
+    let missing = dir.join("no-such-folder").join("pca.model");
+    match p.save_file(&missing) {
+        Err(EpcaError::Io(e)) => {
+            assert!(
+                e.to_string().contains(&missing.display().to_string()),
+                "{e}"
+            )
+        }
+        other => panic!("expected an I/O error, got {other:?}"),
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
