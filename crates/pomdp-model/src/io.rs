@@ -3,7 +3,7 @@
 //! rename, so a reader never sees a half-written file).
 
 use std::fs::File;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::ModelError;
 
@@ -26,31 +26,29 @@ pub(crate) fn wants_gzip(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("gz"))
 }
 
-/// Runs `write` on a temporary file next to `path`, syncs it and renames it
-/// over `path`. On failure the temporary file is removed and `path` is untouched.
+/// Runs `write` on a temporary file `.NAME.tmp-XXXXXX` next to `path`
+/// (`tempfile`'s unique names), syncs it and renames it over `path`. On failure the
+/// temporary file is removed and `path` is untouched.
 pub(crate) fn atomic_write(
     path: &Path,
     write: impl FnOnce(&File) -> Result<(), ModelError>,
 ) -> Result<(), ModelError> {
-    let tmp = temporary_path(path);
-    let result = File::create(&tmp)
-        .map_err(|source| io_error(&tmp, source))
-        .and_then(|file| {
-            write(&file)?;
-            file.sync_all().map_err(|source| io_error(&tmp, source))
-        })
-        .and_then(|()| std::fs::rename(&tmp, path).map_err(|source| io_error(path, source)));
-    if result.is_err() {
-        // Best effort: the temporary file may not exist.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-fn temporary_path(path: &Path) -> PathBuf {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}.tmp-"))
+        .tempfile_in(dir)
+        .map_err(|source| io_error(path, source))?;
+    write(tmp.as_file())?;
+    tmp.as_file()
+        .sync_all()
+        .map_err(|source| io_error(tmp.path(), source))?;
+    tmp.persist(path).map_err(|e| io_error(path, e.error))?;
+    Ok(())
 }
