@@ -308,7 +308,11 @@ pub fn reproduce(opts: &Options) -> Result<()> {
             if p.search.by_reconstruction {
                 support = support.with_reconstructions(&|x| mdp.reconstruct(x))?;
             }
-            support = support.with_view_features(&mdp, p.search.view_neighbours)?;
+            support = if p.search.least_view {
+                support.with_least_view(&mdp, p.search.view_neighbours)?
+            } else {
+                support.with_view_features(&mdp, p.search.view_neighbours)?
+            };
             let mut resumed = true;
             let mut plan_holder = None;
             let saved: SavedPlan = stages.cached_policy(
@@ -464,7 +468,11 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     if p.search.by_reconstruction {
         support = support.with_reconstructions(&|x| mdp.reconstruct(x))?;
     }
-    support = support.with_view_features(&mdp, p.search.view_neighbours)?;
+    support = if p.search.least_view {
+        support.with_least_view(&mdp, p.search.view_neighbours)?
+    } else {
+        support.with_view_features(&mdp, p.search.view_neighbours)?
+    };
     anyhow::ensure!(
         refined.values.len() == belief_mdp::Averager::n_points(&support.support)
             && base_points <= refined.values.len(),

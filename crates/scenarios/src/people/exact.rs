@@ -58,6 +58,10 @@ pub struct ExactSupport {
     /// `feature_k` nearest ([`ExactSupport::with_view_features`]).
     features: Vec<Vec<f64>>,
     feature_k: usize,
+    /// Choose, among the `feature_k` nearest, the point with the least
+    /// total chance of finding the person after a move (pessimistic)
+    /// instead of the one whose chances are nearest the belief's.
+    least: bool,
     /// The first support point of each group.
     offsets: Vec<usize>,
 }
@@ -102,6 +106,7 @@ impl ExactSupport {
             recon: Vec::new(),
             features: Vec::new(),
             feature_k: 0,
+            least: false,
             offsets,
         })
     }
@@ -156,6 +161,28 @@ impl ExactSupport {
         Ok(self)
     }
 
+    /// [`ExactSupport::with_view_features`], but choosing among the `k`
+    /// nearest the point whose chances of finding the person after the
+    /// moves sum to the least (a pessimistic nearest neighbour).
+    ///
+    /// # Errors
+    /// As [`ExactSupport::with_view_features`].
+    pub fn with_least_view<C: Compressor>(
+        self,
+        mdp: &BeliefMdp<'_, PeopleFinding, C>,
+        k: usize,
+    ) -> Result<Self, ScenarioError> {
+        let mut s = self.with_view_features(mdp, k)?;
+        s.least = k > 1;
+        Ok(s)
+    }
+
+    /// Whether the nearest neighbour is the pessimistic one
+    /// ([`ExactSupport::with_least_view`]).
+    pub fn least_view(&self) -> bool {
+        self.least
+    }
+
     /// The `k` of [`ExactSupport::with_view_features`] (0: off).
     pub fn view_neighbours(&self) -> usize {
         self.feature_k
@@ -206,6 +233,9 @@ impl ExactSupport {
             near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             near.truncate(self.feature_k);
             let f = |k: usize| -> f64 {
+                if self.least {
+                    return self.features[k].iter().sum();
+                }
                 self.features[k]
                     .iter()
                     .zip(fx)
@@ -963,12 +993,16 @@ pub fn refine_exact<C: Compressor>(
         }
         if added > 0 {
             let by_reconstruction = support.by_reconstruction();
-            let k = support.view_neighbours();
+            let (k, least) = (support.view_neighbours(), support.least_view());
             support = ExactSupport::new(n_poses, points, (mdp.initial_coordinates(), &b0))?;
             if by_reconstruction {
                 support = support.with_reconstructions(&|x| mdp.reconstruct(x))?;
             }
-            support = support.with_view_features(mdp, k)?;
+            support = if least {
+                support.with_least_view(mdp, k)?
+            } else {
+                support.with_view_features(mdp, k)?
+            };
             plan = plan_exact(mdp, &support, backups, progress)?;
         }
         let x0 = support

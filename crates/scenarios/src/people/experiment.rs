@@ -110,6 +110,10 @@ pub struct SearchSettings {
     /// would see ([`super::ExactSupport::with_view_features`]; 0: off).
     #[serde(default)]
     pub view_neighbours: usize,
+    /// With `view_neighbours`: the one of least chance of finding the
+    /// person instead ([`super::ExactSupport::with_least_view`]).
+    #[serde(default)]
+    pub least_view: bool,
 }
 
 /// The beliefs of search paths, each with the pose it was seen at: from
