@@ -259,6 +259,60 @@ pub(crate) fn lower_backup(
     }
 }
 
+/// [`lower_backup`] of the dense union `base ∪ recent` (`base_by_state`
+/// and `recent_by_state` their by-state copies): the same vector as a
+/// backup of one set holding both, without rebuilding the larger set's
+/// copy after every new vector (a reverse pass along an episode adds one
+/// per step). On ties the vector of `base` wins.
+pub(crate) fn lower_backup_pair(
+    pomdp: &Pomdp,
+    base: (&AlphaVectors, &ByState),
+    recent: (&AlphaVectors, &ByState),
+    belief: &Belief,
+) -> Backup {
+    debug_assert!(!base.0.is_sparse() && !recent.0.is_sparse());
+    let mut best: Option<(Vec<f64>, usize, f64)> = None;
+    let mut h = vec![0.0; pomdp.n_states()];
+    let mut scratch = Scratch::default();
+    for a in 0..pomdp.n_actions() {
+        h.fill(0.0);
+        let by_z = pomdp.observation_by_z(a);
+        // As `choose`: base vector 0 where z is impossible (every z's term
+        // is needed at the states the belief does not reach).
+        let mut chosen: Vec<&[f64]> = vec![base.0.entries(0).1; pomdp.n_observations()];
+        for (z, u) in successors(pomdp, belief, a) {
+            let k = base.1.best(&u, &mut scratch);
+            chosen[z] = base.0.entries(k).1;
+            if !recent.0.is_empty() {
+                let v = scratch.values[k];
+                let j = recent.1.best(&u, &mut scratch);
+                if scratch.values[j] > v {
+                    chosen[z] = recent.0.entries(j).1;
+                }
+            }
+        }
+        for (z, g) in chosen.into_iter().enumerate() {
+            let (states, likelihoods) = by_z.row(z);
+            for (&s2, &o) in states.iter().zip(likelihoods) {
+                h[s2 as usize] += o * g[s2 as usize];
+            }
+        }
+        let alpha = bellman_step(pomdp, a, &h);
+        let value = belief.dot(&alpha);
+        if best.as_ref().is_none_or(|(_, _, v)| value > *v) {
+            best = Some((alpha, a, value));
+        }
+    }
+    let (values, action, value) = best.expect("a validated model has at least one action");
+    Backup {
+        domain: None,
+        values,
+        floor: f64::NEG_INFINITY,
+        action,
+        value,
+    }
+}
+
 /// g_az for every z: the best vector at u_az (vector 0 where z is impossible).
 fn choose(
     pomdp: &Pomdp,

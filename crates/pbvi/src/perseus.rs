@@ -28,7 +28,9 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::alpha::{AlphaPolicy, AlphaVectors, Belief};
-use crate::backup::{ByState, Scratch, lower_backup, lower_lookahead, successors, upper_backup};
+use crate::backup::{
+    ByState, Scratch, lower_backup, lower_backup_pair, lower_lookahead, successors, upper_backup,
+};
 use crate::beliefs::{BeliefPoints, collect};
 use crate::bounds::fast_informed_q;
 use crate::episode::bellman_step;
@@ -47,6 +49,20 @@ pub struct PerseusParams {
     /// e.g. those a heuristic controller meets, where random exploration
     /// seldom goes. Each must be a distribution over the model's states.
     pub extra_beliefs: Vec<Vec<f64>>,
+    /// Episodes of other controllers (default none): each the beliefs it
+    /// met, in order, filtered exactly on this model. They join the belief
+    /// set, and before iteration 1 both bounds are backed up along every
+    /// episode in reverse, `trajectory_sweeps` times: a good controller's
+    /// episodes carry its values back to b₀ in one pass, where a Perseus
+    /// stage lengthens the plans by one step (with γ = 1 a plan of a
+    /// hundred steps would need a hundred stages). Each must be a
+    /// distribution over the model's states.
+    pub trajectories: Vec<Vec<Vec<f64>>>,
+    /// Reverse passes along `trajectories` before iteration 1 (default 2).
+    pub trajectory_sweeps: usize,
+    /// Whether the reverse passes along `trajectories` also back the upper
+    /// bound up (their beliefs becoming sawtooth points; default true).
+    pub trajectory_upper: bool,
     /// Seed of the ChaCha8 stream for exploration and backup order (default 0).
     pub seed: u64,
     /// Iteration cap (default 100): the deterministic stop.
@@ -149,6 +165,9 @@ impl Default for PerseusParams {
         Self {
             belief_steps: 1000,
             extra_beliefs: Vec::new(),
+            trajectories: Vec::new(),
+            trajectory_sweeps: 2,
+            trajectory_upper: true,
             seed: 0,
             max_iterations: 100,
             target_gap: None,
@@ -375,14 +394,14 @@ pub fn solve_with_progress(
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let (fib, _) = fast_informed_q(pomdp, &params.bounds)?;
     let mut beliefs = collect(pomdp, params.belief_steps, &mut rng)?;
-    for (k, b) in params.extra_beliefs.iter().enumerate() {
+    let check = |what: &'static str, k: usize, b: &[f64]| {
         let total: f64 = b.iter().sum();
         if b.len() != pomdp.n_states()
             || b.iter().any(|p| !(p.is_finite() && *p >= 0.0))
             || (total - 1.0).abs() > 1e-6
         {
             return Err(PbviError::InvalidParameter {
-                name: "extra_beliefs",
+                name: what,
                 reason: format!(
                     "belief {k} is not a distribution over the {} states (length {}, sum {total})",
                     pomdp.n_states(),
@@ -390,7 +409,23 @@ pub fn solve_with_progress(
                 ),
             });
         }
+        Ok(())
+    };
+    for (k, b) in params.extra_beliefs.iter().enumerate() {
+        check("extra_beliefs", k, b)?;
         beliefs.insert(Belief::new(b.clone()));
+    }
+    // Each trajectory as indices into the belief set.
+    let mut trajectories = Vec::with_capacity(params.trajectories.len());
+    let mut k = 0;
+    for episode in &params.trajectories {
+        let mut path = Vec::with_capacity(episode.len());
+        for b in episode {
+            check("trajectories", k, b)?;
+            k += 1;
+            path.push(beliefs.insert(Belief::new(b.clone())).0);
+        }
+        trajectories.push(path);
     }
     let sparse = plan_storage(pomdp, &params, &beliefs)?;
     let blind = blind_lower_bound(pomdp, &params.bounds)?;
@@ -414,6 +449,12 @@ pub fn solve_with_progress(
     };
     let b0 = state.beliefs.get(0).clone();
     state.add_upper_point(b0);
+
+    for _ in 0..params.trajectory_sweeps {
+        for path in &trajectories {
+            state.sweep_back(path, &params);
+        }
+    }
 
     let mut history = vec![state.record(0, start)];
     progress(&history[0]);
@@ -562,6 +603,47 @@ impl State<'_> {
                 let b = self.upper_points.get(i).clone();
                 self.lower_update(&b, params.sparse_reach);
             }
+        }
+    }
+
+    /// Backs both bounds up along `path` (indices into the belief set) in
+    /// reverse: the lower bound always, the upper bound (each belief an
+    /// upper point) if `params.trajectory_upper`. A new vector is kept where
+    /// it raises LB at its belief; with dense vectors the pass keeps its own
+    /// vectors apart ([`lower_backup_pair`]), so the by-state copy of the
+    /// whole set is built once per pass.
+    fn sweep_back(&mut self, path: &[usize], params: &PerseusParams) {
+        let dense = !self.lower.is_sparse();
+        let base_by_state = dense.then(|| ByState::new(self.pomdp, &self.lower));
+        let mut recent = self.lower.empty_like();
+        for &i in path.iter().rev() {
+            let b = self.beliefs.get(i).clone();
+            if params.trajectory_upper {
+                let j = self.add_upper_point(b.clone());
+                self.upper_update(j);
+            }
+            match &base_by_state {
+                Some(base_by_state) => {
+                    let recent_by_state = ByState::new(self.pomdp, &recent);
+                    let backup = lower_backup_pair(
+                        self.pomdp,
+                        (&self.lower, base_by_state),
+                        (&recent, &recent_by_state),
+                        &b,
+                    );
+                    self.lower_backups += 1;
+                    let current = self
+                        .lower_value(&b)
+                        .max(recent.best(&b).map_or(f64::NEG_INFINITY, |(_, v)| v));
+                    if backup.value > current {
+                        backup.push_to(&mut recent);
+                    }
+                }
+                None => self.lower_update(&b, params.sparse_reach),
+            }
+        }
+        for k in 0..recent.len() {
+            self.lower.push_from(&recent, k);
         }
     }
 

@@ -259,3 +259,57 @@ fn sparse_vectors_with_discount_1_stay_below_the_upper_bound() {
         );
     }
 }
+
+/// `episodes` filtered random walks of `steps` steps on `model`.
+fn random_episodes(model: &Pomdp, episodes: usize, steps: usize) -> Vec<Vec<Vec<f64>>> {
+    use belief_filter::{GenerativeModel, filter};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    (0..episodes)
+        .map(|_| {
+            let ((), mut state) = model.sample_initial(&mut rng);
+            let mut belief = model.initial_belief().to_vec();
+            let mut path = Vec::new();
+            for _ in 0..steps {
+                path.push(belief.clone());
+                let action = rng.random_range(0..model.n_actions());
+                let outcome = model.step(&(), state, action, &mut rng);
+                belief = filter::step(model, &(), &belief, action, outcome.observation)
+                    .unwrap()
+                    .1;
+                state = outcome.hidden;
+            }
+            path
+        })
+        .collect()
+}
+
+#[test]
+fn reverse_passes_along_episodes_give_the_same_results_dense_and_sparse() {
+    // A dense pass keeps its new vectors apart from the set
+    // (`lower_backup_pair`, one by-state copy per pass); a sparse one backs
+    // up over the whole set each step. With every reachable state in the
+    // domains the two must agree exactly.
+    for (name, model) in [
+        ("tiger", tiger()),
+        ("tiger, γ = 1", episodic_tiger()),
+        ("ring 40", ring(40)),
+    ] {
+        let params = PerseusParams {
+            max_iterations: 5,
+            belief_steps: 100,
+            trajectories: random_episodes(&model, 10, 15),
+            sparse_reach: model.n_states(),
+            ..Default::default()
+        };
+        let (dense, di) = run(&model, &params, AlphaStorage::Dense);
+        let (sparse, si) = run(&model, &params, AlphaStorage::Sparse);
+        assert_eq!(strip(&di), strip(&si), "{name}: histories differ");
+        assert_eq!(dense.upper, sparse.upper, "{name}");
+        assert!(
+            di.history[0].lower_backups >= 150,
+            "{name}: {:?}",
+            di.history[0]
+        );
+    }
+}

@@ -409,13 +409,28 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
     }
     bar.set_message("perseus");
     let b = &settings.baseline;
-    let fp = stages.fingerprint("perseus", &(&eval_inputs, b, seeds.perseus))?;
+    let fp = stages.fingerprint(
+        "perseus",
+        &(
+            &eval_inputs,
+            b,
+            seeds.perseus,
+            &p.epca,
+            p.bases,
+            seeds.policy_epca,
+        ),
+    )?;
     policy.push(
         stages.cached_policy(out, "perseus", &fp, &mut all_resumed, || {
+            // The `epca` row's fit (same beliefs, settings and seed), for
+            // the seeding episodes of its controller.
+            let fit = fit_epca(&training, p.bases, &p.epca, seeds.policy_epca, None)?;
             baseline::perseus(
                 &model,
                 b,
                 &training,
+                p,
+                &fit,
                 seeds.perseus,
                 p.trial_params(seeds.trials),
             )

@@ -88,7 +88,10 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
     let _ = writeln!(
         w,
         "\nPoint-based baseline (Perseus, issue 15) on the same model and trials: {}; \
-         budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}, grown every {} \
+         budget {} iterations or {:.0} s, belief set of b₀, {} random steps{}, the beliefs of \
+         {} episodes each of `ml` and of the E-PCA controller (on a seed of their own, not the \
+         trials'), along which both bounds are backed up in reverse {} times before iteration 1 \
+         (a good controller's values reach b₀ at once), grown every {} \
          iterations by {} steps of the lower bound's ε-greedy policy (ε = {}); each upper-bound \
          trial draws its observations, ends where its weighted gap is below {} of gap(b₀), and \
          backs both bounds up along its path; the trials act by \
@@ -107,6 +110,8 @@ pub fn perseus<S: Scenario>(w: &mut String, m: &Measured<S>) {
         } else {
             ""
         },
+        super::baseline::ROLLOUTS,
+        pbvi::PerseusParams::default().trajectory_sweeps,
         super::baseline::EXPAND_EVERY,
         s.belief_steps,
         pbvi::PerseusParams::default().expand_epsilon,

@@ -2,6 +2,7 @@
 //! (Figures 19-22) and the fit times of section 8 (Figure 23): CSVs,
 //! figures and `report.md`. docs/people.md describes the problem.
 
+mod baseline;
 mod figures;
 mod report;
 
@@ -85,6 +86,8 @@ pub struct Measured {
     pub refine_rounds: Vec<(usize, usize, f64, usize, f64)>,
     /// (stage, seconds, resumed).
     pub timings: Vec<(String, f64, bool)>,
+    /// What the Perseus baseline reached (issue 15; `baseline.rs`).
+    pub perseus: baseline::Reached,
 }
 
 /// The Refined E-PCA plan: its support (encoded points), values, rounds.
@@ -561,6 +564,17 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         p.horizon,
     )?;
 
+    // The Perseus baseline (issue 15): xtask/src/people/baseline.rs.
+    let t = Instant::now();
+    let budget = baseline::Budget::for_run(opts.quick);
+    let fp = stages.fingerprint("perseus", &(&settings.problem, budget, opts.seed))?;
+    let mut resumed = true;
+    let perseus = stages.cached_policy(out, "perseus", &fp, &mut resumed, || {
+        baseline::run(&model, budget, opts.seed)
+    })?;
+    baseline::write(out, &perseus)?;
+    timings.push(("perseus".into(), t.elapsed().as_secs_f64(), resumed));
+
     // Stage 5: Figure 23's fit times.
     let t = Instant::now();
     let f = &settings.fit_time;
@@ -598,6 +612,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
         plans,
         refine_rounds,
         timings,
+        perseus,
     };
     let t = Instant::now();
     figures::draw_all(&measured, &map, out)?;

@@ -204,9 +204,9 @@ pub fn render(m: &Measured) -> String {
     }
     let _ = writeln!(
         r,
-        "- Point-based baseline (Perseus, issue 15): **not run on this model**. As a flat POMDP it has {} × {} = {} product \
-         states (person cells and `found`, times robot poses); `pbvi` keeps dense alpha vectors, and the sparse ones this size \
-         needs are not written, so there is no near-optimal value beside E-PCA's here.",
+        "- Point-based baseline (Perseus, issue 15): as a flat POMDP this problem has {} × {} = {} product \
+         states (person cells and `found`, times robot poses); what Perseus reached on it within its budget is \
+         the paragraph after the plans' table below.",
         m.model.n_cells() + 1,
         m.model.layout().nodes().len(),
         (m.model.n_cells() + 1) * m.model.layout().nodes().len()
@@ -266,6 +266,8 @@ pub fn render(m: &Measured) -> String {
             st.value_range.1
         );
     }
+
+    super::baseline::report(&mut r, &m.perseus);
 
     let _ = writeln!(r, "\n## Figures 20 and 21: one trajectory each\n");
     let _ = writeln!(
