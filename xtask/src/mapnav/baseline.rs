@@ -197,7 +197,6 @@ pub fn perseus<P: NavProblem + ?Sized, C: Compressor + Clone + 'static>(
         Vec::new()
     };
     let trajectories = seeding(nav, epca_fit, training, policy, rollout_seed(seed))?;
-    let seeding_seconds = start.elapsed().as_secs_f64();
     let params = PerseusParams {
         belief_steps: settings.belief_steps,
         extra_beliefs,
@@ -222,17 +221,9 @@ pub fn perseus<P: NavProblem + ?Sized, C: Compressor + Clone + 'static>(
     e.planned_value = Some(last.lower);
     e.upper_bound = Some(last.upper);
     e.note = Some(format!(
-        "{} iterations ({}), {} alpha vectors, {} belief points, {:.0} s (seeding episodes \
-         {:.0} s); after the reverse passes along the seeding episodes, before iteration 1: \
-         LB {:.1}, UB {:.1}",
-        last.iteration,
-        info.stop,
-        last.n_alpha,
-        last.n_beliefs,
-        last.seconds,
-        seeding_seconds,
-        first.lower,
-        first.upper
+        "{} iterations ({}), {} alpha vectors, {} belief points; after the reverse passes \
+         along the seeding episodes, before iteration 1: LB {:.1}, UB {:.1}",
+        last.iteration, info.stop, last.n_alpha, last.n_beliefs, first.lower, first.upper
     ));
     e.seconds = Some((plan_seconds, start.elapsed().as_secs_f64() - plan_seconds));
     Ok(e)

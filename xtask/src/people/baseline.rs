@@ -11,8 +11,9 @@
 //! γ′ = [`DISCOUNT`]: its bounds are of the **discounted** time to find, not
 //! of the report's undiscounted one. The budget ([`Budget`]) caps the
 //! sweeps of the fast informed bound and the blind policies (with γ′ < 1 a
-//! capped sweep is still certified: its slack γ′/(1−γ′)·residual is
-//! subtracted or added) and Perseus's wall-clock seconds; the alpha
+//! capped sweep of the blind policies is still certified: its slack
+//! γ′/(1−γ′)·residual is subtracted; the fast informed bound must
+//! converge) and Perseus's wall-clock seconds; the alpha
 //! vectors' memory is planned before any is allocated (`max_memory`).
 
 use std::time::{Duration, Instant};
@@ -33,8 +34,9 @@ pub const DISCOUNT: f64 = 0.99;
 pub struct Budget {
     /// Sweeps of the fast informed bound and of each blind policy at most.
     pub bound_sweeps: usize,
-    /// Perseus's wall-clock budget after iteration 0 (seconds; a cap, so
-    /// the iterations reached depend on the machine).
+    /// Perseus's wall-clock budget (seconds, the initial bounds included;
+    /// a cap checked after each iteration, so the iterations reached depend
+    /// on the machine).
     pub seconds: f64,
     /// Random-exploration steps of the belief set.
     pub belief_steps: usize,
@@ -192,33 +194,36 @@ pub fn write(out: &std::path::Path, r: &Reached) -> Result<()> {
     )
 }
 
-/// The report's Perseus paragraph.
+/// The report's Perseus paragraph (no wall-clock seconds: they are in
+/// `timings.csv` and `perseus.csv`, so that two runs write the same report;
+/// under the time limit the iterations reached do depend on the machine).
 pub fn report(w: &mut String, r: &Reached) {
     use std::fmt::Write as _;
     let b = &r.budget;
     let _ = write!(
         w,
         "\nPoint-based baseline (Perseus, issue 15) on the flat POMDP ({} states with the \
-         episode end, {} transition entries, built sparsely in {:.1} s), in the absorbing form \
-         with γ′ = {DISCOUNT} (its bounds are of the discounted time to find, not the \
-         undiscounted one above); budget: {} sweeps of each initial bound, {:.0} s of \
-         iterations, {} random belief steps, {} MB of alpha vectors. ",
+         episode end, {} transition entries, built sparsely), in the absorbing form with \
+         γ′ = {DISCOUNT} (its bounds are of the discounted time to find, not the undiscounted \
+         one above); budget: {} sweeps of each initial bound, {:.0} s in all, the initial \
+         bounds included (a wall-clock cap checked after each iteration: the iterations \
+         reached depend on the machine), {} random belief \
+         steps, {} MB of alpha vectors. ",
         r.states,
         r.transition_entries,
-        r.build_seconds,
         b.bound_sweeps,
         b.seconds,
         b.belief_steps,
         b.max_memory >> 20
     );
     match r.history.last() {
-        Some(&(i, t, backups, k, lb, ub)) => {
+        Some(&(i, _, backups, k, lb, ub)) => {
             let _ = writeln!(
                 w,
-                "Reached: {i} iterations ({}) after {t:.0} s, {backups} backups, {k} alpha \
-                 vectors; {lb:.3} ≤ V*(b₀) ≤ {ub:.3} in discounted reward (−1 a step), gap \
-                 {:.3}. Not a row of the table: its policy was not run over the trials. Per \
-                 iteration: `perseus.csv`.",
+                "Reached: {i} iterations ({}), {backups} backups, {k} alpha vectors; \
+                 {lb:.3} ≤ V*(b₀) ≤ {ub:.3} in discounted reward (−1 a step), gap {:.3}. Not a \
+                 row of the table: its policy was not run over the trials. Per iteration, with \
+                 seconds: `perseus.csv`.",
                 r.outcome,
                 ub - lb
             );

@@ -574,6 +574,7 @@ pub fn reproduce(opts: &Options) -> Result<()> {
     })?;
     baseline::write(out, &perseus)?;
     timings.push(("perseus".into(), t.elapsed().as_secs_f64(), resumed));
+    timings.push(("perseus: flat model".into(), perseus.build_seconds, resumed));
 
     // Stage 5: Figure 23's fit times.
     let t = Instant::now();
