@@ -96,7 +96,7 @@ fn main() {
     p.beliefs = env_or("BELIEFS", p.beliefs);
     p.grid_points = env_or("GRID", p.grid_points);
     p.trials = env_or("TRIALS", p.trials);
-    p.table2_trials = 2;
+    p.table2_trials = env_or("TRIALS", 2);
     p.horizon = env_or("HORIZON", p.horizon);
     p.collect_horizon = env_or("COLLECT_H", p.collect_horizon);
     p.explore_probability = env_or("EXPLORE", p.explore_probability);
@@ -216,7 +216,11 @@ fn main() {
         &epca,
         SupportMetric::Beliefs,
         &training,
-        &[OnlineController::Lookahead],
+        if std::env::var("TABLE2").is_ok() {
+            &[OnlineController::Table2]
+        } else {
+            &[OnlineController::Lookahead]
+        },
         &s.policy,
         2009,
     )
