@@ -431,6 +431,8 @@ pub struct BeliefLookahead<'a, 'm, M: GenerativeModel, C> {
     upper: Option<Arc<QFunction>>,
     /// `V_j − U(r_j)` at each support point, under the residual rule.
     residuals: Option<Arc<[f64]>>,
+    /// A lower bound on V* every posterior's value is raised to.
+    floor: f64,
     counts: Arc<[AtomicUsize; 2]>,
 }
 
@@ -442,6 +444,7 @@ impl<M: GenerativeModel, C> Clone for BeliefLookahead<'_, '_, M, C> {
             values: self.values,
             upper: self.upper.clone(),
             residuals: self.residuals.clone(),
+            floor: self.floor,
             counts: Arc::clone(&self.counts),
         }
     }
@@ -472,6 +475,7 @@ impl<'a, 'm, M: GenerativeModel<Visible = ()>, C: Compressor> BeliefLookahead<'a
             values,
             upper: None,
             residuals: None,
+            floor: f64::NEG_INFINITY,
             counts: Arc::default(),
         })
     }
@@ -518,9 +522,30 @@ impl<'a, 'm, M: GenerativeModel<Visible = ()>, C: Compressor> BeliefLookahead<'a
         Ok(self)
     }
 
+    /// Raises every posterior's value to at least `floor`, a lower bound
+    /// on V* (as [`crate::solve_capped_floored`] plans).
+    ///
+    /// # Errors
+    /// [`BeliefMdpError::InvalidParameter`] for a NaN `floor`.
+    pub fn with_floor(mut self, floor: f64) -> Result<Self, BeliefMdpError> {
+        if floor.is_nan() {
+            return Err(BeliefMdpError::InvalidParameter {
+                name: "floor",
+                reason: "the value floor is NaN".into(),
+            });
+        }
+        self.floor = floor;
+        Ok(self)
+    }
+
     /// V at posterior `b`: the support value capped by the upper bound, or
-    /// under the residual rule the bound less the neighbours' residual.
+    /// under the residual rule the bound less the neighbours' residual,
+    /// raised to the floor.
     fn posterior_value(&self, b: &[f64]) -> f64 {
+        self.capped_value(b).max(self.floor)
+    }
+
+    fn capped_value(&self, b: &[f64]) -> f64 {
         match (&self.upper, &self.residuals) {
             (Some(q), Some(d)) => {
                 let u = q.value(b);

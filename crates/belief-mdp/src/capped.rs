@@ -71,7 +71,7 @@ impl CappedRow {
     /// `R + γ Σ_z p_z min(mean_{j ∈ nn_k(b'_z)} X_j (+ u_z), u_z)`, with
     /// `carried` = X the support values (Min) or their residuals below
     /// the bound (Residual, which adds u_z back).
-    fn backup(&self, carried: &[f64], k: usize, gamma: f64, rule: CapRule) -> f64 {
+    fn backup(&self, carried: &[f64], k: usize, gamma: f64, rule: CapRule, floor: f64) -> f64 {
         let future: f64 = self
             .successors
             .iter()
@@ -82,7 +82,7 @@ impl CappedRow {
                     CapRule::Min => x,
                     CapRule::Residual => u + x,
                 };
-                p * v.min(u)
+                p * v.min(u).max(floor)
             })
             .sum();
         self.reward + gamma * future
@@ -128,6 +128,39 @@ where
     M: GenerativeModel<Visible = ()>,
     C: Compressor,
 {
+    solve_capped_floored(mdp, knn, upper, rule, f64::NEG_INFINITY, params, on_row)
+}
+
+/// [`solve_capped_with`] with every posterior's value raised to at least
+/// `floor`, a lower bound on V* (e.g. `min R(s, motion) / (1 − γ)`, what a
+/// policy that never ends the episode gets): `max(rule's value, floor)`.
+/// Why: the residual rule's `U(b') + V_nn − U(r_nn)` is no average of
+/// support values, so nothing keeps it above what any policy achieves; a
+/// support point whose posteriors fall back on itself carries the bound's
+/// one-step gap g as a residual of −g/(1 − γ). `f64::NEG_INFINITY` is
+/// [`solve_capped_with`].
+///
+/// # Errors
+/// As [`solve_capped`], and a NaN `floor`.
+pub fn solve_capped_floored<M, C>(
+    mdp: &BeliefMdp<'_, M, C>,
+    knn: BeliefKnn,
+    upper: &QFunction,
+    rule: CapRule,
+    floor: f64,
+    params: &Checked<PlanParams>,
+    on_row: &(dyn Fn() + Sync),
+) -> Result<Plan, BeliefMdpError>
+where
+    M: GenerativeModel<Visible = ()>,
+    C: Compressor,
+{
+    if floor.is_nan() {
+        return Err(BeliefMdpError::InvalidParameter {
+            name: "floor",
+            reason: "the value floor is NaN".into(),
+        });
+    }
     let gamma = mdp.model().discount();
     if gamma >= 1.0 {
         return Err(BeliefMdpError::InvalidParameter {
@@ -192,7 +225,7 @@ where
         CapRule::Min => vec![0.0; n],
         CapRule::Residual => (0..n).map(|j| upper.value(knn.belief(j))).collect(),
     };
-    let solution = iterate(&rows, &support_bound, rule, k, gamma, params);
+    let solution = iterate(&rows, &support_bound, rule, floor, k, gamma, params);
     Ok(Plan {
         averager: SupportAverager::Belief(knn),
         tabular,
@@ -211,6 +244,7 @@ fn iterate(
     rows: &[CappedRow],
     support_bound: &[f64],
     rule: CapRule,
+    floor: f64,
     k: usize,
     gamma: f64,
     params: &PlanParams,
@@ -235,7 +269,7 @@ fn iterate(
             .map(|i| {
                 rows[i * n_actions..(i + 1) * n_actions]
                     .iter()
-                    .map(|r| r.backup(&carried, k, gamma, rule))
+                    .map(|r| r.backup(&carried, k, gamma, rule, floor))
                     .fold(f64::NEG_INFINITY, f64::max)
             })
             .collect();

@@ -48,7 +48,7 @@ pub mod support;
 mod visible;
 
 pub use belief_knn::{BeliefDistance, BeliefKnn, BeliefLookahead};
-pub use capped::{CapRule, solve_capped, solve_capped_with};
+pub use capped::{CapRule, solve_capped, solve_capped_floored, solve_capped_with};
 pub use controller::{
     ActionRule, CompressedController, ControllerFailures, Lookahead, PlanController,
 };

@@ -13,7 +13,7 @@ use belief_filter::mdp::{QFunction, QParams, Resets, mdp_q};
 use belief_mdp::support::SupportKind;
 use belief_mdp::{
     Averager, BeliefKnn, BeliefMdp, CapRule, IdentityCompressor, PlanParams, SupportAverager,
-    solve, solve_capped, solve_capped_with, support_averager,
+    solve, solve_capped, solve_capped_floored, solve_capped_with, support_averager,
 };
 use pomdp_model::Pomdp;
 
@@ -195,4 +195,74 @@ fn residual_values_are_the_fixed_point_of_the_residual_backup_with_one_neighbour
 #[test]
 fn residual_values_are_the_fixed_point_of_the_residual_backup_with_three_neighbours() {
     check_residual(3);
+}
+
+/// `solve_capped_floored`: no floor is `solve_capped_with`; a floor raises
+/// posterior values, so no support value falls and, with the floor at the
+/// unfloored plan's median value, some rise; its values are the fixed point
+/// of the floored backup `R + γ Σ_z p_z max(rule's value, floor)`; a NaN
+/// floor is refused.
+#[test]
+fn the_floor_raises_posterior_values_to_it() {
+    let model = common::tiger(0.95);
+    let c = IdentityCompressor::new(2).unwrap();
+    let mdp = BeliefMdp::new(&model, &c).unwrap();
+    let settings = PlanParams::new(SupportKind::Training, 500).check().unwrap();
+    let upper = qmdp(&model, 0.95);
+    let averager = knn(&model, &c, 3);
+    let plan = |floor: f64| {
+        solve_capped_floored(
+            &mdp,
+            averager.clone(),
+            &upper,
+            CapRule::Residual,
+            floor,
+            &settings,
+            &|| {},
+        )
+    };
+    let with = solve_capped_with(
+        &mdp,
+        averager.clone(),
+        &upper,
+        CapRule::Residual,
+        &settings,
+        &|| {},
+    )
+    .unwrap();
+    let none = plan(f64::NEG_INFINITY).unwrap();
+    assert_eq!(none.values(), with.values());
+    let mut sorted = none.values().to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let floor = sorted[sorted.len() / 2];
+    let floored = plan(floor).unwrap();
+    let (v, u) = (floored.values(), none.values());
+    assert!(v.iter().zip(u).all(|(a, b)| *a >= b - 1e-9));
+    assert!(
+        v.iter().zip(u).any(|(a, b)| *a > b + 1e-6),
+        "the floor binds"
+    );
+    let residuals: Vec<f64> = (0..averager.n_points())
+        .map(|j| v[j] - upper.value(averager.belief(j)))
+        .collect();
+    for (i, &vi) in v.iter().enumerate() {
+        let backup = (0..model.n_actions())
+            .map(|a| {
+                let t = mdp.exact_transition(&(), averager.belief(i), a).unwrap();
+                let future: f64 = t
+                    .successors
+                    .iter()
+                    .map(|s| {
+                        let bound = upper.value(&s.coordinates);
+                        let carried = averager.value_of_belief(&s.coordinates, &residuals);
+                        s.probability * (bound + carried).min(bound).max(floor)
+                    })
+                    .sum();
+                t.reward + model.discount() * future
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!((vi - backup).abs() < 1e-4, "point {i}: {vi} vs {backup}");
+    }
+    let err = plan(f64::NAN).unwrap_err();
+    assert!(err.to_string().contains("floor"), "{err}");
 }

@@ -110,6 +110,7 @@ fn main() {
         p.cap = scenarios::navigation::ValueCap::Min;
     }
     p.declare_ends_episode = std::env::var("ENDS").is_ok();
+    p.value_floor = std::env::var("VFLOOR").is_ok();
     p.neighbours = env_or("K", p.neighbours);
     if std::env::var("COLLECTOR").as_deref() == Ok("ml") {
         p.collector_motion = scenarios::navigation::CollectorMotion::Ml;

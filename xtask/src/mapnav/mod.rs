@@ -351,6 +351,7 @@ pub fn reproduce<S: Scenario>(opts: &Options) -> Result<()> {
         p.observation_floor,
         p.cap,
         p.declare_ends_episode,
+        p.value_floor,
         p.neighbours,
         p.trials,
         p.table2_trials,

@@ -10,7 +10,7 @@ use belief_filter::mdp::{Resets, mdp_q};
 use belief_mdp::support::{SupportKind, compress_beliefs};
 use belief_mdp::{
     BeliefKnn, BeliefLookahead, BeliefMdp, CapRule, CompressedController,
-    CompressedModelController, PlanParams, SupportAverager, solve, solve_capped_with,
+    CompressedModelController, PlanParams, SupportAverager, solve, solve_capped_floored,
     support_averager,
 };
 use epca::Compressor;
@@ -213,9 +213,19 @@ where
         ),
         None => None,
     };
+    // The never-ending policy's value: min over states and motions of R / (1 − γ).
+    let floor = if settings.value_floor && cap.is_some() {
+        let pomdp = nav.pomdp();
+        let worst = (0..pomdp.n_states())
+            .flat_map(|s| nav.motions().iter().map(move |&a| pomdp.reward(s, a)))
+            .fold(f64::INFINITY, f64::min);
+        worst / (1.0 - pomdp.discount())
+    } else {
+        f64::NEG_INFINITY
+    };
     let plan = match (&upper, cap, averager) {
         (Some(q), Some(rule), SupportAverager::Belief(knn)) => {
-            solve_capped_with(&mdp, knn, q, rule, &plan_params, &|| {})?
+            solve_capped_floored(&mdp, knn, q, rule, floor, &plan_params, &|| {})?
         }
         (_, _, averager) => solve(&mdp, averager, &plan_params)?,
     };
@@ -239,6 +249,7 @@ where
                     if cap == Some(CapRule::Residual) {
                         proto = proto.with_residual()?;
                     }
+                    proto = proto.with_floor(floor)?;
                 }
                 let trials = run_trials(nav, || proto.clone(), params)?;
                 (method.to_string(), trials, proto.failures().failures)

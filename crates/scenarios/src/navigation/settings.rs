@@ -88,6 +88,12 @@ pub struct NavPolicy {
     /// on from b₀ as the γ < 1 model file says (default false, Wean's).
     #[serde(default)]
     pub declare_ends_episode: bool,
+    /// Whether the capped E-PCA plan and lookahead raise every posterior's
+    /// value to the never-ending policy's lower bound
+    /// `min_s,motion R / (1 − γ)` (`belief_mdp::solve_capped_floored`;
+    /// default false, Wean's).
+    #[serde(default)]
+    pub value_floor: bool,
     /// Nearest support beliefs a posterior's value is averaged over (the
     /// k of the paper's k-NN averager, section 6 after eq. 35; default 1,
     /// Wean's). Only the belief-metric (E-PCA) plan uses it.
