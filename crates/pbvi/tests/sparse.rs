@@ -289,11 +289,14 @@ fn reverse_passes_along_episodes_give_the_same_results_dense_and_sparse() {
     // A dense pass keeps its new vectors apart from the set
     // (`lower_backup_pair`, one by-state copy per pass); a sparse one backs
     // up over the whole set each step. With every reachable state in the
-    // domains the two must agree exactly.
+    // domains the two must agree exactly. The mirror corridor has
+    // observations that are impossible from its localised beliefs: their
+    // terms must still be kept at the states the belief does not reach.
     for (name, model) in [
         ("tiger", tiger()),
         ("tiger, γ = 1", episodic_tiger()),
         ("ring 40", ring(40)),
+        ("mirror corridor", mirror_corridor()),
     ] {
         let params = PerseusParams {
             max_iterations: 5,
