@@ -213,19 +213,23 @@ fn fig13(m: &Measured, out: &Path) -> Result<()> {
 fn fig18(m: &Measured, out: &Path) -> Result<()> {
     let nav = &m.model;
     let [gx, gy] = nav.config().goal;
-    let mut problem = MapPanel::new("(a) the problem: b0 (two modes) and the goal", nav.map())
-        .heat(headed_layer(nav, nav.pomdp().initial_belief()))
-        .marker(Marker {
-            x: gx,
-            y: gy,
-            label: "goal".into(),
-            color: GOAL,
-        });
+    let mut problem = MapPanel::new(
+        "(a) the problem: b0 (two modes: number, heading) and the goal",
+        nav.map(),
+    )
+    .heat(headed_layer(nav, nav.pomdp().initial_belief()))
+    .marker(Marker {
+        x: gx,
+        y: gy,
+        label: "goal".into(),
+        color: GOAL,
+    });
     for (k, s) in nav.config().starts.iter().enumerate() {
         problem = problem.marker(Marker {
             x: s.x,
             y: s.y,
-            label: format!("mode {} facing {:?}", k + 1, s.facing).to_lowercase(),
+            // Short: the two modes are a few metres apart.
+            label: format!("{} {:?}", k + 1, s.facing).to_lowercase(),
             color: START,
         });
     }

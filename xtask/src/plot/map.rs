@@ -244,10 +244,19 @@ impl MapFigure {
                 root.draw(&Circle::new(at, 6, m.color.filled()))
                     .map_err(err)?;
                 if !m.label.is_empty() {
+                    // Above right of the marker, or below left of it where the text
+                    // (about 8 px a character at 15 px) would leave the map's panel.
+                    let right_edge = (x0 as f64 + w as f64 * cell).round() as i32;
+                    let fits_right = at.0 + 8 + 8 * m.label.chars().count() as i32 <= right_edge;
+                    let (h, v, x, y) = if fits_right {
+                        (HPos::Left, VPos::Bottom, at.0 + 8, at.1 - 6)
+                    } else {
+                        (HPos::Right, VPos::Top, at.0 - 8, at.1 + 6)
+                    };
                     let style = TextStyle::from((FAMILY, 15.0).into_font())
                         .color(&m.color)
-                        .pos(Pos::new(HPos::Left, VPos::Bottom));
-                    root.draw(&Text::new(m.label.clone(), (at.0 + 8, at.1 - 6), style))
+                        .pos(Pos::new(h, v));
+                    root.draw(&Text::new(m.label.clone(), (x, y), style))
                         .map_err(err)?;
                 }
             }
